@@ -1,0 +1,1 @@
+//! BVH reading and writing. (Being written: see reader.rs / writer.rs.)

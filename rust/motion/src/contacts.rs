@@ -1,0 +1,1 @@
+//! Foot contact labels. (Being written.)

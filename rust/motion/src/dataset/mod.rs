@@ -1,0 +1,1 @@
+//! Motion data sets. (Being written.)

@@ -1,0 +1,1 @@
+//! Retargeting onto the canonical skeleton by bone map. (Being written.)
