@@ -1,0 +1,82 @@
+//! Loading the clips of a split, in parallel, through the cache.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+
+use super::cache;
+use super::clip::{collapse_static_root, Clip, Labels};
+use super::split::read_split;
+use crate::bvh::{self, ReadOptions};
+use crate::error::Result;
+
+/// How to load a split.
+pub struct LoadOptions<'a> {
+    /// Where the binary cache lives; `None` disables it.
+    pub cache_dir: Option<PathBuf>,
+    /// BVH length unit → metres.
+    pub read: ReadOptions,
+    /// Fold a static root with one child (Bandai's `joint_Root`) into that child.
+    pub collapse_static_root: bool,
+    /// Called with (clips done, clips in all) while parsing.
+    pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
+}
+
+impl Default for LoadOptions<'_> {
+    fn default() -> Self {
+        LoadOptions {
+            cache_dir: Some(super::cache::default_cache_dir()),
+            read: ReadOptions::default(),
+            collapse_static_root: true,
+            progress: None,
+        }
+    }
+}
+
+/// Loads every clip that `list` names (paths relative to `data_dir`), in list
+/// order, using and refreshing the cache when enabled.
+pub fn load_clips(data_dir: &Path, list: &Path, opts: &LoadOptions) -> Result<Vec<Clip>> {
+    let entries = read_split(list)?;
+    let tag = format!("scale={} collapse={}", opts.read.scale, opts.collapse_static_root);
+    let cache_file = match &opts.cache_dir {
+        Some(dir) => Some(cache::cache_path(dir, data_dir, &entries, &tag)?),
+        None => None,
+    };
+    if let Some(clips) = cache_file.as_deref().and_then(cache::read) {
+        if let Some(p) = opts.progress {
+            p(clips.len(), clips.len());
+        }
+        return Ok(clips);
+    }
+    let done = AtomicUsize::new(0);
+    let total = entries.len();
+    let clips = entries
+        .par_iter()
+        .map(|rel| {
+            let motion = bvh::read_file(&data_dir.join(rel), &opts.read)?;
+            let motion = if opts.collapse_static_root {
+                collapse_static_root(&motion)?
+            } else {
+                motion
+            };
+            let name = rel.to_string_lossy().replace('\\', "/");
+            let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if let Some(p) = opts.progress {
+                p(n, total);
+            }
+            Ok(Clip {
+                labels: Labels::from_file_name(&name),
+                name,
+                motion,
+            })
+        })
+        .collect::<Result<Vec<Clip>>>()?;
+    if let Some(path) = &cache_file {
+        // A cache that cannot be written only costs time next run.
+        if let Err(e) = cache::write(path, &clips) {
+            eprintln!("warning: could not write the clip cache: {e}");
+        }
+    }
+    Ok(clips)
+}
