@@ -6,14 +6,14 @@
 
 mod cache;
 mod clip;
-// mod loader; (enabled once bvh lands)
+mod loader;
 mod split;
 mod stats;
 mod windows;
 
 pub use cache::{default_cache_dir, CACHE_VERSION};
 pub use clip::{collapse_static_root, Clip, Labels};
-// pub use loader::{load_clips, LoadOptions};
+pub use loader::{load_clips, LoadOptions};
 pub use split::read_split;
 pub use stats::FeatureStats;
 pub use windows::{cut_windows, WindowRef};
