@@ -1,0 +1,197 @@
+//! `phasemp eval <task>`: the protocols of BENCHMARKS.md.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use phasemp_eval::baselines;
+use phasemp_eval::metrics::PositionStats;
+use phasemp_eval::protocol::{self, Protocol, Variant};
+use phasemp_eval::report::{self, TaskResult};
+use phasemp_eval::task::{Method, TaskKind};
+use phasemp_motion::dataset::{self, default_cache_dir, Clip, LoadOptions};
+
+use crate::progress;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// transition, keys, denoise, occlusion, sparse, video, or all.
+    pub task: String,
+    /// Data folder of BVH files.
+    #[arg(long, default_value = "../shared/data/bandai")]
+    pub data: PathBuf,
+    /// Split list, relative to the data folder unless absolute.
+    #[arg(long, default_value = "val.txt")]
+    pub list: PathBuf,
+    /// Training split for the L2P statistics (relative to the data folder unless
+    /// absolute). When it is missing, L2P is left out.
+    #[arg(long, default_value = "train.txt")]
+    pub train_list: PathBuf,
+    /// Methods, comma separated, or `all` (every method that runs the task).
+    #[arg(long, default_value = "all")]
+    pub method: String,
+    /// One variant (e.g. 30, jitter, gap60); default: every variant.
+    #[arg(long)]
+    pub variant: Option<String>,
+    /// Keep only the first N windows (quick runs).
+    #[arg(long)]
+    pub limit: Option<usize>,
+    /// Seed of the noise and masks.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Write the results as JSON to this file.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write ground-truth and predicted global positions and rotations as .npy here.
+    #[arg(long)]
+    pub dump: Option<PathBuf>,
+    /// Do not read or write the preprocessed clip cache.
+    #[arg(long)]
+    pub no_cache: bool,
+}
+
+fn resolve(data: &Path, list: &Path) -> PathBuf {
+    if list.is_absolute() || list.exists() && !data.join(list).exists() {
+        list.to_path_buf()
+    } else {
+        data.join(list)
+    }
+}
+
+fn load(data: &Path, list: &Path, no_cache: bool, what: &str) -> Result<Vec<Clip>> {
+    let n = dataset::read_split(list)?.len();
+    let pb = progress::bar(n as u64, what);
+    let cb = |done: usize, _total: usize| pb.set_position(done as u64);
+    let clips = dataset::load_clips(
+        data,
+        list,
+        &LoadOptions {
+            cache_dir: (!no_cache).then(default_cache_dir),
+            progress: Some(&cb),
+            ..LoadOptions::default()
+        },
+    )
+    .with_context(|| format!("loading {}", list.display()))?;
+    pb.finish_and_clear();
+    Ok(clips)
+}
+
+/// L2P statistics of the training split, cached as JSON beside the clip cache.
+fn l2p_stats(data: &Path, train: &Path, no_cache: bool) -> Result<Option<PositionStats>> {
+    if !train.exists() {
+        eprintln!(
+            "note: {} not found; L2P is left out (pass --train-list)",
+            train.display()
+        );
+        return Ok(None);
+    }
+    let text = std::fs::read(train)?;
+    let key = format!(
+        "{:016x}",
+        text.iter()
+            .chain(data.to_string_lossy().as_bytes())
+            .fold(0xcbf29ce484222325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x100000001b3))
+    );
+    let cache = default_cache_dir().join(format!("l2p-stats-{key}.json"));
+    if !no_cache {
+        if let Some(s) = std::fs::read(&cache)
+            .ok()
+            .and_then(|b| serde_json::from_slice::<PositionStats>(&b).ok())
+        {
+            return Ok(Some(s));
+        }
+    }
+    let clips = load(data, train, no_cache, "train split")?;
+    let stats = protocol::l2p_stats(&clips)?;
+    if !no_cache {
+        let _ = std::fs::create_dir_all(default_cache_dir());
+        let _ = std::fs::write(&cache, serde_json::to_vec(&stats)?);
+    }
+    Ok(Some(stats))
+}
+
+fn methods_for(task: TaskKind, spec: &str) -> Result<Vec<Box<dyn Method>>> {
+    if spec == "all" {
+        return Ok(baselines::all().into_iter().filter(|m| m.supports(task)).collect());
+    }
+    let mut out = Vec::new();
+    for name in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let Some(m) = baselines::by_name(name) else {
+            let known: Vec<String> = baselines::all().iter().map(|m| m.name().to_string()).collect();
+            bail!("unknown method '{name}' (known: {})", known.join(", "));
+        };
+        if !m.supports(task) {
+            bail!("method '{name}' does not run task '{}'", task.name());
+        }
+        out.push(m);
+    }
+    Ok(out)
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let tasks: Vec<TaskKind> = if a.task == "all" {
+        TaskKind::ALL.to_vec()
+    } else {
+        vec![TaskKind::parse(&a.task).with_context(|| {
+            format!(
+                "unknown task '{}' (tasks: transition, keys, denoise, occlusion, sparse, video, all)",
+                a.task
+            )
+        })?]
+    };
+    if a.variant.is_some() && tasks.len() > 1 {
+        bail!("--variant needs a single task");
+    }
+    let list = resolve(&a.data, &a.list);
+    let clips = load(&a.data, &list, a.no_cache, "clips")?;
+    let split = list
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let stats = if tasks.contains(&TaskKind::Transition) {
+        l2p_stats(&a.data, &resolve(&a.data, &a.train_list), a.no_cache)?
+    } else {
+        None
+    };
+
+    let mut results: Vec<TaskResult> = Vec::new();
+    for task in tasks {
+        let variants = match &a.variant {
+            Some(v) => vec![Variant::parse(task, v)?],
+            None => Variant::all(task),
+        };
+        let methods = methods_for(task, &a.method)?;
+        if methods.is_empty() {
+            eprintln!("note: no method selected runs task '{}'", task.name());
+            continue;
+        }
+        for variant in variants {
+            for method in &methods {
+                let n = protocol::windows(&clips, variant, a.limit).len();
+                let pb = progress::bar(n as u64, &format!("{} {}", method.name(), variant.name()));
+                let cb = |done: usize, _: usize| pb.set_position(done as u64);
+                let p = Protocol {
+                    clips: &clips,
+                    split: split.clone(),
+                    seed: a.seed,
+                    limit: a.limit,
+                    l2p_stats: stats.as_ref(),
+                    keep_dump: a.dump.is_some(),
+                    progress: Some(&cb),
+                };
+                let r = protocol::run(&p, variant, method.as_ref())
+                    .with_context(|| format!("{} / {} / {}", task.name(), variant.name(), method.name()))?;
+                pb.finish_and_clear();
+                if let Some(dir) = &a.dump {
+                    report::write_dump(dir, &r)?;
+                }
+                results.push(r);
+            }
+        }
+    }
+    report::print_table(&results);
+    if let Some(path) = &a.json {
+        report::write_json(path, &results)?;
+        println!("\nwrote {}", path.display());
+    }
+    Ok(())
+}

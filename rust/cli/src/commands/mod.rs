@@ -1,0 +1,6 @@
+//! One module per subcommand.
+
+pub mod bench;
+pub mod convert;
+pub mod eval;
+pub mod info;
