@@ -1,6 +1,7 @@
 //! `phasemp`: the command line of PhaseMP for Blender.
 
 mod commands;
+mod input;
 mod progress;
 
 use clap::{Parser, Subcommand};

@@ -303,8 +303,12 @@ fn score(
         TaskKind::Transition | TaskKind::Keys => {
             let mask = variant.predicted_frames(frames).expect("pose task");
             let jmask = frame_joint_mask(&mask, &vec![true; joints]);
+            // NPSS is a spectrum over time: over the predicted span for a
+            // transition, over the whole window (keys included) for keys, whose
+            // predicted frames are not contiguous.
             if let Some(q) = &pred_q {
-                npss.add(q, &gt_q, joints, Some(&mask))?;
+                let span = (variant.task() == TaskKind::Transition).then_some(&mask[..]);
+                npss.add(q, &gt_q, joints, span)?;
             }
             let l2q = rot(&|q| metrics::l2q(q, &gt_q, joints, Some(&mask)))?;
             let mpjpe = metrics::mpjpe(pp, &gt_p, joints, Some(&jmask))?;

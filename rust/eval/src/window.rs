@@ -18,16 +18,15 @@
 //! rotated, so every global position `p` becomes `R_y (p − origin)`.
 
 use glam::{Quat, Vec3};
+use phasemp_motion::heading::try_heading_from_positions;
 use phasemp_motion::{Motion, Skeleton};
 
 use crate::error::{EvalError, Result};
 use crate::metrics::joint_index;
 
-/// Shortest horizontal vector that still defines a direction, metres.
-const MIN_HORIZONTAL: f32 = 1e-6;
-
 /// Heading of one frame, radians in `(−π, π]`: the yaw about +Y that turns +Z onto the body's
-/// horizontal forward direction (`atan2(f.x, f.z)`; 0 = facing +Z, π/2 = facing +X).
+/// horizontal forward direction (`atan2(f.x, f.z)`; 0 = facing +Z, π/2 = facing +X), as
+/// [`phasemp_motion::heading::try_heading_from_positions`] defines it.
 ///
 /// `positions`: global positions of one frame, `[joints]`, metres.
 /// Needs `UpperLeg_L` and `UpperLeg_R`; uses `UpperArm_L`/`UpperArm_R` too when
@@ -40,19 +39,11 @@ pub fn try_heading(positions: &[Vec3], skeleton: &Skeleton) -> Result<f32> {
             skeleton.len()
         )));
     }
-    let mut across = positions[joint_index(skeleton, "UpperLeg_L")?]
-        - positions[joint_index(skeleton, "UpperLeg_R")?];
-    if let (Some(l), Some(r)) = (skeleton.index_of("UpperArm_L"), skeleton.index_of("UpperArm_R")) {
-        across += positions[l] - positions[r];
-    }
-    let f = across.cross(Vec3::Y);
-    let f = Vec3::new(f.x, 0.0, f.z);
-    if f.length() <= MIN_HORIZONTAL {
-        return Err(EvalError::Invalid(
-            "heading: the left-to-right vector is vertical".into(),
-        ));
-    }
-    Ok(f.x.atan2(f.z))
+    joint_index(skeleton, "UpperLeg_L")?;
+    joint_index(skeleton, "UpperLeg_R")?;
+    try_heading_from_positions(positions, skeleton).ok_or_else(|| {
+        EvalError::Invalid("heading: the left-to-right vector is vertical".into())
+    })
 }
 
 /// [`try_heading`] for the evaluation skeleton.

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use phasemp_eval::window::{heading, normalise};
-use phasemp_motion::dataset::collapse_static_root;
+use phasemp_motion::dataset::fold_root_into_child;
 use phasemp_motion::{bvh, Motion};
 
 const DATA: &str = "../../../shared/data/bandai/dataset-1";
@@ -17,7 +17,7 @@ fn load(name: &str) -> Option<Motion> {
         return None;
     }
     let m = bvh::read_file(&path, &Default::default()).unwrap();
-    let m = collapse_static_root(&m).unwrap();
+    let m = fold_root_into_child(&m).unwrap();
     assert_eq!(m.joints(), 21);
     assert_eq!(m.skeleton.joints[0].name, "Hips");
     Some(m)

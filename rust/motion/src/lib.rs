@@ -5,6 +5,7 @@
 //! * [`rotation`] — quaternion ⇄ 6D / axis-angle / Euler (any channel order),
 //!   sign continuity, interpolation.
 //! * [`fk`] — forward kinematics to global positions and rotations.
+//! * [`heading`] — the facing direction (yaw) of a body from joint positions.
 //! * [`resample`] — change of frame rate.
 //! * [`bvh`] — BVH reader and writer (any channel order and count, `.bvh.gz`).
 //! * [`retarget`] — bone maps, presets, the canonical skeleton, retargeting.
@@ -20,6 +21,7 @@ pub mod contacts;
 pub mod dataset;
 pub mod error;
 pub mod fk;
+pub mod heading;
 pub mod motion;
 pub mod resample;
 pub mod retarget;

@@ -163,6 +163,22 @@ impl Motion {
         })
     }
 
+    /// The same motion with every length multiplied by `factor` (a change of
+    /// unit): translations, rest offsets and End Sites.
+    pub fn scaled(&self, factor: f32) -> Motion {
+        let mut skeleton = (*self.skeleton).clone();
+        for j in &mut skeleton.joints {
+            j.offset *= factor;
+            j.end_site = j.end_site.map(|e| e * factor);
+        }
+        Motion {
+            skeleton: Arc::new(skeleton),
+            fps: self.fps,
+            translations: self.translations.iter().map(|t| *t * factor).collect(),
+            rotations: self.rotations.clone(),
+        }
+    }
+
     /// Duration in seconds (frames / fps).
     pub fn duration(&self) -> f32 {
         self.frames() as f32 / self.fps

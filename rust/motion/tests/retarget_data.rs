@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use phasemp_motion::bvh::{self, ReadOptions};
-use phasemp_motion::dataset::collapse_static_root;
+use phasemp_motion::dataset::fold_root_into_child;
 use phasemp_motion::retarget::{canonical, to_canonical, Preset};
 use phasemp_motion::Motion;
 
@@ -73,7 +73,7 @@ fn bandai_to_canonical_keeps_global_positions() {
         assert!(err <= 1e-3, "{name}: max error {err} m");
 
         // The same with joint_Root folded into Hips (as the data set loader does).
-        let folded = collapse_static_root(&m).unwrap();
+        let folded = fold_root_into_child(&m).unwrap();
         assert_eq!(folded.skeleton.joints[0].name, "Hips");
         let c2 = to_canonical(&folded).unwrap();
         let err2 = max_position_error(&folded, &c2);

@@ -9,6 +9,8 @@ use phasemp_motion::resample::resample;
 use phasemp_motion::retarget::{self, canonical, BoneMap, Preset};
 use phasemp_motion::Skeleton;
 
+use crate::input::read_bvh;
+
 #[derive(clap::Args)]
 pub struct Args {
     /// Input BVH (.bvh or .bvh.gz).
@@ -26,16 +28,17 @@ pub struct Args {
     /// Resample to this frame rate (frames per second).
     #[arg(long)]
     pub fps: Option<f32>,
-    /// Input length unit in metres (0.01 for centimetres).
-    #[arg(long, default_value_t = 0.01)]
-    pub scale: f32,
+    /// Input length unit in metres (0.01 for centimetres); default: the
+    /// detected preset's unit.
+    #[arg(long)]
+    pub scale: Option<f32>,
     /// Output length unit in metres.
     #[arg(long, default_value_t = 0.01)]
     pub out_scale: f32,
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let motion = bvh::read_file(&a.input, &ReadOptions { scale: a.scale })?;
+    let (motion, detected) = read_bvh(&a.input, a.scale)?;
     let target: Option<Arc<Skeleton>> = match a.to.as_str() {
         "none" => None,
         "canonical" => Some(canonical::skeleton()),
@@ -57,7 +60,7 @@ pub fn run(a: Args) -> Result<()> {
                         BoneMap::from_json(&text)?
                     }
                 },
-                None => match Preset::detect(&motion.skeleton) {
+                None => match detected {
                     Some(p) => {
                         eprintln!("bone map: detected preset '{}'", p.name());
                         p.bone_map()

@@ -3,20 +3,20 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use phasemp_motion::bvh::{self, ReadOptions};
-use phasemp_motion::retarget::Preset;
+use crate::input::read_bvh;
 
 #[derive(clap::Args)]
 pub struct Args {
     /// A BVH file (.bvh or .bvh.gz).
     pub file: PathBuf,
-    /// File length unit in metres (0.01 for centimetres).
-    #[arg(long, default_value_t = 0.01)]
-    pub scale: f32,
+    /// File length unit in metres (0.01 for centimetres); default: the detected
+    /// preset's unit.
+    #[arg(long)]
+    pub scale: Option<f32>,
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let m = bvh::read_file(&a.file, &ReadOptions { scale: a.scale })?;
+    let (m, preset) = read_bvh(&a.file, a.scale)?;
     let s = &m.skeleton;
     println!("{}", a.file.display());
     println!(
@@ -26,7 +26,10 @@ pub fn run(a: Args) -> Result<()> {
         m.duration(),
         s.len()
     );
-    match Preset::detect(s) {
+    let rest = s.rest_positions();
+    let (lo, hi) = rest.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| (lo.min(p.y), hi.max(p.y)));
+    println!("  rest pose height span: {:.3} m", hi - lo);
+    match preset {
         Some(p) => println!("  bone-map preset: {}", p.name()),
         None => println!("  bone-map preset: none detected (pass --map FILE.json to convert)"),
     }

@@ -20,7 +20,7 @@ use crate::motion::Motion;
 use crate::skeleton::Skeleton;
 
 /// Bumped whenever the cached layout or the preprocessing changes.
-pub const CACHE_VERSION: u32 = 1;
+pub const CACHE_VERSION: u32 = 2;
 
 /// `$PHASEMP_CACHE`, else `$XDG_CACHE_HOME/phasemp`, else `~/.cache/phasemp`.
 pub fn default_cache_dir() -> PathBuf {

@@ -46,23 +46,18 @@ pub struct Clip {
     pub motion: Motion,
 }
 
-/// Removes a root joint that never moves (Bandai's `joint_Root`) when it has a
-/// single child, folding its transform into that child, which becomes the root.
-/// Motions whose root moves or has several children come back unchanged.
+/// Removes a root joint that has a single child (Bandai's ground-projected
+/// `joint_Root` above `Hips`), folding its transform into that child, which
+/// becomes the root. Motions whose root has several children come back
+/// unchanged.
 ///
-/// Global positions and rotations of the remaining joints are unchanged.
-pub fn collapse_static_root(motion: &Motion) -> Result<Motion> {
+/// Global positions and rotations of the remaining joints are unchanged, whether
+/// or not the removed root moves: `joint_Root` is static in almost every Bandai
+/// clip, but four dataset-1 clips carry their locomotion on it.
+pub fn fold_root_into_child(motion: &Motion) -> Result<Motion> {
     let s = &motion.skeleton;
     let children: Vec<usize> = s.children(0).collect();
     if s.len() < 2 || children != [1] {
-        return Ok(motion.clone());
-    }
-    let t0 = motion.translation(0, 0);
-    let r0 = motion.rotation(0, 0);
-    let moves = (0..motion.frames()).any(|f| {
-        motion.translation(f, 0).distance(t0) > 1e-6 || motion.rotation(f, 0).dot(r0).abs() < 1.0 - 1e-7
-    });
-    if moves {
         return Ok(motion.clone());
     }
     let mut joints = s.joints[1..].to_vec();
@@ -101,7 +96,7 @@ mod tests {
     }
 
     #[test]
-    fn static_root_collapses_and_keeps_positions() {
+    fn root_folds_into_child_and_keeps_positions() {
         let j = |name: &str, parent, offset| Joint {
             name: name.into(),
             parent,
@@ -121,16 +116,27 @@ mod tests {
         m.translations[1] = Vec3::new(0.5, 0.9, 0.1);
         m.rotations[1] = Quat::from_rotation_y(0.4);
         m.rotations[2] = Quat::from_rotation_x(0.3);
-        let c = collapse_static_root(&m).unwrap();
+        let c = fold_root_into_child(&m).unwrap();
         assert_eq!(c.joints(), 2);
         assert_eq!(c.skeleton.joints[0].name, "Hips");
-        for f in 0..2 {
-            let a = m.global_pose(f).positions;
-            let b = c.global_pose(f).positions;
-            assert!((a[1] - b[0]).length() < 1e-6 && (a[2] - b[1]).length() < 1e-6);
-        }
-        // A moving root stays.
+        let same = |m: &Motion, c: &Motion| {
+            (0..2).all(|f| {
+                let a = m.global_pose(f).positions;
+                let b = c.global_pose(f).positions;
+                (a[1] - b[0]).length() < 1e-6 && (a[2] - b[1]).length() < 1e-6
+            })
+        };
+        assert!(same(&m, &c));
+        // A moving root folds too, keeping global positions.
         m.translations[3] = Vec3::X;
-        assert_eq!(collapse_static_root(&m).unwrap().joints(), 3);
+        m.rotations[3] = Quat::from_rotation_y(1.0);
+        let c = fold_root_into_child(&m).unwrap();
+        assert_eq!(c.joints(), 2);
+        assert!(same(&m, &c));
+        // A root with two children stays.
+        let mut joints = m.skeleton.joints.clone();
+        joints[2].parent = Some(0);
+        let two = Motion::rest(Arc::new(Skeleton::new(joints).unwrap()), 30.0, 1);
+        assert_eq!(fold_root_into_child(&two).unwrap().joints(), 3);
     }
 }

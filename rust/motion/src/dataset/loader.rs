@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use rayon::prelude::*;
 
 use super::cache;
-use super::clip::{collapse_static_root, Clip, Labels};
+use super::clip::{fold_root_into_child, Clip, Labels};
 use super::split::read_split;
 use crate::bvh::{self, ReadOptions};
 use crate::error::Result;
@@ -17,8 +17,8 @@ pub struct LoadOptions<'a> {
     pub cache_dir: Option<PathBuf>,
     /// BVH length unit → metres.
     pub read: ReadOptions,
-    /// Fold a static root with one child (Bandai's `joint_Root`) into that child.
-    pub collapse_static_root: bool,
+    /// Fold a root with one child (Bandai's `joint_Root`) into that child.
+    pub fold_root: bool,
     /// Called with (clips done, clips in all) while parsing.
     pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
 }
@@ -28,7 +28,7 @@ impl Default for LoadOptions<'_> {
         LoadOptions {
             cache_dir: Some(super::cache::default_cache_dir()),
             read: ReadOptions::default(),
-            collapse_static_root: true,
+            fold_root: true,
             progress: None,
         }
     }
@@ -38,7 +38,7 @@ impl Default for LoadOptions<'_> {
 /// order, using and refreshing the cache when enabled.
 pub fn load_clips(data_dir: &Path, list: &Path, opts: &LoadOptions) -> Result<Vec<Clip>> {
     let entries = read_split(list)?;
-    let tag = format!("scale={} collapse={}", opts.read.scale, opts.collapse_static_root);
+    let tag = format!("scale={} fold_root={}", opts.read.scale, opts.fold_root);
     let cache_file = match &opts.cache_dir {
         Some(dir) => Some(cache::cache_path(dir, data_dir, &entries, &tag)?),
         None => None,
@@ -55,8 +55,8 @@ pub fn load_clips(data_dir: &Path, list: &Path, opts: &LoadOptions) -> Result<Ve
         .par_iter()
         .map(|rel| {
             let motion = bvh::read_file(&data_dir.join(rel), &opts.read)?;
-            let motion = if opts.collapse_static_root {
-                collapse_static_root(&motion)?
+            let motion = if opts.fold_root {
+                fold_root_into_child(&motion)?
             } else {
                 motion
             };

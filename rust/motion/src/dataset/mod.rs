@@ -12,7 +12,7 @@ mod stats;
 mod windows;
 
 pub use cache::{default_cache_dir, CACHE_VERSION};
-pub use clip::{collapse_static_root, Clip, Labels};
+pub use clip::{fold_root_into_child, Clip, Labels};
 pub use loader::{load_clips, LoadOptions};
 pub use split::read_split;
 pub use stats::FeatureStats;
