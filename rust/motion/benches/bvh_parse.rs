@@ -44,7 +44,9 @@ fn bandai_text() -> Option<(String, String)> {
 /// smoothly for `frames` frames, written as BVH text.
 fn synthetic_text(frames: usize) -> String {
     use Channel::*;
-    let ch = vec![Xposition, Yposition, Zposition, Zrotation, Xrotation, Yrotation];
+    let ch = vec![
+        Xposition, Yposition, Zposition, Zrotation, Xrotation, Yrotation,
+    ];
     let joints: Vec<Joint> = (0..22)
         .map(|i| Joint {
             name: format!("joint_{i}"),
@@ -68,7 +70,8 @@ fn synthetic_text(frames: usize) -> String {
         let t = f as f32 / 30.0;
         for (j, joint) in skel.joints.iter().enumerate() {
             let k = j as f32;
-            translations.push(joint.offset + Vec3::new((t + k).sin(), 0.1 * (2.0 * t).cos(), t * 0.5));
+            translations
+                .push(joint.offset + Vec3::new((t + k).sin(), 0.1 * (2.0 * t).cos(), t * 0.5));
             rotations.push(Quat::from_euler(
                 glam::EulerRot::ZXY,
                 (t * 1.3 + k).sin() * 1.5,
@@ -92,7 +95,9 @@ fn bench(c: &mut Criterion) {
         Some((name, text)) => {
             eprintln!("bandai clip: {name}, {} bytes", text.len());
             g.throughput(Throughput::Bytes(text.len() as u64));
-            g.bench_function("bandai", |b| b.iter(|| bvh::parse(black_box(&text), &opts).unwrap()));
+            g.bench_function("bandai", |b| {
+                b.iter(|| bvh::parse(black_box(&text), &opts).unwrap())
+            });
         }
         None => eprintln!("bvh_parse/bandai skipped: no ../shared/data/bandai"),
     }
@@ -100,7 +105,9 @@ fn bench(c: &mut Criterion) {
     let text = synthetic_text(3000);
     eprintln!("synthetic clip: {} bytes", text.len());
     g.throughput(Throughput::Bytes(text.len() as u64));
-    g.bench_function("synthetic", |b| b.iter(|| bvh::parse(black_box(&text), &opts).unwrap()));
+    g.bench_function("synthetic", |b| {
+        b.iter(|| bvh::parse(black_box(&text), &opts).unwrap())
+    });
     g.finish();
 }
 

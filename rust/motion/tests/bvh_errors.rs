@@ -39,7 +39,11 @@ fn parse(text: &str) -> Result<phasemp_motion::Motion, MotionError> {
 #[track_caller]
 fn bvh_err(text: &str) -> (usize, String) {
     match parse(text) {
-        Err(MotionError::Bvh { path, line, message }) => {
+        Err(MotionError::Bvh {
+            path,
+            line,
+            message,
+        }) => {
             assert!(path.is_none());
             (line, message)
         }
@@ -80,7 +84,11 @@ fn empty_and_garbage() {
     expect("\n\n  \n", 3, "empty file");
     expect("hello world", 1, "expected HIERARCHY");
     expect("HIERARCHY\n", 1, "no ROOT");
-    expect("HIERARCHY\nMOTION\nFrames: 1\nFrame Time: 1\n0\n", 2, "before any ROOT");
+    expect(
+        "HIERARCHY\nMOTION\nFrames: 1\nFrame Time: 1\n0\n",
+        2,
+        "before any ROOT",
+    );
 }
 
 #[test]
@@ -109,17 +117,37 @@ fn unbalanced_braces() {
     let t = GOOD.replacen("}\nMOTION", "}\n}\nMOTION", 1);
     expect(&t, 16, "unbalanced braces");
     // A '{' missing after a joint name.
-    expect(&replace_line(7, ""), 8, "expected '{' after a joint name, found 'OFFSET'");
-    expect(&replace_line(11, "      OFFSET"), 11, "expected '{' after End Site");
+    expect(
+        &replace_line(7, ""),
+        8,
+        "expected '{' after a joint name, found 'OFFSET'",
+    );
+    expect(
+        &replace_line(11, "      OFFSET"),
+        11,
+        "expected '{' after End Site",
+    );
     // A stray '{'.
     expect(&replace_line(8, "    OFFSET 0 10 0 {"), 8, "unexpected '{'");
 }
 
 #[test]
 fn unknown_keywords() {
-    expect(&replace_line(8, "    OFSET 0 10 0"), 8, "unknown keyword 'OFSET' in joint 'Spine'");
-    expect(&replace_line(10, "    End Point"), 10, "expected 'End Site', found 'End Point'");
-    expect(&replace_line(12, "      CHANNELS 0"), 12, "unexpected 'CHANNELS' in End Site");
+    expect(
+        &replace_line(8, "    OFSET 0 10 0"),
+        8,
+        "unknown keyword 'OFSET' in joint 'Spine'",
+    );
+    expect(
+        &replace_line(10, "    End Point"),
+        10,
+        "expected 'End Site', found 'End Point'",
+    );
+    expect(
+        &replace_line(12, "      CHANNELS 0"),
+        12,
+        "unexpected 'CHANNELS' in End Site",
+    );
     expect(&replace_line(1, "HIERARCH"), 1, "expected HIERARCHY");
     expect(&replace_line(2, "BONE Hips"), 2, "unknown keyword 'BONE'");
     expect(&replace_line(2, "JOINT Hips"), 2, "JOINT outside");
@@ -148,44 +176,103 @@ fn channel_errors() {
         9,
         "CHANNELS says 2 but lists 3",
     );
-    expect(&replace_line(9, "    CHANNELS three Zrotation"), 9, "CHANNELS count 'three' is not a whole number");
-    expect(&replace_line(9, "    CHANNELS"), 9, "CHANNELS needs a count");
+    expect(
+        &replace_line(9, "    CHANNELS three Zrotation"),
+        9,
+        "CHANNELS count 'three' is not a whole number",
+    );
+    expect(
+        &replace_line(9, "    CHANNELS"),
+        9,
+        "CHANNELS needs a count",
+    );
     expect(
         &replace_line(9, "    CHANNELS 3 Zrotation Xrotation Zrotation"),
         9,
         "channel 'Zrotation' is listed twice",
     );
-    let t = replace_line(9, "    CHANNELS 3 Zrotation Xrotation Yrotation\n    CHANNELS 0");
+    let t = replace_line(
+        9,
+        "    CHANNELS 3 Zrotation Xrotation Yrotation\n    CHANNELS 0",
+    );
     expect(&t, 10, "second CHANNELS");
 }
 
 #[test]
 fn offset_errors() {
-    expect(&replace_line(8, "    OFFSET 0 10"), 8, "OFFSET needs 3 numbers, found 2");
-    expect(&replace_line(8, "    OFFSET 0 10 0 4"), 8, "OFFSET needs 3 numbers, found 4");
-    expect(&replace_line(8, "    OFFSET 0 ten 0"), 8, "OFFSET value 'ten' is not a number");
-    expect(&replace_line(8, "    OFFSET 0 nan 0"), 8, "OFFSET value 'nan' is not finite");
+    expect(
+        &replace_line(8, "    OFFSET 0 10"),
+        8,
+        "OFFSET needs 3 numbers, found 2",
+    );
+    expect(
+        &replace_line(8, "    OFFSET 0 10 0 4"),
+        8,
+        "OFFSET needs 3 numbers, found 4",
+    );
+    expect(
+        &replace_line(8, "    OFFSET 0 ten 0"),
+        8,
+        "OFFSET value 'ten' is not a number",
+    );
+    expect(
+        &replace_line(8, "    OFFSET 0 nan 0"),
+        8,
+        "OFFSET value 'nan' is not finite",
+    );
     expect(&replace_line(8, "    OFFSET 0 1e999 0"), 8, "not finite");
     expect(&replace_line(8, ""), 14, "joint 'Spine' has no OFFSET");
-    expect(&replace_line(12, ""), 13, "End Site of joint 'Spine' has no OFFSET");
+    expect(
+        &replace_line(12, ""),
+        13,
+        "End Site of joint 'Spine' has no OFFSET",
+    );
     let t = replace_line(8, "    OFFSET 0 10 0\n    OFFSET 0 10 0");
     expect(&t, 9, "second OFFSET");
-    let t = GOOD.replacen("    }\n  }", "    }\n    End Site\n    {\n      OFFSET 0 1 0\n    }\n  }", 1);
+    let t = GOOD.replacen(
+        "    }\n  }",
+        "    }\n    End Site\n    {\n      OFFSET 0 1 0\n    }\n  }",
+        1,
+    );
     expect(&t, 14, "second End Site");
 }
 
 #[test]
 fn frame_line_with_wrong_count() {
-    expect(&replace_line(19, "1 90 2 10 20 30 1 2"), 19, "frame 1: expected 9 values (one per channel), got 8");
-    expect(&replace_line(20, "1 90 2 10 20 30 1 2 3 4"), 20, "frame 2: expected 9 values (one per channel), got 10");
+    expect(
+        &replace_line(19, "1 90 2 10 20 30 1 2"),
+        19,
+        "frame 1: expected 9 values (one per channel), got 8",
+    );
+    expect(
+        &replace_line(20, "1 90 2 10 20 30 1 2 3 4"),
+        20,
+        "frame 2: expected 9 values (one per channel), got 10",
+    );
 }
 
 #[test]
 fn non_numeric_values_are_quoted() {
-    expect(&replace_line(20, "1.5 91 2.5 11 abc 31 4 5 6"), 20, "frame 2: value 'abc' is not a number");
-    expect(&replace_line(19, "1 90 2 10 20 30 1 2 3x"), 19, "value '3x' is not a number");
-    expect(&replace_line(19, "1 90 2 10 20 30 1 2,5 3"), 19, "value '2,5' is not a number");
-    expect(&replace_line(19, "1 90 2 10 - 30 1 2 3"), 19, "value '-' is not a number");
+    expect(
+        &replace_line(20, "1.5 91 2.5 11 abc 31 4 5 6"),
+        20,
+        "frame 2: value 'abc' is not a number",
+    );
+    expect(
+        &replace_line(19, "1 90 2 10 20 30 1 2 3x"),
+        19,
+        "value '3x' is not a number",
+    );
+    expect(
+        &replace_line(19, "1 90 2 10 20 30 1 2,5 3"),
+        19,
+        "value '2,5' is not a number",
+    );
+    expect(
+        &replace_line(19, "1 90 2 10 - 30 1 2 3"),
+        19,
+        "value '-' is not a number",
+    );
 }
 
 #[test]
@@ -199,14 +286,38 @@ fn nan_and_infinity_are_rejected() {
 #[test]
 fn frame_count_and_time() {
     expect(&replace_line(17, "Frames: 0"), 17, "'Frames: 0'");
-    expect(&replace_line(17, "Frames: -2"), 17, "frame count '-2' is not a whole number");
+    expect(
+        &replace_line(17, "Frames: -2"),
+        17,
+        "frame count '-2' is not a whole number",
+    );
     expect(&replace_line(17, "Frames: two"), 17, "frame count 'two'");
     expect(&replace_line(17, "Frame: 2"), 17, "expected 'Frames: N'");
-    expect(&replace_line(18, "Frame Time: 0"), 18, "Frame Time must be positive");
-    expect(&replace_line(18, "Frame Time: -0.0333"), 18, "Frame Time must be positive");
-    expect(&replace_line(18, "Frame Time: nan"), 18, "Frame Time must be positive");
-    expect(&replace_line(18, "Frame Time: fast"), 18, "Frame Time 'fast' is not a number");
-    expect(&replace_line(18, "Frames per second: 30"), 18, "expected 'Frame Time: seconds'");
+    expect(
+        &replace_line(18, "Frame Time: 0"),
+        18,
+        "Frame Time must be positive",
+    );
+    expect(
+        &replace_line(18, "Frame Time: -0.0333"),
+        18,
+        "Frame Time must be positive",
+    );
+    expect(
+        &replace_line(18, "Frame Time: nan"),
+        18,
+        "Frame Time must be positive",
+    );
+    expect(
+        &replace_line(18, "Frame Time: fast"),
+        18,
+        "Frame Time 'fast' is not a number",
+    );
+    expect(
+        &replace_line(18, "Frames per second: 30"),
+        18,
+        "expected 'Frame Time: seconds'",
+    );
 }
 
 #[test]
@@ -216,19 +327,32 @@ fn more_lines_than_frames() {
     assert!(parse(&(GOOD.to_string() + "\n  \n\r\n\t\n")).is_ok());
     assert!(parse(&GOOD.replacen("3\n1.5", "3\n\n  \n1.5", 1)).is_ok());
     // An extra data line is an error that names its line.
-    expect(&(GOOD.to_string() + "1 2 3 4 5 6 7 8 9\n"), 21, "extra data after the last frame");
-    expect(&(GOOD.to_string() + "\n\n7\n"), 23, "'Frames:' says 2, found '7'");
+    expect(
+        &(GOOD.to_string() + "1 2 3 4 5 6 7 8 9\n"),
+        21,
+        "extra data after the last frame",
+    );
+    expect(
+        &(GOOD.to_string() + "\n\n7\n"),
+        23,
+        "'Frames:' says 2, found '7'",
+    );
 }
 
 #[test]
 fn duplicate_joint_names() {
-    expect(&replace_line(6, "  JOINT Hips"), 6, "duplicate joint name 'Hips' (first defined on line 2)");
+    expect(
+        &replace_line(6, "  JOINT Hips"),
+        6,
+        "duplicate joint name 'Hips' (first defined on line 2)",
+    );
     expect(&replace_line(6, "  JOINT"), 6, "JOINT needs a joint name");
 }
 
 #[test]
 fn no_channels_anywhere() {
-    let t = replace_line(5, "  CHANNELS 0").replace("    CHANNELS 3 Zrotation Xrotation Yrotation", "");
+    let t =
+        replace_line(5, "  CHANNELS 0").replace("    CHANNELS 3 Zrotation Xrotation Yrotation", "");
     expect(&t, 16, "no joint has CHANNELS");
 }
 
@@ -283,14 +407,22 @@ fn file_errors_carry_the_path() {
         other => panic!("{other:?}"),
     }
     let shown = e.to_string();
-    assert!(shown.contains("broken.bvh") && shown.contains("line 19") && shown.contains("'oops'"), "{shown}");
+    assert!(
+        shown.contains("broken.bvh") && shown.contains("line 19") && shown.contains("'oops'"),
+        "{shown}"
+    );
 
     // A corrupt gzip stream and a missing file are I/O errors with the path.
     let gz = dir.join("broken.bvh.gz");
     std::fs::write(&gz, [0x1f, 0x8b, 8, 0, 1, 2, 3]).unwrap();
-    assert!(matches!(bvh::read_file(&gz, &ReadOptions::default()), Err(MotionError::Io { path, .. }) if path == gz));
+    assert!(
+        matches!(bvh::read_file(&gz, &ReadOptions::default()), Err(MotionError::Io { path, .. }) if path == gz)
+    );
     let missing = PathBuf::from("/nonexistent/clip.bvh");
-    assert!(matches!(bvh::read_file(&missing, &ReadOptions::default()), Err(MotionError::Io { .. })));
+    assert!(matches!(
+        bvh::read_file(&missing, &ReadOptions::default()),
+        Err(MotionError::Io { .. })
+    ));
     let _ = std::fs::remove_dir_all(dir);
 }
 

@@ -14,8 +14,12 @@ use rand_chacha::ChaCha8Rng;
 
 use Channel::*;
 
-const BANDAI_CHANNELS: [Channel; 6] = [Xposition, Yposition, Zposition, Zrotation, Xrotation, Yrotation];
-const ROOT_ZYX: [Channel; 6] = [Xposition, Yposition, Zposition, Zrotation, Yrotation, Xrotation];
+const BANDAI_CHANNELS: [Channel; 6] = [
+    Xposition, Yposition, Zposition, Zrotation, Xrotation, Yrotation,
+];
+const ROOT_ZYX: [Channel; 6] = [
+    Xposition, Yposition, Zposition, Zrotation, Yrotation, Xrotation,
+];
 const ZYX: [Channel; 3] = [Zrotation, Yrotation, Xrotation];
 
 trait AngleTo {
@@ -46,11 +50,19 @@ fn temp_path(name: &str) -> PathBuf {
     dir.join(name)
 }
 
-/// Builds a skeleton from (name, parent name, offset in metres, channels, end site).
-fn skeleton(spec: &[(&str, Option<&str>, [f32; 3], &[Channel], bool)]) -> Skeleton {
+/// One joint: name, parent name, offset in metres, channels, has an end site.
+type JointSpec<'a> = (&'a str, Option<&'a str>, [f32; 3], &'a [Channel], bool);
+
+/// Builds a skeleton from joint specs (parents first).
+fn skeleton(spec: &[JointSpec<'_>]) -> Skeleton {
     let mut joints: Vec<Joint> = Vec::new();
     for (name, parent, off, ch, end) in spec {
-        let parent = parent.map(|p| joints.iter().position(|j| j.name == p).expect("parent first"));
+        let parent = parent.map(|p| {
+            joints
+                .iter()
+                .position(|j| j.name == p)
+                .expect("parent first")
+        });
         joints.push(Joint {
             name: name.to_string(),
             parent,
@@ -108,14 +120,44 @@ fn lafan_skeleton() -> Skeleton {
         ("Spine2", Some("Spine1"), [0.102, 0.0, 0.0], c, false),
         ("Neck", Some("Spine2"), [0.168, 0.0, 0.0], c, false),
         ("Head", Some("Neck"), [0.092, 0.0, 0.0], c, true),
-        ("LeftShoulder", Some("Spine2"), [0.091, 0.03, 0.05], c, false),
+        (
+            "LeftShoulder",
+            Some("Spine2"),
+            [0.091, 0.03, 0.05],
+            c,
+            false,
+        ),
         ("LeftArm", Some("LeftShoulder"), [0.122, 0.0, 0.0], c, false),
         ("LeftForeArm", Some("LeftArm"), [0.283, 0.0, 0.0], c, false),
         ("LeftHand", Some("LeftForeArm"), [0.232, 0.0, 0.0], c, true),
-        ("RightShoulder", Some("Spine2"), [0.091, 0.03, -0.05], c, false),
-        ("RightArm", Some("RightShoulder"), [0.122, 0.0, 0.0], c, false),
-        ("RightForeArm", Some("RightArm"), [0.283, 0.0, 0.0], c, false),
-        ("RightHand", Some("RightForeArm"), [0.232, 0.0, 0.0], c, true),
+        (
+            "RightShoulder",
+            Some("Spine2"),
+            [0.091, 0.03, -0.05],
+            c,
+            false,
+        ),
+        (
+            "RightArm",
+            Some("RightShoulder"),
+            [0.122, 0.0, 0.0],
+            c,
+            false,
+        ),
+        (
+            "RightForeArm",
+            Some("RightArm"),
+            [0.283, 0.0, 0.0],
+            c,
+            false,
+        ),
+        (
+            "RightHand",
+            Some("RightForeArm"),
+            [0.232, 0.0, 0.0],
+            c,
+            true,
+        ),
     ])
 }
 
@@ -139,7 +181,9 @@ fn random_motion_spin(skel: Skeleton, frames: usize, fps: f32, seed: u64, spin: 
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let n = skel.len();
     let base: Vec<Quat> = (0..n).map(|_| random_quat(&mut rng)).collect();
-    let spin: Vec<Quat> = (0..n).map(|_| Quat::from_scaled_axis(random_quat(&mut rng).to_scaled_axis() * spin)).collect();
+    let spin: Vec<Quat> = (0..n)
+        .map(|_| Quat::from_scaled_axis(random_quat(&mut rng).to_scaled_axis() * spin))
+        .collect();
     let mut rotations = Vec::with_capacity(frames * n);
     let mut translations = Vec::with_capacity(frames * n);
     for f in 0..frames {
@@ -152,7 +196,12 @@ fn random_motion_spin(skel: Skeleton, frames: usize, fps: f32, seed: u64, spin: 
             rotations.push(q.normalize());
             let moving = joint.channels.iter().filter(|c| !c.is_rotation()).count() == 3;
             translations.push(if moving {
-                joint.offset + Vec3::new(rng.random_range(-3.0..3.0), rng.random_range(-0.1..0.1), rng.random_range(-3.0..3.0))
+                joint.offset
+                    + Vec3::new(
+                        rng.random_range(-3.0..3.0),
+                        rng.random_range(-0.1..0.1),
+                        rng.random_range(-3.0..3.0),
+                    )
             } else {
                 joint.offset
             });
@@ -173,12 +222,21 @@ fn rotation_angle(a: Quat, b: Quat) -> f32 {
 fn assert_same(a: &Motion, b: &Motion, tol_t: f32) {
     assert_eq!(a.joints(), b.joints());
     assert_eq!(a.frames(), b.frames());
-    assert!((a.fps - b.fps).abs() <= 1e-6 * a.fps, "fps {} vs {}", a.fps, b.fps);
+    assert!(
+        (a.fps - b.fps).abs() <= 1e-6 * a.fps,
+        "fps {} vs {}",
+        a.fps,
+        b.fps
+    );
     for (ja, jb) in a.skeleton.joints.iter().zip(&b.skeleton.joints) {
         assert_eq!(ja.name, jb.name);
         assert_eq!(ja.parent, jb.parent, "{}", ja.name);
         assert_eq!(ja.channels, jb.channels, "{}", ja.name);
-        assert!((ja.offset - jb.offset).abs().max_element() <= tol_t, "{}", ja.name);
+        assert!(
+            (ja.offset - jb.offset).abs().max_element() <= tol_t,
+            "{}",
+            ja.name
+        );
         match (ja.end_site, jb.end_site) {
             (None, None) => {}
             (Some(x), Some(y)) => assert!((x - y).abs().max_element() <= tol_t, "{}", ja.name),
@@ -190,11 +248,21 @@ fn assert_same(a: &Motion, b: &Motion, tol_t: f32) {
     for (i, (qa, qb)) in a.rotations.iter().zip(&b.rotations).enumerate() {
         let e = rotation_angle(*qa, *qb);
         worst_r = worst_r.max(e);
-        assert!(e < 1e-4, "frame {} joint {}: rotations differ by {e} rad", i / n, i % n);
+        assert!(
+            e < 1e-4,
+            "frame {} joint {}: rotations differ by {e} rad",
+            i / n,
+            i % n
+        );
     }
     for (i, (ta, tb)) in a.translations.iter().zip(&b.translations).enumerate() {
         let e = (*ta - *tb).abs().max_element();
-        assert!(e <= tol_t, "frame {} joint {}: translations differ by {e} m", i / n, i % n);
+        assert!(
+            e <= tol_t,
+            "frame {} joint {}: translations differ by {e} m",
+            i / n,
+            i % n
+        );
     }
     eprintln!("worst rotation difference {worst_r:.2e} rad");
 }
@@ -267,9 +335,18 @@ fn cmu_fixture_reads_and_round_trips() {
     assert!(s.joints[1..].iter().all(|j| j.channels == ZYX));
     // First frame: "9.3722 17.8693 -17.3198 ..." in file units.
     let t = m.translation(0, 0);
-    assert!((t - Vec3::new(0.093722, 0.178693, -0.173198)).abs().max_element() < 1e-6, "{t}");
+    assert!(
+        (t - Vec3::new(0.093722, 0.178693, -0.173198))
+            .abs()
+            .max_element()
+            < 1e-6,
+        "{t}"
+    );
     let head = s.index_of("Head").unwrap();
-    assert!((s.joints[head].end_site.unwrap() - Vec3::new(0.000372, 0.0177044, -0.0006241)).length() < 1e-7);
+    assert!(
+        (s.joints[head].end_site.unwrap() - Vec3::new(0.000372, 0.0177044, -0.0006241)).length()
+            < 1e-7
+    );
     assert_eq!(s.joints.iter().filter(|j| j.end_site.is_some()).count(), 7);
     let back = round_trip(&m);
     assert_same(&m, &back, 1e-5);
@@ -305,10 +382,16 @@ fn gzip_file_round_trip() {
     let plain = temp_path("clip.bvh");
     bvh::write_file(&plain, &m, &WriteOptions::default()).unwrap();
     assert!(std::fs::read(&plain).unwrap().starts_with(b"HIERARCHY"));
-    assert_eq!(bvh::read_file(&plain, &ReadOptions::default()).unwrap(), back);
+    assert_eq!(
+        bvh::read_file(&plain, &ReadOptions::default()).unwrap(),
+        back
+    );
     let renamed = temp_path("gzip-inside.bvh");
     std::fs::copy(&gz, &renamed).unwrap();
-    assert_eq!(bvh::read_file(&renamed, &ReadOptions::default()).unwrap(), back);
+    assert_eq!(
+        bvh::read_file(&renamed, &ReadOptions::default()).unwrap(),
+        back
+    );
     for p in [gz, plain, renamed] {
         let _ = std::fs::remove_file(p);
     }
@@ -318,12 +401,24 @@ fn gzip_file_round_trip() {
 fn other_scales_and_precision() {
     let m = random_motion(lafan_skeleton(), 10, 24.0, 5);
     // Millimetres in the file, 8 decimals.
-    let text = bvh::write_string(&m, &WriteOptions { scale: 1000.0, precision: 8 });
+    let text = bvh::write_string(
+        &m,
+        &WriteOptions {
+            scale: 1000.0,
+            precision: 8,
+        },
+    );
     let back = bvh::parse(&text, &ReadOptions { scale: 0.001 }).unwrap();
     assert_eq!(back.fps, 24.0);
     assert_same(&m, &back, 1e-5);
     // Metres in the file.
-    let text = bvh::write_string(&m, &WriteOptions { scale: 1.0, precision: 7 });
+    let text = bvh::write_string(
+        &m,
+        &WriteOptions {
+            scale: 1.0,
+            precision: 7,
+        },
+    );
     let back = bvh::parse(&text, &ReadOptions { scale: 1.0 }).unwrap();
     assert_same(&m, &back, 1e-5);
 }
@@ -344,7 +439,11 @@ fn code_built_skeleton_gets_default_channels() {
     let m = random_motion(skel, 5, 30.0, 7);
     let text = bvh::write_string(&m, &WriteOptions::default());
     assert!(text.contains("CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"));
-    assert_eq!(text.matches("CHANNELS 3 Zrotation Xrotation Yrotation").count(), 21);
+    assert_eq!(
+        text.matches("CHANNELS 3 Zrotation Xrotation Yrotation")
+            .count(),
+        21
+    );
     let back = bvh::parse(&text, &ReadOptions::default()).unwrap();
     assert_eq!(back.skeleton.joints[0].channels, BANDAI_CHANNELS);
     for (a, b) in m.rotations.iter().zip(&back.rotations) {
@@ -396,15 +495,24 @@ fn mixed_channel_layouts() {
     assert!(s.joints[1].channels.is_empty());
     // Root: Z = 1, X = 2 from the channels, Y = 100 from the OFFSET.
     assert!((m.translation(0, 0) - Vec3::new(0.02, 1.0, 0.01)).length() < 1e-6);
-    assert!((m.rotation(0, 0).angle_to(Quat::from_rotation_y(30f32.to_radians()))) < 1e-5);
+    assert!(
+        (m.rotation(0, 0)
+            .angle_to(Quat::from_rotation_y(30f32.to_radians())))
+            < 1e-5
+    );
     assert_eq!(m.translation(0, 1), Vec3::new(0.0, 0.1, 0.0));
     assert_eq!(m.rotation(0, 1), Quat::IDENTITY);
-    let want_b = Quat::from_rotation_x(10f32.to_radians()) * Quat::from_rotation_z(20f32.to_radians());
+    let want_b =
+        Quat::from_rotation_x(10f32.to_radians()) * Quat::from_rotation_z(20f32.to_radians());
     assert!(m.rotation(0, 2).angle_to(want_b) < 1e-5);
     // C: Y position from the channel, X and Z from the OFFSET.
     assert!((m.translation(1, 3) - Vec3::new(0.0, -0.5, 0.0)).length() < 1e-6);
     assert!((m.translation(0, 3) - Vec3::new(0.0, 0.5, 0.0)).length() < 1e-6);
-    assert!(m.rotation(1, 3).angle_to(Quat::from_rotation_z(45f32.to_radians())) < 1e-5);
+    assert!(
+        m.rotation(1, 3)
+            .angle_to(Quat::from_rotation_z(45f32.to_radians()))
+            < 1e-5
+    );
     assert_eq!(s.joints[2].end_site, Some(Vec3::new(0.01, 0.0, 0.0)));
 
     // These rotations are what the channels can carry, so they round-trip
@@ -417,7 +525,10 @@ fn mixed_channel_layouts() {
         assert!((*a - *b).abs().max_element() < 1e-6);
     }
     assert_eq!(back.skeleton.joints[2].channels, [Xrotation, Zrotation]);
-    assert_eq!(back.skeleton.joints[1].channels, [Zrotation, Xrotation, Yrotation]);
+    assert_eq!(
+        back.skeleton.joints[1].channels,
+        [Zrotation, Xrotation, Yrotation]
+    );
 }
 
 fn bandai_clip(data: &Path) -> Option<PathBuf> {
@@ -441,7 +552,11 @@ fn real_bandai_clip_if_present() {
     let m = bvh::read_file(&path, &ReadOptions::default()).unwrap();
     assert_eq!(m.joints(), 22);
     assert_eq!(m.fps, 30.0);
-    assert!(m.skeleton.joints.iter().all(|j| j.channels == BANDAI_CHANNELS));
+    assert!(m
+        .skeleton
+        .joints
+        .iter()
+        .all(|j| j.channels == BANDAI_CHANNELS));
     assert_eq!(m.skeleton.joints[1].name, "Hips");
 
     // Known value: frame 0's Hips translation is the file's values / 100.
@@ -460,7 +575,10 @@ fn real_bandai_clip_if_present() {
         .map(|v| v.parse().unwrap())
         .collect();
     let hips = m.translation(0, 1);
-    assert_eq!(hips, Vec3::new(first[6] / 100.0, first[7] / 100.0, first[8] / 100.0));
+    assert_eq!(
+        hips,
+        Vec3::new(first[6] / 100.0, first[7] / 100.0, first[8] / 100.0)
+    );
 
     let back = round_trip(&m);
     assert_same(&m, &back, 1e-5);
@@ -468,7 +586,9 @@ fn real_bandai_clip_if_present() {
 
 #[test]
 fn lafan1_example_if_present() {
-    let Some(path) = shared_data().map(|d| d.join("foreign/lafan1_format_example.bvh")).filter(|p| p.is_file())
+    let Some(path) = shared_data()
+        .map(|d| d.join("foreign/lafan1_format_example.bvh"))
+        .filter(|p| p.is_file())
     else {
         eprintln!("skipped: no LAFAN1 example in ../shared/data/foreign");
         return;

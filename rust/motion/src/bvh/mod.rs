@@ -128,7 +128,8 @@ pub fn write_file(path: &Path, motion: &Motion, opts: &WriteOptions) -> Result<(
     let io = |e| MotionError::io(path, e);
     let file = File::create(path).map_err(io)?;
     if gz {
-        let mut enc = flate2::write::GzEncoder::new(BufWriter::new(file), flate2::Compression::default());
+        let mut enc =
+            flate2::write::GzEncoder::new(BufWriter::new(file), flate2::Compression::default());
         enc.write_all(text.as_bytes()).map_err(io)?;
         let mut inner = enc.finish().map_err(io)?;
         inner.flush().map_err(io)?;

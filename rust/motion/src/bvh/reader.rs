@@ -68,11 +68,17 @@ pub fn parse(text: &str, opts: &ReadOptions) -> Result<Motion> {
     let mut joints = Vec::with_capacity(raw.len());
     for r in &raw {
         let offset = scaled(r.offset, scale).ok_or_else(|| {
-            err(r.offset_line, format!("OFFSET of joint '{}' is too large", r.name))
+            err(
+                r.offset_line,
+                format!("OFFSET of joint '{}' is too large", r.name),
+            )
         })?;
         let end_site = match r.end_site {
             Some(e) => Some(scaled(e, scale).ok_or_else(|| {
-                err(r.line, format!("End Site OFFSET of joint '{}' is too large", r.name))
+                err(
+                    r.line,
+                    format!("End Site OFFSET of joint '{}' is too large", r.name),
+                )
             })?),
             None => None,
         };
@@ -120,8 +126,15 @@ pub fn parse(text: &str, opts: &ReadOptions) -> Result<Motion> {
         ));
     }
 
-    let (translations, rotations) =
-        parse_frames(text.as_bytes(), &mut lines, frames, channels, &plans, &skeleton, scale)?;
+    let (translations, rotations) = parse_frames(
+        text.as_bytes(),
+        &mut lines,
+        frames,
+        channels,
+        &plans,
+        &skeleton,
+        scale,
+    )?;
 
     Ok(Motion {
         skeleton: Arc::new(skeleton),
@@ -144,7 +157,7 @@ impl Scale {
     fn new(scale: f32) -> Scale {
         let inv = 1.0 / f64::from(scale);
         let r = inv.round();
-        let div = (r >= 1.0 && r < 1e7 && (inv - r).abs() <= 1e-6 * r).then_some(r as f32);
+        let div = ((1.0..1e7).contains(&r) && (inv - r).abs() <= 1e-6 * r).then_some(r as f32);
         Scale { mul: scale, div }
     }
 
@@ -178,7 +191,11 @@ struct Lines<'a> {
 
 impl<'a> Lines<'a> {
     fn new(text: &'a str) -> Self {
-        Lines { text, pos: 0, line: 0 }
+        Lines {
+            text,
+            pos: 0,
+            line: 0,
+        }
     }
 
     fn next_line(&mut self) -> Option<(usize, &'a str)> {
@@ -275,7 +292,10 @@ fn parse_hierarchy(lines: &mut Lines<'_>) -> Result<Vec<RawJoint>> {
                     } else {
                         return Err(err(
                             ln,
-                            format!("expected HIERARCHY at the start of the file, found '{}'", quote(t)),
+                            format!(
+                                "expected HIERARCHY at the start of the file, found '{}'",
+                                quote(t)
+                            ),
                         ));
                     }
                 }
@@ -294,7 +314,10 @@ fn parse_hierarchy(lines: &mut Lines<'_>) -> Result<Vec<RawJoint>> {
                             return Err(err(ln, "MOTION before any ROOT: the hierarchy is empty"));
                         }
                         if let Some(extra) = toks.get(i) {
-                            return Err(err(ln, format!("unexpected '{}' after MOTION", quote(extra))));
+                            return Err(err(
+                                ln,
+                                format!("unexpected '{}' after MOTION", quote(extra)),
+                            ));
                         }
                         return Ok(joints);
                     } else if t == "}" {
@@ -315,7 +338,10 @@ fn parse_hierarchy(lines: &mut Lines<'_>) -> Result<Vec<RawJoint>> {
                         } else {
                             "End Site"
                         };
-                        return Err(err(ln, format!("expected '{{' after {what}, found '{}'", quote(t))));
+                        return Err(err(
+                            ln,
+                            format!("expected '{{' after {what}, found '{}'", quote(t)),
+                        ));
                     }
                     if matches!(state, State::OpenJoint) {
                         stack.push(joints.len().saturating_sub(1));
@@ -333,7 +359,10 @@ fn parse_hierarchy(lines: &mut Lines<'_>) -> Result<Vec<RawJoint>> {
                         let v = parse_offset(&toks, &mut i, ln)?;
                         let joint = joint_mut(&mut joints, j, ln)?;
                         if joint.has_offset {
-                            return Err(err(ln, format!("joint '{}' has a second OFFSET", joint.name)));
+                            return Err(err(
+                                ln,
+                                format!("joint '{}' has a second OFFSET", joint.name),
+                            ));
                         }
                         joint.offset = v;
                         joint.has_offset = true;
@@ -342,7 +371,10 @@ fn parse_hierarchy(lines: &mut Lines<'_>) -> Result<Vec<RawJoint>> {
                         let ch = parse_channels(&toks, &mut i, ln)?;
                         let joint = joint_mut(&mut joints, j, ln)?;
                         if joint.has_channels {
-                            return Err(err(ln, format!("joint '{}' has a second CHANNELS line", joint.name)));
+                            return Err(err(
+                                ln,
+                                format!("joint '{}' has a second CHANNELS line", joint.name),
+                            ));
                         }
                         joint.channels = ch;
                         joint.has_channels = true;
@@ -363,7 +395,10 @@ fn parse_hierarchy(lines: &mut Lines<'_>) -> Result<Vec<RawJoint>> {
                             }
                         }
                         if joints.get(j).is_some_and(|jt| jt.end_site.is_some()) {
-                            return Err(err(ln, format!("joint '{top_name}' has a second End Site")));
+                            return Err(err(
+                                ln,
+                                format!("joint '{top_name}' has a second End Site"),
+                            ));
                         }
                         state = State::OpenEndSite;
                     } else if t == "}" {
@@ -398,12 +433,18 @@ fn parse_hierarchy(lines: &mut Lines<'_>) -> Result<Vec<RawJoint>> {
                 State::InEndSite => {
                     if t.eq_ignore_ascii_case("OFFSET") {
                         if end_offset.is_some() {
-                            return Err(err(ln, format!("End Site of joint '{top_name}' has a second OFFSET")));
+                            return Err(err(
+                                ln,
+                                format!("End Site of joint '{top_name}' has a second OFFSET"),
+                            ));
                         }
                         end_offset = Some(parse_offset(&toks, &mut i, ln)?);
                     } else if t == "}" {
                         let Some(off) = end_offset else {
-                            return Err(err(ln, format!("End Site of joint '{top_name}' has no OFFSET")));
+                            return Err(err(
+                                ln,
+                                format!("End Site of joint '{top_name}' has no OFFSET"),
+                            ));
                         };
                         let Some(j) = top else {
                             return Err(err(ln, "internal: no open joint"));
@@ -438,7 +479,9 @@ fn parse_hierarchy(lines: &mut Lines<'_>) -> Result<Vec<RawJoint>> {
             State::TopLevel if joints.is_empty() => {
                 "the file ends after HIERARCHY: no ROOT and no MOTION section".to_string()
             }
-            State::TopLevel => "the file ends after the hierarchy: missing MOTION section".to_string(),
+            State::TopLevel => {
+                "the file ends after the hierarchy: missing MOTION section".to_string()
+            }
             _ => format!(
                 "the file ends inside joint '{open}': a '}}' is missing (unbalanced braces) \
                  and there is no MOTION section"
@@ -448,7 +491,9 @@ fn parse_hierarchy(lines: &mut Lines<'_>) -> Result<Vec<RawJoint>> {
 }
 
 fn joint_mut(joints: &mut [RawJoint], j: usize, ln: usize) -> Result<&mut RawJoint> {
-    joints.get_mut(j).ok_or_else(|| err(ln, "internal: joint index out of range"))
+    joints
+        .get_mut(j)
+        .ok_or_else(|| err(ln, "internal: joint index out of range"))
 }
 
 /// Takes the name after `ROOT`/`JOINT` (the words up to a brace or the end of
@@ -479,7 +524,10 @@ fn new_joint(
     if let Some(first) = names.get(&name) {
         return Err(err(
             ln,
-            format!("duplicate joint name '{}' (first defined on line {first})", quote(&name)),
+            format!(
+                "duplicate joint name '{}' (first defined on line {first})",
+                quote(&name)
+            ),
         ));
     }
     names.insert(name.clone(), ln);
@@ -508,7 +556,10 @@ fn parse_offset(toks: &[&str], i: &mut usize, ln: usize) -> Result<[f64; 3]> {
         let x: f64 = fast_float2::parse(t)
             .map_err(|_| err(ln, format!("OFFSET value '{}' is not a number", quote(t))))?;
         if !x.is_finite() {
-            return Err(err(ln, format!("OFFSET value '{}' is not finite", quote(t))));
+            return Err(err(
+                ln,
+                format!("OFFSET value '{}' is not finite", quote(t)),
+            ));
         }
         if let Some(slot) = v.get_mut(n) {
             *slot = x;
@@ -534,7 +585,13 @@ fn parse_channels(toks: &[&str], i: &mut usize, ln: usize) -> Result<Vec<Channel
         None
     }
     .ok_or_else(|| {
-        err(ln, format!("CHANNELS count '{}' is not a whole number", quote(count_tok)))
+        err(
+            ln,
+            format!(
+                "CHANNELS count '{}' is not a whole number",
+                quote(count_tok)
+            ),
+        )
     })?;
     let start = *i;
     while toks.get(*i).is_some_and(|t| !is_brace(t)) {
@@ -544,7 +601,10 @@ fn parse_channels(toks: &[&str], i: &mut usize, ln: usize) -> Result<Vec<Channel
     if names.len() != count {
         return Err(err(
             ln,
-            format!("CHANNELS says {count} but lists {} channel names", names.len()),
+            format!(
+                "CHANNELS says {count} but lists {} channel names",
+                names.len()
+            ),
         ));
     }
     let mut out: Vec<Channel> = Vec::with_capacity(names.len());
@@ -592,29 +652,57 @@ fn next_nonblank<'a>(lines: &mut Lines<'a>) -> Option<(usize, &'a str)> {
 /// `Frames: N` and `Frame Time: t`; returns the frame count and the frame rate.
 fn parse_header(lines: &mut Lines<'_>) -> Result<(usize, f32)> {
     let Some((ln, l)) = next_nonblank(lines) else {
-        return Err(err(lines.line, "the file ends after MOTION: missing 'Frames:' line"));
+        return Err(err(
+            lines.line,
+            "the file ends after MOTION: missing 'Frames:' line",
+        ));
     };
-    let v = labelled(l, &["frames"])
-        .ok_or_else(|| err(ln, format!("expected 'Frames: N' after MOTION, found '{}'", quote(l.trim()))))?;
+    let v = labelled(l, &["frames"]).ok_or_else(|| {
+        err(
+            ln,
+            format!(
+                "expected 'Frames: N' after MOTION, found '{}'",
+                quote(l.trim())
+            ),
+        )
+    })?;
     let frames: usize = if !v.is_empty() && v.bytes().all(|b| b.is_ascii_digit()) {
         v.parse().ok()
     } else {
         None
     }
-    .ok_or_else(|| err(ln, format!("frame count '{}' is not a whole number", quote(v))))?;
+    .ok_or_else(|| {
+        err(
+            ln,
+            format!("frame count '{}' is not a whole number", quote(v)),
+        )
+    })?;
     if frames == 0 {
         return Err(err(ln, "'Frames: 0': the file has no frames"));
     }
 
     let Some((ln, l)) = next_nonblank(lines) else {
-        return Err(err(lines.line, "the file ends after 'Frames:': missing 'Frame Time:' line"));
+        return Err(err(
+            lines.line,
+            "the file ends after 'Frames:': missing 'Frame Time:' line",
+        ));
     };
-    let v = labelled(l, &["frame", "time"])
-        .ok_or_else(|| err(ln, format!("expected 'Frame Time: seconds', found '{}'", quote(l.trim()))))?;
+    let v = labelled(l, &["frame", "time"]).ok_or_else(|| {
+        err(
+            ln,
+            format!(
+                "expected 'Frame Time: seconds', found '{}'",
+                quote(l.trim())
+            ),
+        )
+    })?;
     let ft: f64 = fast_float2::parse(v)
         .map_err(|_| err(ln, format!("Frame Time '{}' is not a number", quote(v))))?;
     if !(ft.is_finite() && ft > 0.0) {
-        return Err(err(ln, format!("Frame Time must be positive, got '{}'", quote(v))));
+        return Err(err(
+            ln,
+            format!("Frame Time must be positive, got '{}'", quote(v)),
+        ));
     }
     let mut fps = 1.0 / ft;
     let r = fps.round();
@@ -623,7 +711,10 @@ fn parse_header(lines: &mut Lines<'_>) -> Result<(usize, f32)> {
     }
     let fps32 = fps as f32;
     if !(fps32.is_finite() && fps32 > 0.0) {
-        return Err(err(ln, format!("Frame Time '{}' gives an unusable frame rate", quote(v))));
+        return Err(err(
+            ln,
+            format!("Frame Time '{}' gives an unusable frame rate", quote(v)),
+        ));
     }
     Ok((frames, fps32))
 }
@@ -702,20 +793,32 @@ fn parse_frames(
             let (v, used) = fast_float2::parse_partial::<f32, _>(rest).map_err(|_| {
                 err(
                     line,
-                    format!("frame {}: value '{}' is not a number", f + 1, token_at(bytes, start)),
+                    format!(
+                        "frame {}: value '{}' is not a number",
+                        f + 1,
+                        token_at(bytes, start)
+                    ),
                 )
             })?;
             p += used;
             if p < n && !is_space(bytes[p]) {
                 return Err(err(
                     line,
-                    format!("frame {}: value '{}' is not a number", f + 1, token_at(bytes, start)),
+                    format!(
+                        "frame {}: value '{}' is not a number",
+                        f + 1,
+                        token_at(bytes, start)
+                    ),
                 ));
             }
             if !v.is_finite() {
                 return Err(err(
                     line,
-                    format!("frame {}: value '{}' is not finite", f + 1, token_at(bytes, start)),
+                    format!(
+                        "frame {}: value '{}' is not finite",
+                        f + 1,
+                        token_at(bytes, start)
+                    ),
                 ));
             }
             if let Some(slot) = row.get_mut(count) {
@@ -739,7 +842,10 @@ fn parse_frames(
         if count != channels {
             return Err(err(
                 line,
-                format!("frame {}: expected {channels} values (one per channel), got {count}", f + 1),
+                format!(
+                    "frame {}: expected {channels} values (one per channel), got {count}",
+                    f + 1
+                ),
             ));
         }
         for (j, plan) in plans.iter().enumerate() {
@@ -748,7 +854,11 @@ fn parse_frames(
                 t[axis] = scale.apply(row.get(slot).copied().unwrap_or(0.0));
             }
             if plan.n_pos > 0 && !t.is_finite() {
-                let name = skeleton.joints.get(j).map(|j| j.name.as_str()).unwrap_or("");
+                let name = skeleton
+                    .joints
+                    .get(j)
+                    .map(|j| j.name.as_str())
+                    .unwrap_or("");
                 return Err(err(
                     line,
                     format!("frame {}: a position of joint '{name}' is too large", f + 1),
@@ -802,7 +912,10 @@ mod tests {
         assert_eq!(m.joints(), 2);
         assert!((m.translation(0, 0) - Vec3::new(0.1, 0.2, 0.3)).length() < 1e-6);
         assert!((m.translation(0, 1) - Vec3::new(0.0, 0.1, 0.0)).length() < 1e-6);
-        assert_eq!(m.skeleton.joints[1].end_site, Some(Vec3::new(0.0, 0.05, 0.0)));
+        assert_eq!(
+            m.skeleton.joints[1].end_site,
+            Some(Vec3::new(0.0, 0.05, 0.0))
+        );
         let q = m.rotation(0, 0);
         assert!((q * Vec3::Z - Vec3::X).length() < 1e-5); // Ry(90): Z → X
     }

@@ -54,11 +54,12 @@ const JOINT_CHANNELS: [Channel; 3] = [Channel::Zrotation, Channel::Xrotation, Ch
 pub fn write_string(motion: &Motion, opts: &WriteOptions) -> String {
     let joints = &motion.skeleton.joints;
     let nj = joints.len();
-    let frames = if nj == 0 {
-        0
-    } else {
-        motion.translations.len().min(motion.rotations.len()) / nj
-    };
+    let frames = motion
+        .translations
+        .len()
+        .min(motion.rotations.len())
+        .checked_div(nj)
+        .unwrap_or(0);
     let prec = opts.precision;
     let scale = opts.scale;
 
@@ -83,9 +84,7 @@ pub fn write_string(motion: &Motion, opts: &WriteOptions) -> String {
         }
     }
 
-    let mut out = String::with_capacity(
-        nj * 160 + frames * (total_channels * (prec + 6) + 1) + 64,
-    );
+    let mut out = String::with_capacity(nj * 160 + frames * (total_channels * (prec + 6) + 1) + 64);
     out.push_str("HIERARCHY\n");
 
     // Depth-first walk; `order` collects the joints in file order.
@@ -125,15 +124,29 @@ pub fn write_string(motion: &Motion, opts: &WriteOptions) -> String {
     // Per joint: the rotation axes in file order and the last written angles.
     let rot_axes: Vec<Vec<usize>> = chans
         .iter()
-        .map(|c| c.iter().filter(|c| c.is_rotation()).map(|c| c.axis()).collect())
+        .map(|c| {
+            c.iter()
+                .filter(|c| c.is_rotation())
+                .map(|c| c.axis())
+                .collect()
+        })
         .collect();
     let mut prev: Vec<Option<[f32; 3]>> = vec![None; nj];
 
     for f in 0..frames {
         let mut first = true;
         for &j in &order {
-            let t = motion.translations.get(f * nj + j).copied().unwrap_or(Vec3::ZERO) * scale;
-            let q = motion.rotations.get(f * nj + j).copied().unwrap_or(Quat::IDENTITY);
+            let t = motion
+                .translations
+                .get(f * nj + j)
+                .copied()
+                .unwrap_or(Vec3::ZERO)
+                * scale;
+            let q = motion
+                .rotations
+                .get(f * nj + j)
+                .copied()
+                .unwrap_or(Quat::IDENTITY);
             let angles = euler_angles(&rot_axes[j], q, prev[j]);
             prev[j] = Some(angles);
             let mut k = 0usize;
@@ -171,7 +184,11 @@ fn open_joint(
 ) {
     let joint = &motion.skeleton.joints[j];
     let ind = indent(depth);
-    let kw = if joint.parent.is_none() { "ROOT" } else { "JOINT" };
+    let kw = if joint.parent.is_none() {
+        "ROOT"
+    } else {
+        "JOINT"
+    };
     let _ = writeln!(out, "{ind}{kw} {}\n{ind}{{", clean_name(&joint.name));
     let _ = write!(out, "{ind}\tOFFSET ");
     push_vec(out, joint.offset * opts.scale, opts.precision);
@@ -221,7 +238,10 @@ fn push_num(out: &mut String, v: f32, prec: usize) {
     let start = out.len();
     let _ = write!(out, "{v:.prec$}");
     if out[start..].contains('.') {
-        let trimmed = out[start..].trim_end_matches('0').trim_end_matches('.').len();
+        let trimmed = out[start..]
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .len();
         out.truncate(start + trimmed);
     }
     if &out[start..] == "-0" {
@@ -243,7 +263,11 @@ fn euler_angles(axes: &[usize], q: Quat, prev: Option<[f32; 3]>) -> [f32; 3] {
     let q = if q.is_finite() { q } else { Quat::IDENTITY };
     let unwrap = |a: [f32; 3]| -> [f32; 3] {
         match prev {
-            Some(p) => [unwrap_deg(a[0], p[0]), unwrap_deg(a[1], p[1]), unwrap_deg(a[2], p[2])],
+            Some(p) => [
+                unwrap_deg(a[0], p[0]),
+                unwrap_deg(a[1], p[1]),
+                unwrap_deg(a[2], p[2]),
+            ],
             None => a,
         }
     };
@@ -292,7 +316,11 @@ fn euler_deg(order: EulerOrder, q: Quat) -> [f32; 3] {
     };
     let d = DQuat::from_xyzw(q.x.into(), q.y.into(), q.z.into(), q.w.into()).normalize();
     let (a, b, c) = d.to_euler(rot);
-    [a.to_degrees() as f32, b.to_degrees() as f32, c.to_degrees() as f32]
+    [
+        a.to_degrees() as f32,
+        b.to_degrees() as f32,
+        c.to_degrees() as f32,
+    ]
 }
 
 /// The angle (degrees) of the twist of `q` about axis `axis` (0 = X).
@@ -316,7 +344,13 @@ mod tests {
     #[test]
     fn numbers_are_trimmed() {
         let mut s = String::new();
-        for (v, want) in [(1.5f32, "1.5"), (0.0, "0"), (-0.0000001, "0"), (100.0, "100"), (-2.25, "-2.25")] {
+        for (v, want) in [
+            (1.5f32, "1.5"),
+            (0.0, "0"),
+            (-0.0000001, "0"),
+            (100.0, "100"),
+            (-2.25, "-2.25"),
+        ] {
             s.clear();
             push_num(&mut s, v, 6);
             assert_eq!(s, want);
