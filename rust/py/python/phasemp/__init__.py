@@ -1,0 +1,88 @@
+"""PhaseMP: motion prior, BVH I/O, retargeting, in-betweening and cleanup.
+
+The heavy work is Rust (``phasemp._native``); this package re-exports it.
+
+Conventions
+-----------
+* Lengths in metres, Y up.
+* ``Motion.translations``: ``(F, J, 3)`` float32, each joint's local
+  translation in its parent's frame (the root's is its global position).
+* ``Motion.rotations``: ``(F, J, 4)`` float32 unit quaternions in
+  ``(w, x, y, z)`` order (Blender's order), local to the parent.
+* ``Motion.parents``: ``(J,)`` int32, ``-1`` for the root; parents come
+  before children.
+* A bone map is a ``dict`` ``{target joint: source joint}``; for the canonical
+  skeleton the keys are canonical joint names (``canonical_skeleton().names``).
+* Long functions take ``progress`` (a callable receiving a fraction in
+  ``[0, 1]``) and ``cancel`` (a :class:`CancelToken`); a cancelled call raises
+  :class:`Cancelled`. They release the GIL while they work, so they can run in
+  a worker thread.
+
+Errors: every exception raised here derives from :class:`PhaseMPError`:
+:class:`BvhError`, :class:`BoneMapError`, :class:`ModelError`,
+:class:`InputError`, :class:`Cancelled`.
+"""
+
+from ._native import (
+    BoneMapError,
+    BvhError,
+    Cancelled,
+    CancelToken,
+    InputError,
+    ModelError,
+    Motion,
+    PhaseMPError,
+    Skeleton,
+    __version__,
+    bezier,
+    butterworth,
+    bvh_string,
+    canonical_required,
+    canonical_skeleton,
+    detect_preset,
+    interp,
+    load_bvh,
+    parse_bvh,
+    preset_bone_map,
+    preset_scale,
+    preset_scores,
+    presets,
+    resample,
+    retarget,
+    save_bvh,
+    savgol,
+    to_canonical,
+    validate_bone_map,
+)
+
+__all__ = [
+    "BoneMapError",
+    "BvhError",
+    "CancelToken",
+    "Cancelled",
+    "InputError",
+    "ModelError",
+    "Motion",
+    "PhaseMPError",
+    "Skeleton",
+    "__version__",
+    "bezier",
+    "butterworth",
+    "bvh_string",
+    "canonical_required",
+    "canonical_skeleton",
+    "detect_preset",
+    "interp",
+    "load_bvh",
+    "parse_bvh",
+    "preset_bone_map",
+    "preset_scale",
+    "preset_scores",
+    "presets",
+    "resample",
+    "retarget",
+    "save_bvh",
+    "savgol",
+    "to_canonical",
+    "validate_bone_map",
+]
