@@ -1,0 +1,339 @@
+"""Operators. Each reads Blender data on the main thread (``prepare``), runs
+the work without touching bpy (in a worker thread with a progress bar and Esc
+to cancel in the UI; straight from ``execute()`` in background mode, where
+Blender runs ``execute()`` even for ``INVOKE_DEFAULT`` and timers never fire),
+then writes the result (``finish``). A failing or cancelled run writes
+nothing."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import bpy
+import phasemp
+from bpy.props import EnumProperty, StringProperty
+from bpy_extras.io_utils import ExportHelper
+
+from ..core import bonemap, jobs, tasks
+from ..core.tasks import TaskError
+from . import bridge
+from .properties import (
+    INBETWEEN_METHODS,
+    SMOOTH_METHODS,
+    cutoff_prop,
+    order_prop,
+    polyorder_prop,
+    window_prop,
+)
+
+Work = Callable[[Callable[[float], None], phasemp.CancelToken], Any]
+Finish = Callable[[bpy.types.Context, Any], str]
+
+
+def target_armature(context: Any) -> Any:
+    """The panel's armature, else the active object when it is an armature."""
+    s = getattr(context.scene, "phasemp", None)
+    obj = s.armature if s is not None and s.armature is not None else context.active_object
+    return obj if obj is not None and obj.type == "ARMATURE" else None
+
+
+def frame_range(context: Any, action: Any, slot: Any) -> tuple[int, int]:
+    s = context.scene.phasemp
+    if s.range_mode == "SCENE":
+        lo, hi = context.scene.frame_start, context.scene.frame_end
+    elif s.range_mode == "CUSTOM":
+        lo, hi = s.frame_start, s.frame_end
+    else:
+        r = bridge.action_key_range(action, slot)
+        if r is None:
+            raise TaskError(f"action '{action.name}' has no keys")
+        lo, hi = r
+    if hi - lo < 1:
+        raise TaskError(f"the frame range {lo}–{hi} holds fewer than two frames")
+    return lo, hi
+
+
+def scene_fps(scene: Any) -> float:
+    return float(scene.render.fps) / float(scene.render.fps_base)
+
+
+def bone_map_of(arm: Any) -> dict[str, str]:
+    return {it.target: it.bone for it in arm.phasemp_bone_map}
+
+
+def fill_bone_map(arm: Any) -> tuple[str | None, list[str]]:
+    """Detects the preset from the bone names and fills the armature's bone map;
+    returns the preset and the problems left."""
+    names = [b.name for b in arm.bones]
+    preset, mapping = bonemap.auto_map(names)
+    required = set(phasemp.canonical_required())
+    arm.phasemp_bone_map.clear()
+    for joint, bone in mapping.items():
+        it = arm.phasemp_bone_map.add()
+        it.target, it.bone, it.required = joint, bone, joint in required
+    arm.phasemp_preset = preset or ""
+    return preset, bonemap.problems(mapping, names)
+
+
+class _Runner:
+    """The shared run logic of the task operators (see the module doc)."""
+
+    bl_options = {"REGISTER", "UNDO"}
+    _job: jobs.Job[Any] | None = None
+    _timer: Any = None
+    _finish: Finish | None = None
+
+    def prepare(self, context: Any) -> tuple[Work, Finish]:
+        raise NotImplementedError
+
+    def _setting(self, context: Any, name: str) -> Any:
+        if self.properties.is_property_set(name):  # type: ignore[attr-defined]
+            return getattr(self, name)
+        return getattr(context.scene.phasemp, name)
+
+    def _fail(self, e: BaseException) -> set[str]:
+        if isinstance(e, phasemp.Cancelled):
+            self.report({"WARNING"}, "PhaseMP: cancelled; nothing was changed")  # type: ignore[attr-defined]
+        elif isinstance(e, (TaskError, phasemp.PhaseMPError)):
+            self.report({"ERROR"}, f"PhaseMP: {e}")  # type: ignore[attr-defined]
+        else:
+            self.report({"ERROR"}, f"PhaseMP: unexpected error ({type(e).__name__}: {e})")  # type: ignore[attr-defined]
+        return {"CANCELLED"}
+
+    def _done(self, context: Any, finish: Finish, result: Any) -> set[str]:
+        try:
+            msg = finish(context, result)
+        except Exception as e:
+            return self._fail(e)
+        self.report({"INFO"}, f"PhaseMP: {msg}")  # type: ignore[attr-defined]
+        return {"FINISHED"}
+
+    def run_sync(self, context: Any, token: phasemp.CancelToken | None = None) -> set[str]:
+        """The whole run in the calling thread (``execute()``; scripts and tests)."""
+        try:
+            work, finish = self.prepare(context)
+            result = jobs.run_now(work, token)
+        except Exception as e:
+            return self._fail(e)
+        return self._done(context, finish, result)
+
+    def execute(self, context: Any) -> set[str]:
+        return self.run_sync(context)
+
+    def invoke(self, context: Any, event: Any) -> set[str]:
+        if bpy.app.background:
+            return self.execute(context)
+        wm = context.window_manager
+        if wm.phasemp_running:
+            self.report({"ERROR"}, f"PhaseMP: '{wm.phasemp_running}' is still running")  # type: ignore[attr-defined]
+            return {"CANCELLED"}
+        try:
+            work, self._finish = self.prepare(context)
+        except Exception as e:
+            return self._fail(e)
+        self._job = jobs.Job(work).start()
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.phasemp_running = self.bl_label  # type: ignore[attr-defined]
+        wm.phasemp_progress = 0.0
+        wm.progress_begin(0.0, 1.0)
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def _cleanup(self, context: Any) -> None:
+        wm = context.window_manager
+        if self._timer is not None:
+            wm.event_timer_remove(self._timer)
+            self._timer = None
+        wm.progress_end()
+        wm.phasemp_running = ""
+        wm.phasemp_progress = 0.0
+        for area in context.screen.areas if context.screen else ():
+            area.tag_redraw()
+
+    def modal(self, context: Any, event: Any) -> set[str]:
+        job = self._job
+        assert job is not None
+        if event.type == "ESC" and event.value == "PRESS":
+            job.cancel()
+            return {"RUNNING_MODAL"}
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        context.window_manager.phasemp_progress = job.progress
+        context.window_manager.progress_update(job.progress)
+        for area in context.screen.areas if context.screen else ():
+            if area.type == "VIEW_3D":
+                area.tag_redraw()
+        if not job.done():
+            return {"RUNNING_MODAL"}
+        self._cleanup(context)
+        if job.error is not None:
+            return self._fail(job.error)
+        assert self._finish is not None
+        return self._done(context, self._finish, job.result)
+
+    def cancel(self, context: Any) -> None:
+        if self._job is not None:
+            self._job.cancel()
+            self._job.wait(5.0)
+        self._cleanup(context)
+
+
+class _ActionTask(_Runner):
+    """Runs a method of ``task`` on the target armature's action and writes a
+    new action ``<name>.phasemp``."""
+
+    task = ""
+
+    @classmethod
+    def poll(cls, context: Any) -> bool:
+        return target_armature(context) is not None
+
+    def _method_id(self, context: Any) -> str:
+        raise NotImplementedError
+
+    def prepare(self, context: Any) -> tuple[Work, Finish]:
+        obj = target_armature(context)
+        if obj is None:
+            raise TaskError("select an armature (or set one in the PhaseMP panel)")
+        action, slot = bridge.current_action(obj)
+        if action is None:
+            raise TaskError(f"armature '{obj.name}' has no action to work on")
+        method = tasks.method(self._method_id(context))
+        lo, hi = frame_range(context, action, slot)
+        take = bridge.read_take(obj, action, slot, lo, hi, scene_fps(context.scene))
+        settings = {n: self._setting(context, n) for n in method.settings}
+        obj_name, action_name = obj.name, action.name
+        slot_id = slot.identifier if slot is not None else None
+
+        def work(progress: Callable[[float], None], cancel: phasemp.CancelToken) -> Any:
+            return tasks.run(method, take, settings, progress, cancel)
+
+        def finish(context: Any, results: Any) -> str:
+            obj = bpy.data.objects.get(obj_name)
+            action = bpy.data.actions.get(action_name)
+            if obj is None or action is None:
+                raise TaskError(f"'{obj_name}' or its action '{action_name}' was removed while PhaseMP ran")
+            slot = None
+            if slot_id is not None:
+                slot = next((s for s in action.slots if s.identifier == slot_id), None)
+            new = bridge.write_action(obj, action, slot, take, results)
+            return f"{method.label}: wrote action '{new.name}' (frames {lo}–{hi}, {len(take.bones)} bones); '{action.name}' is unchanged"
+
+        return work, finish
+
+
+class PHASEMP_OT_smooth(_ActionTask, bpy.types.Operator):
+    """Smooth the armature's motion into a new action (the original is kept)"""
+
+    bl_idname = "phasemp.smooth"
+    bl_label = "Smooth Motion"
+    task = "SMOOTH"
+
+    smooth_method: EnumProperty(name="Method", items=SMOOTH_METHODS)  # type: ignore[valid-type]
+    cutoff_hz: cutoff_prop()  # type: ignore[valid-type]
+    order: order_prop()  # type: ignore[valid-type]
+    window: window_prop()  # type: ignore[valid-type]
+    polyorder: polyorder_prop()  # type: ignore[valid-type]
+
+    def _method_id(self, context: Any) -> str:
+        return str(self._setting(context, "smooth_method"))
+
+
+class PHASEMP_OT_inbetween(_ActionTask, bpy.types.Operator):
+    """Fill the frames between the action's keys into a new action (keys kept exactly)"""
+
+    bl_idname = "phasemp.inbetween"
+    bl_label = "In-between Keys"
+    task = "INBETWEEN"
+
+    inbetween_method: EnumProperty(name="Method", items=INBETWEEN_METHODS)  # type: ignore[valid-type]
+
+    def _method_id(self, context: Any) -> str:
+        return str(self._setting(context, "inbetween_method"))
+
+
+class PHASEMP_OT_export_canonical_bvh(_Runner, ExportHelper, bpy.types.Operator):
+    """Retarget the armature's motion onto the canonical skeleton by its bone map and write a BVH file"""
+
+    bl_idname = "phasemp.export_canonical_bvh"
+    bl_label = "Export Canonical BVH"
+    bl_options = {"REGISTER"}
+    filename_ext = ".bvh"
+    filter_glob: StringProperty(default="*.bvh;*.bvh.gz", options={"HIDDEN"})  # type: ignore[valid-type]
+
+    @classmethod
+    def poll(cls, context: Any) -> bool:
+        return target_armature(context) is not None
+
+    def invoke(self, context: Any, event: Any) -> set[str]:
+        if bpy.app.background or self.filepath:
+            return _Runner.invoke(self, context, event)
+        return ExportHelper.invoke(self, context, event)  # type: ignore[no-any-return]
+
+    def prepare(self, context: Any) -> tuple[Work, Finish]:
+        obj = target_armature(context)
+        if obj is None:
+            raise TaskError("select an armature (or set one in the PhaseMP panel)")
+        action, slot = bridge.current_action(obj)
+        if action is None:
+            raise TaskError(f"armature '{obj.name}' has no action to export")
+        arm = obj.data
+        if not len(arm.phasemp_bone_map):
+            fill_bone_map(arm)
+        mapping = bone_map_of(arm)
+        issues = bonemap.problems(mapping, [b.name for b in arm.bones])
+        if issues:
+            raise TaskError(f"bone map of '{arm.name}' is incomplete — " + "; ".join(issues))
+        lo, hi = frame_range(context, action, slot)
+        take = bridge.read_take(obj, action, slot, lo, hi, scene_fps(context.scene))
+        motion, _ = bridge.motion_from_take(obj, take, context.scene.unit_settings.scale_length)
+        used = {j: b for j, b in mapping.items() if b}
+        path = bpy.path.abspath(self.filepath)
+        if not path:
+            raise TaskError("choose a file to write")
+
+        def work(progress: Callable[[float], None], cancel: phasemp.CancelToken) -> Any:
+            progress(0.0)
+            out = phasemp.retarget(motion, used, phasemp.canonical_skeleton())
+            if cancel.cancelled:
+                raise phasemp.Cancelled("cancelled")
+            phasemp.save_bvh(out, path)
+            progress(1.0)
+            return out.frames
+
+        def finish(context: Any, frames: Any) -> str:
+            return f"wrote {frames} frames on the canonical skeleton to {path}"
+
+        return work, finish
+
+
+class PHASEMP_OT_detect_bone_map(bpy.types.Operator):
+    """Detect the skeleton preset from the bone names and fill the bone map"""
+
+    bl_idname = "phasemp.detect_bone_map"
+    bl_label = "Detect Bone Map"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context: Any) -> bool:
+        return target_armature(context) is not None
+
+    def execute(self, context: Any) -> set[str]:
+        arm = target_armature(context).data
+        preset, issues = fill_bone_map(arm)
+        if preset is None:
+            self.report({"WARNING"}, "PhaseMP: no preset fits these bone names; pick the bones in the list")
+        elif issues:
+            self.report({"WARNING"}, f"PhaseMP: preset '{preset}'; " + "; ".join(issues))
+        else:
+            self.report({"INFO"}, f"PhaseMP: preset '{preset}', every required joint mapped")
+        return {"FINISHED"}
+
+
+classes = (
+    PHASEMP_OT_detect_bone_map,
+    PHASEMP_OT_smooth,
+    PHASEMP_OT_inbetween,
+    PHASEMP_OT_export_canonical_bvh,
+)

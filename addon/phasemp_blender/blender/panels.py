@@ -1,0 +1,102 @@
+"""The "PhaseMP" tab of the 3D viewport's sidebar (N panel)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import bpy
+
+from ..core import bonemap, tasks
+from . import bridge
+from .operators import bone_map_of, target_armature
+
+
+class PHASEMP_UL_bone_map(bpy.types.UIList):
+    """Canonical joints and the bones that drive them."""
+
+    def draw_item(self, context: Any, layout: Any, data: Any, item: Any, icon: Any, active_data: Any, active_propname: str, index: int = 0) -> None:
+        row = layout.row(align=True)
+        row.alert = item.required and not item.bone
+        row.label(text=item.target, icon="BONE_DATA" if item.bone else ("ERROR" if item.required else "BLANK1"))
+        row.prop_search(item, "bone", data, "bones", text="")
+
+
+class _Panel:
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "PhaseMP"
+
+
+class PHASEMP_PT_main(_Panel, bpy.types.Panel):
+    bl_label = "PhaseMP"
+    bl_idname = "PHASEMP_PT_main"
+
+    def draw(self, context: Any) -> None:
+        layout = self.layout
+        s = context.scene.phasemp
+        wm = context.window_manager
+        layout.prop(s, "armature")
+        obj = target_armature(context)
+        if obj is None:
+            layout.label(text="Select an armature", icon="INFO")
+            return
+        action, slot = bridge.current_action(obj)
+        layout.label(text=f"Action: {action.name}" if action else "No action", icon="ACTION")
+        row = layout.row()
+        row.prop(s, "range_mode", expand=True)
+        if s.range_mode == "CUSTOM":
+            row = layout.row(align=True)
+            row.prop(s, "frame_start")
+            row.prop(s, "frame_end")
+        if wm.phasemp_running:
+            layout.progress(factor=wm.phasemp_progress, type="BAR", text=f"{wm.phasemp_running}… (Esc to cancel)")
+
+
+class PHASEMP_PT_bone_map(_Panel, bpy.types.Panel):
+    bl_label = "Bone Map"
+    bl_parent_id = "PHASEMP_PT_main"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    @classmethod
+    def poll(cls, context: Any) -> bool:
+        return target_armature(context) is not None
+
+    def draw(self, context: Any) -> None:
+        layout = self.layout
+        arm = target_armature(context).data
+        row = layout.row()
+        row.label(text=f"Preset: {arm.phasemp_preset or '—'}")
+        row.operator("phasemp.detect_bone_map", text="Detect", icon="VIEWZOOM")
+        layout.template_list("PHASEMP_UL_bone_map", "", arm, "phasemp_bone_map", arm, "phasemp_bone_map_index", rows=6)
+        if len(arm.phasemp_bone_map):
+            for issue in bonemap.problems(bone_map_of(arm), [b.name for b in arm.bones]):
+                layout.label(text=issue, icon="ERROR")
+
+
+class PHASEMP_PT_task(_Panel, bpy.types.Panel):
+    bl_label = "Task"
+    bl_parent_id = "PHASEMP_PT_main"
+
+    @classmethod
+    def poll(cls, context: Any) -> bool:
+        return target_armature(context) is not None
+
+    def draw(self, context: Any) -> None:
+        layout = self.layout
+        s = context.scene.phasemp
+        layout.prop(s, "task", expand=True)
+        col = layout.column()
+        col.enabled = not context.window_manager.phasemp_running
+        if s.task == "SMOOTH":
+            col.prop(s, "smooth_method")
+            for name in tasks.method(s.smooth_method).settings:
+                col.prop(s, name)
+            col.operator("phasemp.smooth", icon="MOD_SMOOTH")
+        else:
+            col.prop(s, "inbetween_method")
+            col.operator("phasemp.inbetween", icon="IPO_BEZIER")
+        layout.separator()
+        layout.operator("phasemp.export_canonical_bvh", icon="EXPORT")
+
+
+classes = (PHASEMP_UL_bone_map, PHASEMP_PT_main, PHASEMP_PT_bone_map, PHASEMP_PT_task)

@@ -1,0 +1,112 @@
+"""Settings stored in the .blend: the bone map on each armature, the task
+settings on the scene, the progress of a running job on the window manager."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import bpy
+from bpy.props import (
+    BoolProperty,
+    CollectionProperty,
+    EnumProperty,
+    FloatProperty,
+    IntProperty,
+    PointerProperty,
+    StringProperty,
+)
+
+from ..core import tasks
+
+
+def _method_items(task: str) -> list[tuple[str, str, str]]:
+    return [(m.id, m.label, m.description) for m in tasks.methods(task)]
+
+
+SMOOTH_METHODS = _method_items("SMOOTH")
+INBETWEEN_METHODS = _method_items("INBETWEEN")
+
+RANGE_MODES = [
+    ("ACTION", "Action", "The first to the last key of the action"),
+    ("SCENE", "Scene", "The scene's frame range"),
+    ("CUSTOM", "Custom", "The frames set below"),
+]
+
+TASKS = [
+    ("SMOOTH", "Smooth", "Clean noisy or baked motion (a new action, the original kept)"),
+    ("INBETWEEN", "In-between", "Fill the frames between the action's keys (keys kept exactly)"),
+]
+
+
+# Method settings shared by the scene settings and the operators (so that a
+# script can pass them to bpy.ops.phasemp.* and the panel can show them).
+def cutoff_prop() -> Any:
+    return FloatProperty(name="Cutoff (Hz)", description="Butterworth cutoff frequency", default=3.0, min=0.05, soft_max=15.0)
+
+
+def order_prop() -> Any:
+    return IntProperty(name="Order", description="Butterworth filter order", default=4, min=1, max=10)
+
+
+def window_prop() -> Any:
+    return IntProperty(name="Window", description="Savitzky–Golay window in frames (odd)", default=9, min=1, soft_max=61)
+
+
+def polyorder_prop() -> Any:
+    return IntProperty(name="Polynomial order", description="Savitzky–Golay polynomial order (less than the window)", default=3, min=0, max=10)
+
+
+def _is_armature(self: Any, obj: Any) -> bool:
+    return obj.type == "ARMATURE"
+
+
+class PHASEMP_PG_bone_map_item(bpy.types.PropertyGroup):
+    """One canonical joint and the armature bone that drives it."""
+
+    target: StringProperty(name="Joint", description="Canonical joint")  # type: ignore[valid-type]
+    bone: StringProperty(name="Bone", description="Armature bone mapped to this joint (empty: unmapped)")  # type: ignore[valid-type]
+    required: BoolProperty(name="Required", default=False)  # type: ignore[valid-type]
+
+
+class PHASEMP_PG_settings(bpy.types.PropertyGroup):
+    """The PhaseMP panel's settings (per scene)."""
+
+    armature: PointerProperty(  # type: ignore[valid-type]
+        name="Armature", type=bpy.types.Object, poll=_is_armature,
+        description="Armature to work on (empty: the active object)",
+    )
+    range_mode: EnumProperty(name="Frames", items=RANGE_MODES, default="ACTION")  # type: ignore[valid-type]
+    frame_start: IntProperty(name="Start", default=1)  # type: ignore[valid-type]
+    frame_end: IntProperty(name="End", default=250)  # type: ignore[valid-type]
+    task: EnumProperty(name="Task", items=TASKS, default="SMOOTH")  # type: ignore[valid-type]
+    smooth_method: EnumProperty(name="Method", items=SMOOTH_METHODS)  # type: ignore[valid-type]
+    inbetween_method: EnumProperty(name="Method", items=INBETWEEN_METHODS)  # type: ignore[valid-type]
+    cutoff_hz: cutoff_prop()  # type: ignore[valid-type]
+    order: order_prop()  # type: ignore[valid-type]
+    window: window_prop()  # type: ignore[valid-type]
+    polyorder: polyorder_prop()  # type: ignore[valid-type]
+
+
+classes = (PHASEMP_PG_bone_map_item, PHASEMP_PG_settings)
+
+
+def register_props() -> None:
+    bpy.types.Scene.phasemp = PointerProperty(type=PHASEMP_PG_settings)
+    bpy.types.Armature.phasemp_bone_map = CollectionProperty(type=PHASEMP_PG_bone_map_item)
+    bpy.types.Armature.phasemp_bone_map_index = IntProperty(default=0)
+    bpy.types.Armature.phasemp_preset = StringProperty(name="Preset", description="Detected bone-map preset")
+    bpy.types.WindowManager.phasemp_progress = FloatProperty(min=0.0, max=1.0, subtype="FACTOR")
+    bpy.types.WindowManager.phasemp_running = StringProperty()
+
+
+def unregister_props() -> None:
+    for owner, name in (
+        (bpy.types.WindowManager, "phasemp_running"),
+        (bpy.types.WindowManager, "phasemp_progress"),
+        (bpy.types.Armature, "phasemp_preset"),
+        (bpy.types.Armature, "phasemp_bone_map_index"),
+        (bpy.types.Armature, "phasemp_bone_map"),
+        (bpy.types.Scene, "phasemp"),
+    ):
+        if hasattr(owner, name):
+            delattr(owner, name)
