@@ -10,6 +10,13 @@ use crate::errors::run;
 use crate::motion::PyMotion;
 use crate::progress::{CancelToken, Progress};
 
+// The Python defaults below are literals (so that they show in the signature);
+// they must stay the benchmark's.
+const _: () = assert!(baselines::butterworth::DEFAULT_CUTOFF_HZ == 3.0);
+const _: () = assert!(baselines::butterworth::DEFAULT_ORDER == 4);
+const _: () = assert!(baselines::savgol::DEFAULT_WINDOW == 9);
+const _: () = assert!(baselines::savgol::DEFAULT_ORDER == 3);
+
 /// `motion` at `fps` frames per second (linear / spherical interpolation; the
 /// first frame and the time span are kept).
 #[pyfunction]
@@ -42,7 +49,7 @@ pub fn bezier(py: Python<'_>, motion: &Bound<'_, PyMotion>, known: &Bound<'_, Py
 
 /// Zero-phase Butterworth low-pass of the root translation and the rotations.
 #[pyfunction]
-#[pyo3(signature = (motion, cutoff_hz = baselines::butterworth::DEFAULT_CUTOFF_HZ, order = baselines::butterworth::DEFAULT_ORDER, *, progress = None, cancel = None))]
+#[pyo3(signature = (motion, cutoff_hz = 3.0, order = 4, *, progress = None, cancel = None))]
 pub fn butterworth(py: Python<'_>, motion: &Bound<'_, PyMotion>, cutoff_hz: f32, order: usize, progress: Option<Py<PyAny>>, cancel: Option<PyRef<'_, CancelToken>>) -> PyResult<PyMotion> {
     let m = &motion.get().inner;
     let p = Progress::new(progress, cancel.as_deref());
@@ -52,7 +59,7 @@ pub fn butterworth(py: Python<'_>, motion: &Bound<'_, PyMotion>, cutoff_hz: f32,
 /// Savitzky–Golay smoothing (odd `window`, polynomial `order` < window) of the
 /// root translation and the rotations.
 #[pyfunction]
-#[pyo3(signature = (motion, window = baselines::savgol::DEFAULT_WINDOW, order = baselines::savgol::DEFAULT_ORDER, *, progress = None, cancel = None))]
+#[pyo3(signature = (motion, window = 9, order = 3, *, progress = None, cancel = None))]
 pub fn savgol(py: Python<'_>, motion: &Bound<'_, PyMotion>, window: usize, order: usize, progress: Option<Py<PyAny>>, cancel: Option<PyRef<'_, CancelToken>>) -> PyResult<PyMotion> {
     let m = &motion.get().inner;
     let p = Progress::new(progress, cancel.as_deref());

@@ -8,6 +8,37 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+__all__ = [
+    "BoneMapError",
+    "BvhError",
+    "CancelToken",
+    "Cancelled",
+    "InputError",
+    "ModelError",
+    "Motion",
+    "PhaseMPError",
+    "Skeleton",
+    "__version__",
+    "bezier",
+    "butterworth",
+    "bvh_string",
+    "canonical_required",
+    "canonical_skeleton",
+    "detect_preset",
+    "interp",
+    "load_bvh",
+    "parse_bvh",
+    "preset_bone_map",
+    "preset_scale",
+    "preset_scores",
+    "presets",
+    "resample",
+    "retarget",
+    "save_bvh",
+    "savgol",
+    "to_canonical",
+    "validate_bone_map",
+]
 
 _Progress = Callable[[float], None]
 _ArrayLike = npt.ArrayLike
