@@ -210,46 +210,75 @@ def motion_from_take(obj: Any, take: take_mod.Take, scale: float = 1.0) -> tuple
 # ---------------------------------------------------------------------------
 
 
-def _write_curve(fc: Any, frames: np.ndarray, values: np.ndarray) -> None:
+_KEY_ATTRS = (
+    ("handle_left", np.float32, 2),
+    ("handle_right", np.float32, 2),
+    ("interpolation", np.int32, 1),
+    ("handle_left_type", np.int32, 1),
+    ("handle_right_type", np.int32, 1),
+    ("easing", np.int32, 1),
+)
+
+
+def _write_curve(fc: Any, frames: np.ndarray, values: np.ndarray, known: take_mod.Channel | None = None) -> None:
     """Replaces the keys of ``fc`` on ``frames[0]..frames[-1]`` by one key per
-    frame with ``values``; keys outside the range stay as they were."""
+    frame with ``values``; keys outside the range stay as they were (with
+    their handles and interpolation). ``known``: the curve's keys when the
+    caller has them already (saves reading them again)."""
     kp = fc.keyframe_points
     n = len(kp)
-    old: dict[str, np.ndarray] = {}
-    for attr, dt, w in (
-        ("co", np.float32, 2),
-        ("handle_left", np.float32, 2),
-        ("handle_right", np.float32, 2),
-        ("interpolation", np.int32, 1),
-        ("handle_left_type", np.int32, 1),
-        ("handle_right_type", np.int32, 1),
-        ("easing", np.int32, 1),
-    ):
-        a = np.empty(w * n, dtype=dt)
-        kp.foreach_get(attr, a)
-        old[attr] = a.reshape(n, w) if w > 1 else a
-    x = old["co"][:, 0]
+    if known is not None and len(known.frames) == n:
+        x = known.frames
+        co_old = np.stack([known.frames, known.values], -1).astype(np.float32)
+    else:
+        co_old = np.empty(2 * n, dtype=np.float32)
+        kp.foreach_get("co", co_old)
+        co_old = co_old.reshape(n, 2)
+        x = co_old[:, 0]
     before = x < frames[0] - 1e-4
     after = x > frames[-1] + 1e-4
     nb, na, m = int(before.sum()), int(after.sum()), len(frames)
     total = nb + m + na
+    if total == n and not (nb or na) and np.array_equal(x, frames):
+        # Baked on the same frames: new values into the same keys (their
+        # interpolation and handle types are kept).
+        kp.foreach_set("co", np.stack([frames, values], -1).astype(np.float32).ravel())
+        _recalc_handles(fc)
+        return
+    # Enum and handle attributes have no fast foreach path: read them only
+    # when keys outside the range must keep theirs.
+    old: dict[str, np.ndarray] = {}
+    if nb or na:
+        for attr, dt, w in _KEY_ATTRS:
+            a = np.empty(w * n, dtype=dt)
+            kp.foreach_get(attr, a)
+            old[attr] = a.reshape(n, w) if w > 1 else a
     kp.clear()
     kp.add(total)
     co = np.empty((total, 2), dtype=np.float32)
-    co[:nb] = old["co"][before]
+    co[:nb] = co_old[before]
     co[nb : nb + m, 0] = frames
     co[nb : nb + m, 1] = values
-    co[nb + m :] = old["co"][after]
+    co[nb + m :] = co_old[after]
     kp.foreach_set("co", co.ravel())
-    if nb or na:
-        for attr in ("handle_left", "handle_right", "interpolation", "handle_left_type", "handle_right_type", "easing"):
-            a = old[attr]
-            cur = np.empty(total * (2 if a.ndim > 1 else 1), dtype=a.dtype).reshape((total, 2) if a.ndim > 1 else total)
-            kp.foreach_get(attr, cur.ravel())
-            cur[:nb] = a[before]
-            cur[nb + m :] = a[after]
-            kp.foreach_set(attr, cur.ravel())
-    fc.update()
+    for attr, dt, w in _KEY_ATTRS if old else ():
+        cur = np.empty(w * total, dtype=dt)
+        kp.foreach_get(attr, cur)
+        cur = cur.reshape(total, w) if w > 1 else cur
+        cur[:nb] = old[attr][before]
+        cur[nb + m :] = old[attr][after]
+        kp.foreach_set(attr, cur.ravel())
+    _recalc_handles(fc)
+
+
+def _recalc_handles(fc: Any) -> None:
+    """Auto handles after new values; the keys are written sorted, so the sort
+    that ``FCurve.update()`` also does is not needed."""
+    kp = fc.keyframe_points
+    if hasattr(kp, "handles_recalc"):
+        kp.handles_recalc()
+    else:
+        fc.update()
 
 
 def _matching_slot(new_action: Any, slot: Any) -> Any:
@@ -282,7 +311,7 @@ def write_action(
                 path = take_mod.data_path(b.name, prop)
                 for i in range(vals.shape[1]):
                     fc = fcs.find(path, index=i) or _new_fcurve(new, new_slot, path, i, b.name)
-                    _write_curve(fc, take.frames, vals[:, i])
+                    _write_curve(fc, take.frames, vals[:, i], b.keys.get((prop, i)))
         ad = obj.animation_data
         ad.action = new
         if new_slot is not None:

@@ -103,13 +103,22 @@ def key_mask(key_frames: F64, frames: npt.NDArray[np.int64]) -> npt.NDArray[np.b
     """(F,) frames where a key sits (within 1e-4 of the integer frame)."""
     if len(key_frames) == 0:
         return np.zeros(len(frames), dtype=bool)
+    if _on_every_frame(key_frames, frames):
+        return np.ones(len(frames), dtype=bool)
     i = np.clip(np.searchsorted(key_frames, frames - 1e-4), 0, len(key_frames) - 1)
     return np.abs(key_frames[i] - frames) < 1e-4
+
+
+def _on_every_frame(key_frames: F64, frames: npt.NDArray[np.int64]) -> bool:
+    """True when the keys sit exactly on ``frames`` and nowhere else (baked)."""
+    return len(key_frames) == len(frames) and bool((key_frames == frames).all())
 
 
 def bake(ch: Channel, frames: npt.NDArray[np.int64], evaluate: Callable[[float], float]) -> F64:
     """The channel's value at every frame: a key's value where one sits on the
     frame (exact), ``evaluate(frame)`` elsewhere (Blender's curve)."""
+    if _on_every_frame(ch.frames, frames):
+        return ch.values.copy()
     out = np.empty(len(frames))
     hit = key_mask(ch.frames, frames)
     if len(ch.frames):
