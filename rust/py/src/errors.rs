@@ -154,6 +154,13 @@ pub fn run<T: Send>(py: Python<'_>, f: impl FnOnce() -> Result<T> + Send) -> PyR
     }
 }
 
+/// Panics inside the guard (GIL released, like the real work): the test suite
+/// checks with it that a panic arrives as `PhaseMPError`, not `PanicException`.
+#[pyfunction]
+pub fn _panic_for_tests(py: Python<'_>, message: String) -> PyResult<()> {
+    run(py, move || -> Result<()> { panic!("{message}") })
+}
+
 /// Adds the exception classes to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();

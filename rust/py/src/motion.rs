@@ -70,14 +70,14 @@ impl PySkeleton {
 
     /// Parent index of each joint, `(J,)` int32, −1 for the root.
     #[getter]
-    fn parents<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i32>> {
-        arrays::parents_to_py(py, self.inner.joints.iter().map(|j| j.parent))
+    fn parents<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<i32>>> {
+        guard(|| Ok(arrays::parents_to_py(py, self.inner.joints.iter().map(|j| j.parent))))
     }
 
     /// Rest offset of each joint from its parent, `(J, 3)` float32, metres.
     #[getter]
-    fn offsets<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
-        arrays::offsets_to_py(py, &self.inner.rest_translations())
+    fn offsets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        guard(|| Ok(arrays::offsets_to_py(py, &self.inner.rest_translations())))
     }
 
     /// Index of the joint called `name`; `InputError` when there is none.
@@ -150,26 +150,26 @@ impl PyMotion {
 
     /// `(J,)` int32 parent indices, −1 for the root.
     #[getter]
-    fn parents<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i32>> {
-        arrays::parents_to_py(py, self.inner.skeleton.joints.iter().map(|j| j.parent))
+    fn parents<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<i32>>> {
+        guard(|| Ok(arrays::parents_to_py(py, self.inner.skeleton.joints.iter().map(|j| j.parent))))
     }
 
     /// `(J, 3)` float32 rest offsets, metres.
     #[getter]
-    fn offsets<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
-        arrays::offsets_to_py(py, &self.inner.skeleton.rest_translations())
+    fn offsets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        guard(|| Ok(arrays::offsets_to_py(py, &self.inner.skeleton.rest_translations())))
     }
 
     /// `(F, J, 3)` float32 local translations, metres.
     #[getter]
-    fn translations<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray3<f32>> {
-        arrays::vec3s_to_py(py, self.inner.frames(), self.inner.joints(), &self.inner.translations)
+    fn translations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f32>>> {
+        guard(|| Ok(arrays::vec3s_to_py(py, self.inner.frames(), self.inner.joints(), &self.inner.translations)))
     }
 
     /// `(F, J, 4)` float32 local unit quaternions `(w, x, y, z)`.
     #[getter]
-    fn rotations<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray3<f32>> {
-        arrays::quats_to_py(py, self.inner.frames(), self.inner.joints(), &self.inner.rotations)
+    fn rotations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f32>>> {
+        guard(|| Ok(arrays::quats_to_py(py, self.inner.frames(), self.inner.joints(), &self.inner.rotations)))
     }
 
     /// Frames per second.
@@ -193,13 +193,13 @@ impl PyMotion {
     /// Global joint positions by forward kinematics, `(F, J, 3)` float32, metres.
     fn global_positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f32>>> {
         let p = run(py, || Ok(self.inner.global_positions()))?;
-        Ok(arrays::vec3s_to_py(py, self.inner.frames(), self.inner.joints(), &p))
+        guard(|| Ok(arrays::vec3s_to_py(py, self.inner.frames(), self.inner.joints(), &p)))
     }
 
     /// Global joint rotations, `(F, J, 4)` float32 `(w, x, y, z)`.
     fn global_rotations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f32>>> {
         let q = run(py, || Ok(self.inner.global_rotations()))?;
-        Ok(arrays::quats_to_py(py, self.inner.frames(), self.inner.joints(), &q))
+        guard(|| Ok(arrays::quats_to_py(py, self.inner.frames(), self.inner.joints(), &q)))
     }
 
     /// Frames `start..end` (end excluded) as a new motion.
