@@ -27,6 +27,13 @@ enum Command {
 }
 
 fn main() {
+    // Behave like other Unix tools when the reader of stdout goes away
+    // (`phasemp info clip.bvh | head`): end quietly instead of panicking.
+    #[cfg(unix)]
+    // SAFETY: restoring the default action of SIGPIPE before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Convert(a) => commands::convert::run(a),

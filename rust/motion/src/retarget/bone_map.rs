@@ -74,6 +74,12 @@ impl BoneMap {
     }
 
     /// The `(source, target)` pairs in order.
+    /// The same map read the other way (target joint → source bone), e.g. to go
+    /// from the canonical skeleton back onto a rig that a preset describes.
+    pub fn inverse(&self) -> BoneMap {
+        BoneMap::new(self.pairs.iter().map(|(s, t)| (t.clone(), s.clone())))
+    }
+
     pub fn pairs(&self) -> &[(String, String)] {
         &self.pairs
     }
