@@ -201,3 +201,30 @@ def test_reregister(extension: Any) -> None:
     assert not hasattr(bpy.types.Scene, "phasemp")
     addon_utils.enable("bl_ext.user_default.phasemp", default_set=True)
     assert hasattr(bpy.types.Scene, "phasemp") and hasattr(bpy.ops.phasemp, "smooth")
+
+
+def test_whole_body_path_round_trips(walk: Any, addon: Any) -> None:
+    """A whole-body (learned) method sees the canonical skeleton; with an
+    identity method the armature's mapped bones come back where they were."""
+    tasks, bridge, ops = addon.core.tasks, addon.blender.bridge, addon.blender.operators
+    bpy.ops.phasemp.detect_bone_map()
+    action, slot = bridge.current_action(walk)
+    take = bridge.read_take(walk, action, slot, 1, 331, 30.0)
+    body = ops.read_body(bpy.context, walk, take)
+    seen = []
+
+    def identity(m: Any, known: Any, s: Any, p: Any, c: Any) -> Any:
+        seen.append(m.names)
+        return m
+
+    method = tasks.Method("IDENTITY", "Identity", "", "SMOOTH", identity, per_bone=False)
+    results = tasks.run(method, take, {}, body=body)
+    import phasemp
+
+    assert seen == [phasemp.canonical_skeleton().names]
+    new = bridge.write_action(walk, action, slot, take, results)
+    new_slot = bridge._matching_slot(new, slot)
+    again, rig = bridge.motion_from_take(walk, bridge.read_take(walk, new, new_slot, 1, 331, 30.0))
+    mapped = [rig.names.index(b) for b in body.bone_map.values()]
+    err = np.abs(again.global_positions()[:, mapped] - body.motion.global_positions()[:, mapped]).max()
+    assert err < 0.5  # armature units are the file's centimetres

@@ -76,6 +76,26 @@ def fill_bone_map(arm: Any) -> tuple[str | None, list[str]]:
     return preset, bonemap.problems(mapping, names)
 
 
+def checked_bone_map(arm: Any) -> dict[str, str]:
+    """The armature's bone map (detected first if it has none), without the
+    unmapped joints; :class:`TaskError` naming every problem."""
+    if not len(arm.phasemp_bone_map):
+        fill_bone_map(arm)
+    mapping = bone_map_of(arm)
+    issues = bonemap.problems(mapping, [b.name for b in arm.bones])
+    if issues:
+        raise TaskError(f"bone map of '{arm.name}' is incomplete — " + "; ".join(issues))
+    return {j: b for j, b in mapping.items() if b}
+
+
+def read_body(context: Any, obj: Any, take: Any) -> tasks.Body:
+    """The whole-body input of a learned method (main thread)."""
+    used = checked_bone_map(obj.data)
+    scale = context.scene.unit_settings.scale_length
+    motion, rig = bridge.motion_from_take(obj, take, scale)
+    return tasks.Body(motion, rig, used, scale)
+
+
 class _Runner:
     """The shared run logic of the task operators (see the module doc)."""
 
@@ -203,11 +223,12 @@ class _ActionTask(_Runner):
         lo, hi = frame_range(context, action, slot)
         take = bridge.read_take(obj, action, slot, lo, hi, scene_fps(context.scene))
         settings = {n: self._setting(context, n) for n in method.settings}
+        body = None if method.per_bone else read_body(context, obj, take)
         obj_name, action_name = obj.name, action.name
         slot_id = slot.identifier if slot is not None else None
 
         def work(progress: Callable[[float], None], cancel: phasemp.CancelToken) -> Any:
-            return tasks.run(method, take, settings, progress, cancel)
+            return tasks.run(method, take, settings, progress, cancel, body)
 
         def finish(context: Any, results: Any) -> str:
             obj = bpy.data.objects.get(obj_name)
@@ -278,17 +299,10 @@ class PHASEMP_OT_export_canonical_bvh(_Runner, ExportHelper, bpy.types.Operator)
         action, slot = bridge.current_action(obj)
         if action is None:
             raise TaskError(f"armature '{obj.name}' has no action to export")
-        arm = obj.data
-        if not len(arm.phasemp_bone_map):
-            fill_bone_map(arm)
-        mapping = bone_map_of(arm)
-        issues = bonemap.problems(mapping, [b.name for b in arm.bones])
-        if issues:
-            raise TaskError(f"bone map of '{arm.name}' is incomplete — " + "; ".join(issues))
+        used = checked_bone_map(obj.data)
         lo, hi = frame_range(context, action, slot)
         take = bridge.read_take(obj, action, slot, lo, hi, scene_fps(context.scene))
         motion, _ = bridge.motion_from_take(obj, take, context.scene.unit_settings.scale_length)
-        used = {j: b for j, b in mapping.items() if b}
         path = bpy.path.abspath(self.filepath)
         if not path:
             raise TaskError("choose a file to write")

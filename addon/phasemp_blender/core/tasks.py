@@ -10,6 +10,14 @@ crate exposes them in ``phasemp``) is one more row.
 Classical methods work channel by channel (``per_bone=True``): every animated
 bone is processed on its own as a one-joint motion (see
 :func:`.take.process`); no bone map is needed.
+
+Whole-body methods (``per_bone=False``, the learned ones) get the armature's
+motion retargeted onto the canonical skeleton by the armature's bone map and
+return a canonical motion, which is retargeted back (:func:`run_body`). Adding
+one is a row such as::
+
+    Method("PHASEMP", "PhaseMP", "...", "SMOOTH",
+           lambda m, k, s, p, c: phasemp.denoise(m, progress=p, cancel=c), per_bone=False),
 """
 
 from __future__ import annotations
@@ -22,7 +30,9 @@ import numpy as np
 import numpy.typing as npt
 import phasemp
 
+from . import rig as rig_mod
 from . import take as take_mod
+from .rotations import align_hemisphere, quat_to_euler
 
 Progress = Callable[[float], None]
 Run = Callable[[phasemp.Motion, npt.NDArray[np.bool_], dict[str, Any], Progress | None, phasemp.CancelToken | None], phasemp.Motion]
@@ -88,15 +98,74 @@ class TaskError(Exception):
     """A problem with the user's input, in words they can act on."""
 
 
+@dataclass
+class Body:
+    """What a whole-body method needs besides the take (read on the main thread).
+
+    ``motion``: the armature's motion over the take's frames (PhaseMP
+    conventions, joint order of ``rig``); ``bone_map``: ``{canonical joint:
+    bone}`` with every required joint mapped; ``scale``: metres per armature unit.
+    """
+
+    motion: phasemp.Motion
+    rig: rig_mod.Rig
+    bone_map: dict[str, str]
+    scale: float = 1.0
+
+
+def run_body(
+    method: Method,
+    take: take_mod.Take,
+    body: Body,
+    settings: dict[str, Any],
+    progress: Progress | None = None,
+    cancel: phasemp.CancelToken | None = None,
+) -> dict[str, take_mod.BoneResult]:
+    """Runs a whole-body method: armature → canonical (bone map) → method →
+    armature. Mapped bones, and the bones above the one mapped to the
+    canonical root (they go to rest; it carries the global motion), get the
+    result; the others (fingers, twist bones, props) keep their values.
+    Locations change only on the bone mapped to the canonical root."""
+    canonical = phasemp.canonical_skeleton()
+    src = phasemp.retarget(body.motion, body.bone_map, canonical)
+    out = method.run(src, take.known(), settings, progress, cancel)
+    back = phasemp.retarget(out, {b: j for j, b in body.bone_map.items()}, body.motion.skeleton)
+    quats, locs = rig_mod.motion_to_pose(body.rig, back.translations, back.rotations, body.scale)
+    bone_at = {body.rig.names[j]: int(body.rig.bone[j]) for j in range(len(body.rig.names)) if body.rig.bone[j] >= 0}
+    root_bone = body.bone_map[canonical.names[0]]
+    above = set()
+    j = body.rig.names.index(root_bone)
+    while body.rig.parents[j] >= 0:
+        j = int(body.rig.parents[j])
+        above.add(body.rig.names[j])
+    driven = set(body.bone_map.values()) | above
+    results: dict[str, take_mod.BoneResult] = {}
+    for b in take.bones:
+        if b.name not in driven:
+            results[b.name] = take_mod.BoneResult(b.rotation.copy(), b.location.copy())
+            continue
+        i = bone_at[b.name]
+        q = align_hemisphere(quats[:, i], b.quaternions())
+        rot = q if b.mode == "QUATERNION" else quat_to_euler(q, b.mode, ref=b.rotation)
+        loc = locs[:, i].copy() if (b.name == root_bone or b.name in above) else b.location.copy()
+        res = take_mod.BoneResult(rot, loc)
+        if method.task == "INBETWEEN":
+            take_mod.restore_keys(b, res, take.frames)
+        results[b.name] = res
+    return results
+
+
 def run(
     method: Method,
     take: take_mod.Take,
     settings: dict[str, Any],
     progress: Progress | None = None,
     cancel: phasemp.CancelToken | None = None,
+    body: Body | None = None,
 ) -> dict[str, take_mod.BoneResult]:
-    """Runs ``method`` on ``take``; raises :class:`TaskError` for inputs the
-    method cannot use, ``phasemp.Cancelled`` when ``cancel`` is set."""
+    """Runs ``method`` on ``take`` (whole-body methods also need ``body``);
+    raises :class:`TaskError` for inputs the method cannot use,
+    ``phasemp.Cancelled`` when ``cancel`` is set."""
     if not take.bones:
         raise TaskError("the action animates no bone of the armature in this frame range")
     known = take.known()
@@ -107,7 +176,9 @@ def run(
             f"{method.label} needs at least {method.min_keys} (key more poses or widen the frame range)"
         )
     if not method.per_bone:
-        raise TaskError(f"{method.label} is not available in this version")
+        if body is None:
+            raise TaskError(f"{method.label} needs the armature's bone map")
+        return run_body(method, take, body, settings, progress, cancel)
     return take_mod.process(
         take,
         lambda m, k, p: method.run(m, k, settings, p, cancel),

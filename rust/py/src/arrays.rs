@@ -60,7 +60,7 @@ pub fn quats_3d(obj: &Bound<'_, PyAny>, name: &str) -> Result<(usize, usize, Vec
     for (i, c) in flat.chunks_exact(4).enumerate() {
         let q = Quat::from_xyzw(c[1], c[2], c[3], c[0]);
         let n = q.length();
-        if !(n > 1e-6) {
+        if n.is_nan() || n <= 1e-6 {
             return Err(input(format!(
                 "{name}: zero quaternion at frame {}, joint {}",
                 i / j,
