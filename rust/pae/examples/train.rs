@@ -3,8 +3,14 @@
 //! ```text
 //! cargo run --release -p phasemp-pae --example train -- \
 //!     --data ../shared/data/bandai --out /tmp/pae-train [--epochs 40] [--windows 12288] \
-//!     [--batch 64] [--lr 2e-3] [--seed 0] [--resume] [--max-epochs N] [--limit-clips N]
+//!     [--batch 64] [--lr 2e-3] [--seed 0] [--val-stride 10] [--resume] [--max-epochs N] [--limit-clips N]
 //! ```
+//! `--train-group G` / `--val-group G` keep only some clips of each split, for
+//! the BENCHMARKS `phase` table: `A` (locomotion: walk, walk-turn-left,
+//! walk-turn-right, run, dash, walk-back), `B` (every other content),
+//! `half-even` / `half-odd` (every other clip of each content, in list order),
+//! `all` (default).
+//!
 //! Checkpoints and the best weights go to `--out` (see `phasemp_pae::training`);
 //! at the end `--out/model_card.json` records the data, the command and the
 //! validation figures.
@@ -12,7 +18,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use phasemp_motion::dataset::{load_clips, LoadOptions};
+use phasemp_motion::dataset::{load_clips, Clip, LoadOptions};
 use phasemp_pae::data::TrainingData;
 use phasemp_pae::training::{evaluate, train_for, Progress};
 use phasemp_pae::{PaeConfig, PhaseModel, TrainingConfig};
@@ -24,10 +30,42 @@ fn main() {
     }
 }
 
+/// Locomotion contents: BENCHMARKS `phase` group A.
+const GROUP_A: [&str; 6] = ["walk", "walk-turn-left", "walk-turn-right", "run", "dash", "walk-back"];
+
+fn select_group(clips: Vec<Clip>, group: &str) -> Result<Vec<Clip>, Box<dyn std::error::Error>> {
+    let content = |c: &Clip| c.labels.as_ref().map(|l| l.content.clone()).unwrap_or_default();
+    Ok(match group {
+        "all" => clips,
+        "A" => clips.into_iter().filter(|c| GROUP_A.contains(&content(c).as_str())).collect(),
+        "B" => clips.into_iter().filter(|c| !GROUP_A.contains(&content(c).as_str())).collect(),
+        "half-even" | "half-odd" => {
+            let keep = usize::from(group == "half-odd");
+            let mut seen: std::collections::HashMap<String, usize> = Default::default();
+            clips
+                .into_iter()
+                .filter(|c| {
+                    let n = seen.entry(content(c)).or_insert(0);
+                    *n += 1;
+                    (*n - 1) % 2 == keep
+                })
+                .collect()
+        }
+        other => return Err(format!("unknown group '{other}' (all, A, B, half-even, half-odd)").into()),
+    })
+}
+
 fn run() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let get = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
     let flag = |name: &str| args.iter().any(|a| a == name);
+    const KNOWN: [&str; 13] = [
+        "--data", "--out", "--epochs", "--windows", "--batch", "--lr", "--seed", "--val-stride", "--resume", "--max-epochs", "--limit-clips",
+        "--train-group", "--val-group",
+    ];
+    if let Some(a) = args.iter().find(|a| a.starts_with("--") && !KNOWN.contains(&a.as_str())) {
+        return Err(format!("unknown option {a}").into());
+    }
     let data_dir = PathBuf::from(get("--data").unwrap_or_else(|| "../shared/data/bandai".into()));
     let out = PathBuf::from(get("--out").unwrap_or_else(|| "/tmp/pae-train".into()));
     let mut config = TrainingConfig::new(PaeConfig::new());
@@ -43,6 +81,9 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(v) = get("--lr") {
         config.learning_rate = v.parse()?;
     }
+    if let Some(v) = get("--val-stride") {
+        config.val_stride = v.parse()?;
+    }
     if let Some(v) = get("--seed") {
         config.seed = v.parse()?;
     }
@@ -53,6 +94,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let opts = LoadOptions::default();
     let mut train_clips = load_clips(&data_dir, &data_dir.join("train.txt"), &opts)?;
     let mut val_clips = load_clips(&data_dir, &data_dir.join("val.txt"), &opts)?;
+    train_clips = select_group(train_clips, &get("--train-group").unwrap_or_else(|| "all".into()))?;
+    val_clips = select_group(val_clips, &get("--val-group").unwrap_or_else(|| "all".into()))?;
     if let Some(n) = limit {
         train_clips.truncate(n);
         val_clips.truncate(n.div_ceil(8));

@@ -14,7 +14,7 @@ use rayon::prelude::*;
 
 use crate::config::{NormStats, PaeConfig, TrainingConfig};
 use crate::error::{PaeError, Result};
-use crate::features::{check_finite, joint_velocities, reflect_pad, to_channel_major, INPUT_FEATURES};
+use crate::features::{check_finite, joint_velocities, reflect_pad, to_channel_major};
 
 /// One clip's network input.
 #[derive(Clone, Debug)]
@@ -209,19 +209,9 @@ impl TrainingData {
         TrainingData::from_raw(train_raw, val_raw, config)
     }
 
-    /// From raw velocities (`[frames * features]` per clip).
+    /// From raw velocities (`[frames * input_channels]` per clip; a clip of
+    /// another width is a [`PaeError::ConfigMismatch`]).
     pub fn from_raw(train: Vec<RawClip>, val: Vec<RawClip>, config: &TrainingConfig) -> Result<TrainingData> {
-        if config.model.input_channels != INPUT_FEATURES {
-            // Synthetic data may use other widths; real motions give 63.
-            for c in train.iter().chain(&val) {
-                if c.velocities.len() % config.model.input_channels != 0 {
-                    return Err(PaeError::ConfigMismatch(format!(
-                        "clip {} does not have {} features per frame",
-                        c.name, config.model.input_channels
-                    )));
-                }
-            }
-        }
         let stats = compute_stats(&train, config.model.input_channels, config.min_std)?;
         let train = FeatureSet::new(train, &stats, &config.model)?;
         let val = FeatureSet::new(val, &stats, &config.model)?;

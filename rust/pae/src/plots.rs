@@ -337,3 +337,44 @@ pub fn mean_phase_step(track: &PhaseTrack) -> Vec<f32> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn track(frames: usize, f: f32, phase0: f32) -> PhaseTrack {
+        let mut t = PhaseTrack::zeros(frames, 3, 30.0);
+        for i in 0..frames {
+            for c in 0..3 {
+                let p = crate::track::ChannelPhase {
+                    shift: (phase0 + c as f32 * 0.2 + i as f32 * f / 30.0).rem_euclid(1.0),
+                    frequency: f + 0.1 * c as f32,
+                    amplitude: 1.0 + 0.3 * c as f32 + 0.1 * (i as f32 * 0.1).sin(),
+                    offset: 0.1 * c as f32,
+                };
+                t.set(i, c, p);
+            }
+        }
+        t
+    }
+
+    #[test]
+    fn the_three_figures_render() {
+        let dir = std::env::temp_dir().join(format!("phasemp-pae-plots-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let t = track(120, 1.1, 0.0);
+        plot_channels(&t, "synthetic", &dir.join("fig1.png")).unwrap();
+        let clips = vec![("a".to_string(), t.clone()), ("b".to_string(), track(120, 2.0, 0.5))];
+        plot_phase_pca(&clips, 6, "synthetic", &dir.join("fig3.png")).unwrap();
+        let per_clip: Vec<(String, Vec<f32>)> = (0..12)
+            .map(|i| (["x", "y", "z"][i % 3].to_string(), track(60, 0.5 + (i % 3) as f32, 0.1 * i as f32).mean_amplitude_frequency()))
+            .collect();
+        plot_style_embedding(&per_clip, "synthetic", &dir.join("fig2.png")).unwrap();
+        for f in ["fig1.png", "fig2.png", "fig3.png"] {
+            let bytes = std::fs::read(dir.join(f)).unwrap();
+            assert!(bytes.len() > 1000 && bytes.starts_with(&[0x89, b'P', b'N', b'G']), "{f}");
+        }
+        assert!(mean_phase_step(&t).iter().all(|s| (s - 1.1 / 30.0).abs() < 1e-4));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
