@@ -80,7 +80,8 @@ def read_keys(fc: Any) -> take_mod.Channel:
     n = len(fc.keyframe_points)
     co = np.empty(2 * n, dtype=np.float32)
     fc.keyframe_points.foreach_get("co", co)
-    return take_mod.Channel(frames=co[0::2].astype(np.float64), values=co[1::2].astype(np.float64))
+    both = co.reshape(n, 2).T.astype(np.float64)
+    return take_mod.Channel(frames=both[0], values=both[1])
 
 
 def action_key_range(action: Any, slot: Any) -> tuple[int, int] | None:
@@ -227,9 +228,21 @@ def _write_curve(fc: Any, frames: np.ndarray, values: np.ndarray, known: take_mo
     caller has them already (saves reading them again)."""
     kp = fc.keyframe_points
     n = len(kp)
+    m = len(frames)
     if known is not None and len(known.frames) == n:
+        if n == m and np.array_equal(known.frames, frames):
+            # Baked on the same frames: new values into the same keys (their
+            # interpolation and handle types are kept).
+            co = np.empty((m, 2), dtype=np.float32)
+            co[:, 0] = frames
+            co[:, 1] = values
+            kp.foreach_set("co", co.ravel())
+            _recalc_handles(fc)
+            return
         x = known.frames
-        co_old = np.stack([known.frames, known.values], -1).astype(np.float32)
+        co_old = np.empty((n, 2), dtype=np.float32)
+        co_old[:, 0] = known.frames
+        co_old[:, 1] = known.values
     else:
         co_old = np.empty(2 * n, dtype=np.float32)
         kp.foreach_get("co", co_old)
@@ -237,14 +250,8 @@ def _write_curve(fc: Any, frames: np.ndarray, values: np.ndarray, known: take_mo
         x = co_old[:, 0]
     before = x < frames[0] - 1e-4
     after = x > frames[-1] + 1e-4
-    nb, na, m = int(before.sum()), int(after.sum()), len(frames)
+    nb, na = int(before.sum()), int(after.sum())
     total = nb + m + na
-    if total == n and not (nb or na) and np.array_equal(x, frames):
-        # Baked on the same frames: new values into the same keys (their
-        # interpolation and handle types are kept).
-        kp.foreach_set("co", np.stack([frames, values], -1).astype(np.float32).ravel())
-        _recalc_handles(fc)
-        return
     # Enum and handle attributes have no fast foreach path: read them only
     # when keys outside the range must keep theirs.
     old: dict[str, np.ndarray] = {}
