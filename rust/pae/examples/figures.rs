@@ -44,14 +44,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let content = |c: &Clip| c.labels.as_ref().map(|l| l.content.clone()).unwrap_or_default();
     let style = |c: &Clip| c.labels.as_ref().map(|l| l.style.clone()).unwrap_or_default();
 
-    // Fig. 1: a dance and a walk.
+    // Fig. 1: a dance and a walk (from val, else from train: val has no dance).
     for want in ["dance", "walk"] {
-        if let Some(i) = (0..val.len()).find(|&i| content(&val[i]).starts_with(want) && val_tracks[i].is_some()) {
-            let t = val_tracks[i].as_ref().unwrap();
+        let find = |clips: &[Clip], tr: &[Option<PhaseTrack>]| (0..clips.len()).find(|&i| content(&clips[i]).starts_with(want) && tr[i].is_some());
+        let hit = find(&val, &val_tracks).map(|i| (&val[i], &val_tracks[i])).or_else(|| find(&train, &train_tracks).map(|i| (&train[i], &train_tracks[i])));
+        if let Some((clip, Some(t))) = hit {
             let t = t.slice(0, t.frames().min(300));
             let path = out.join(format!("fig1_{want}.png"));
-            plot_channels(&t, &format!("Periodic parameters per channel: {}", val[i].name), &path)?;
-            println!("{}: {} (mean phase step per frame {:?})", path.display(), val[i].name, mean_phase_step(&t));
+            plot_channels(&t, &format!("Periodic parameters per channel: {}", clip.name), &path)?;
+            println!("{}: {} (mean phase step per frame {:?})", path.display(), clip.name, mean_phase_step(&t));
         }
     }
 
