@@ -31,6 +31,12 @@ Work = Callable[[Callable[[float], None], phasemp.CancelToken], Any]
 Finish = Callable[[bpy.types.Context, Any], str]
 
 
+def headless() -> bool:
+    """True in background mode: no timers, no modal handlers; operators run
+    straight from ``execute()``."""
+    return bool(bpy.app.background)
+
+
 def target_armature(context: Any) -> Any:
     """The panel's armature, else the active object when it is an armature."""
     s = getattr(context.scene, "phasemp", None)
@@ -142,7 +148,7 @@ class _Runner:
         return self.run_sync(context)
 
     def invoke(self, context: Any, event: Any) -> set[str]:
-        if bpy.app.background:
+        if headless():
             return self.execute(context)
         wm = context.window_manager
         if wm.phasemp_running:
@@ -288,7 +294,7 @@ class PHASEMP_OT_export_canonical_bvh(_Runner, ExportHelper, bpy.types.Operator)
         return target_armature(context) is not None
 
     def invoke(self, context: Any, event: Any) -> set[str]:
-        if bpy.app.background or self.filepath:
+        if headless() or self.filepath:
             return _Runner.invoke(self, context, event)
         return ExportHelper.invoke(self, context, event)  # type: ignore[no-any-return]
 
