@@ -228,3 +228,36 @@ def test_whole_body_path_round_trips(walk: Any, addon: Any) -> None:
     mapped = [rig.names.index(b) for b in body.bone_map.values()]
     err = np.abs(again.global_positions()[:, mapped] - body.motion.global_positions()[:, mapped]).max()
     assert err < 0.5  # armature units are the file's centimetres
+
+
+@pytest.mark.parametrize("canonical", [False, True])
+def test_import_bvh_via_phasemp(walk_bvh: Path, addon: Any, canonical: bool) -> None:
+    """The Rust reader in Blender: the new armature's FK matches the file's."""
+    import phasemp
+
+    from conftest import WALK
+
+    bpy.ops.wm.read_homefile(use_empty=True)
+    assert bpy.ops.phasemp.import_bvh(filepath=str(WALK), canonical=canonical) == {"FINISHED"}
+    obj = bpy.context.active_object
+    expect = phasemp.load_bvh(WALK)
+    if canonical:
+        expect = phasemp.to_canonical(expect)
+    assert obj.type == "ARMATURE" and len(obj.data.bones) == expect.joints
+    assert bpy.context.scene.render.fps == 30 and bpy.context.scene.frame_end == expect.frames
+    bridge = addon.blender.bridge
+    action, slot = bridge.current_action(obj)
+    assert action is not None and (slot is not None) == hasattr(action, "slots")
+    take = bridge.read_take(obj, action, slot, 1, expect.frames, 30.0)
+    got, rig = bridge.motion_from_take(obj, take)
+    order = [rig.names.index(n) for n in expect.names]
+    assert np.abs(got.global_positions()[:, order] - expect.global_positions()).max() < 1e-4
+
+
+def test_import_bad_bvh_leaves_nothing(tmp_path: Path, extension: Any) -> None:
+    bad = tmp_path / "bad.bvh"
+    bad.write_text("HIERARCHY\nROOT Hips\n{\n")
+    bpy.ops.wm.read_homefile(use_empty=True)
+    with pytest.raises(RuntimeError, match="bad.bvh"):
+        bpy.ops.phasemp.import_bvh(filepath=str(bad))
+    assert len(bpy.data.objects) == 0 and len(bpy.data.armatures) == 0 and len(bpy.data.actions) == 0

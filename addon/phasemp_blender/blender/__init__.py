@@ -14,9 +14,11 @@ def register() -> None:
     for cls in classes:
         bpy.utils.register_class(cls)
     properties.register_props()
+    bpy.types.TOPBAR_MT_file_import.append(operators.menu_import)
 
 
 def unregister() -> None:
+    bpy.types.TOPBAR_MT_file_import.remove(operators.menu_import)
     properties.unregister_props()
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)

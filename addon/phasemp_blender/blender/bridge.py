@@ -333,3 +333,77 @@ def write_action(
         raise
     action.use_fake_user = True
     return new
+
+
+# ---------------------------------------------------------------------------
+# Creating an armature and its action from a PhaseMP motion
+# ---------------------------------------------------------------------------
+
+
+def new_action(obj: Any, name: str, frames: np.ndarray, curves: list[tuple[str, str, int, np.ndarray]]) -> Any:
+    """A new action on ``obj`` with one key per frame for each ``(bone,
+    property, index, values)``; assigned to the object (and a new slot on 4.4+)."""
+    action = bpy.data.actions.new(name)
+    slot = None
+    if is_slotted(action):
+        slot = action.slots.new(id_type="OBJECT", name=obj.name)
+        action.layers.new("Layer").strips.new(type="KEYFRAME").channelbag(slot, ensure=True)
+    co = np.empty((len(frames), 2), dtype=np.float32)
+    co[:, 0] = frames
+    for bone, prop, index, values in curves:
+        fc = _new_fcurve(action, slot, take_mod.data_path(bone, prop), index, bone)
+        fc.keyframe_points.add(len(frames))
+        co[:, 1] = values
+        fc.keyframe_points.foreach_set("co", co.ravel())
+        _recalc_handles(fc)
+    ad = obj.animation_data or obj.animation_data_create()
+    ad.action = action
+    if slot is not None:
+        ad.action_slot = slot
+    return action
+
+
+def create_armature(context: Any, name: str, motion: phasemp.Motion, first_frame: int = 1) -> Any:
+    """A new armature object posed by ``motion`` (PhaseMP conventions, metres)
+    through a new action; linked to the scene and made active. Blender units
+    are metres (scene unit scale 1). On any error nothing is left behind."""
+    arm = bpy.data.armatures.new(name)
+    obj = bpy.data.objects.new(name, arm)
+    action = None
+    try:
+        context.scene.collection.objects.link(obj)
+        context.view_layer.objects.active = obj
+        obj.select_set(True)
+        heads, tails = rig_mod.bone_layout(motion.parents, motion.offsets)
+        bpy.ops.object.mode_set(mode="EDIT")
+        bones = []
+        for i, joint in enumerate(motion.names):
+            eb = arm.edit_bones.new(joint)
+            eb.head, eb.tail = heads[i].tolist(), tails[i].tolist()
+            p = int(motion.parents[i])
+            if p >= 0:
+                eb.parent = bones[p]
+            bones.append(eb)
+        bpy.ops.object.mode_set(mode="OBJECT")
+        rig = read_rig(obj)
+        order = [rig.names.index(n) for n in motion.names]  # motion joint -> rig joint
+        t = np.empty_like(motion.translations, dtype=np.float64)
+        r = np.empty_like(motion.rotations, dtype=np.float64)
+        t[:, order], r[:, order] = motion.translations, motion.rotations
+        quats, locs = rig_mod.motion_to_pose(rig, t, r)
+        frames = np.arange(first_frame, first_frame + motion.frames)
+        curves = []
+        for b, bone in enumerate(arm.bones):
+            obj.pose.bones[bone.name].rotation_mode = "QUATERNION"
+            curves += [(bone.name, "location", i, locs[:, b, i]) for i in range(3)]
+            curves += [(bone.name, "rotation_quaternion", i, quats[:, b, i]) for i in range(4)]
+        action = new_action(obj, name, frames, curves)
+        return obj
+    except BaseException:
+        if context.object is obj and obj.mode != "OBJECT":
+            bpy.ops.object.mode_set(mode="OBJECT")
+        if action is not None:
+            bpy.data.actions.remove(action)
+        bpy.data.objects.remove(obj)
+        bpy.data.armatures.remove(arm)
+        raise

@@ -12,8 +12,8 @@ from typing import Any
 
 import bpy
 import phasemp
-from bpy.props import EnumProperty, StringProperty
-from bpy_extras.io_utils import ExportHelper
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
+from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..core import bonemap, jobs, tasks
 from ..core.tasks import TaskError
@@ -328,6 +328,66 @@ class PHASEMP_OT_export_canonical_bvh(_Runner, ExportHelper, bpy.types.Operator)
         return work, finish
 
 
+class PHASEMP_OT_import_bvh(_Runner, ImportHelper, bpy.types.Operator):
+    """Import a BVH file with PhaseMP's reader as a new armature and action (optionally on the canonical T-pose skeleton)"""
+
+    bl_idname = "phasemp.import_bvh"
+    bl_label = "Import BVH (PhaseMP)"
+    bl_options = {"REGISTER", "UNDO"}
+    filename_ext = ".bvh"
+    filter_glob: StringProperty(default="*.bvh;*.bvh.gz", options={"HIDDEN"})  # type: ignore[valid-type]
+    scale: FloatProperty(  # type: ignore[valid-type]
+        name="Scale", default=0.0, min=0.0, soft_max=1.0, precision=5,
+        description="Metres per file unit (0: from the detected skeleton preset; centimetres otherwise)",
+    )
+    canonical: BoolProperty(  # type: ignore[valid-type]
+        name="Canonical T-pose", default=False,
+        description="Retarget onto PhaseMP's canonical skeleton (clean T-pose rest, 21 joints)",
+    )
+    update_scene: BoolProperty(name="Scene frame rate and range", default=True)  # type: ignore[valid-type]
+
+    def invoke(self, context: Any, event: Any) -> set[str]:
+        if headless() or self.filepath:
+            return _Runner.invoke(self, context, event)
+        return ImportHelper.invoke(self, context, event)  # type: ignore[no-any-return]
+
+    def prepare(self, context: Any) -> tuple[Work, Finish]:
+        path = bpy.path.abspath(self.filepath)
+        if not path:
+            raise TaskError("choose a BVH file")
+        scale, canonical, update_scene = float(self.scale), bool(self.canonical), bool(self.update_scene)
+        name = bpy.path.display_name_from_filepath(path).removesuffix(".bvh")
+
+        def work(progress: Callable[[float], None], cancel: phasemp.CancelToken) -> Any:
+            progress(0.0)
+            motion = phasemp.load_bvh(path, scale or 0.01)
+            preset = phasemp.detect_preset(motion.names)
+            if not scale and preset and phasemp.preset_scale(preset) != 0.01:
+                motion = phasemp.load_bvh(path, phasemp.preset_scale(preset))
+            if canonical:
+                motion = phasemp.to_canonical(motion)
+            if cancel.cancelled:
+                raise phasemp.Cancelled("cancelled")
+            progress(1.0)
+            return motion
+
+        def finish(context: Any, motion: Any) -> str:
+            scene = context.scene
+            if context.object is not None and context.object.mode != "OBJECT":
+                bpy.ops.object.mode_set(mode="OBJECT")
+            obj = bridge.create_armature(context, name, motion, scene.frame_start)
+            if update_scene:
+                scene.render.fps, scene.render.fps_base = round(motion.fps), round(motion.fps) / motion.fps
+                scene.frame_end = scene.frame_start + motion.frames - 1
+            return f"imported '{obj.name}': {motion.joints} joints, {motion.frames} frames at {motion.fps:g} fps"
+
+        return work, finish
+
+
+def menu_import(self: Any, context: Any) -> None:
+    self.layout.operator(PHASEMP_OT_import_bvh.bl_idname, text="BVH via PhaseMP (.bvh, .bvh.gz)")
+
+
 class PHASEMP_OT_detect_bone_map(bpy.types.Operator):
     """Detect the skeleton preset from the bone names and fill the bone map"""
 
@@ -352,6 +412,7 @@ class PHASEMP_OT_detect_bone_map(bpy.types.Operator):
 
 
 classes = (
+    PHASEMP_OT_import_bvh,
     PHASEMP_OT_detect_bone_map,
     PHASEMP_OT_smooth,
     PHASEMP_OT_inbetween,

@@ -36,6 +36,7 @@ class PHASEMP_PT_main(_Panel, bpy.types.Panel):
         s = context.scene.phasemp
         wm = context.window_manager
         layout.prop(s, "armature")
+        layout.operator("phasemp.import_bvh", icon="IMPORT")
         obj = target_armature(context)
         if obj is None:
             layout.label(text="Select an armature", icon="INFO")

@@ -138,3 +138,36 @@ def motion_to_pose(
     d = t[:, real] - rig.offsets[real]
     locs[:, b] = qrotate(np.broadcast_to(qconj(r), (frames,) + r.shape), d) / scale
     return quats, locs
+
+
+def bone_layout(
+    parents: npt.ArrayLike, offsets: npt.ArrayLike
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Edit-bone heads and tails ``(J, 3)`` in Blender armature space (Z up)
+    for a PhaseMP skeleton's rest pose (parents first; offsets in metres, Y up).
+
+    A bone points at its first child that sits away from it; a leaf continues
+    its parent's direction for a third of its own offset (at least 2 cm). The
+    bones' rest orientations need no particular choice: :func:`pose_to_motion`
+    and :func:`motion_to_pose` take them into account.
+    """
+    par = np.asarray(parents, dtype=np.int64)
+    off = np.asarray(offsets, dtype=np.float64).reshape(-1, 3)
+    j = len(par)
+    pos = np.zeros((j, 3))
+    for i in range(j):
+        pos[i] = off[i] + (pos[par[i]] if par[i] >= 0 else 0.0)
+    heads = pos @ Z_UP_TO_Y_UP  # Y up → Z up (the inverse rotation)
+    tails = np.empty_like(heads)
+    for i in range(j):
+        kids = [c for c in range(j) if par[c] == i and np.linalg.norm(off[c]) > 1e-4]
+        if kids:
+            tails[i] = heads[kids[0]]
+            continue
+        d = off[i] @ Z_UP_TO_Y_UP
+        n = np.linalg.norm(d)
+        if n < 1e-4:
+            tails[i] = heads[i] + np.array([0.0, 0.0, 0.05])
+        else:
+            tails[i] = heads[i] + d / n * max(n / 3, 0.02)
+    return heads, tails
