@@ -177,3 +177,11 @@ def test_bone_map_problems() -> None:
     assert "unmapped: Hips" in text and "not in the armature: Nope" in text and "mapped twice: Neck" in text
     preset, mapping = bonemap.auto_map(["a", "b"])
     assert preset is None and set(mapping.values()) == {""}
+
+
+def test_bone_layout_heads_are_rest_positions() -> None:
+    m = phasemp.load_bvh(BANDAI[0])
+    heads, tails = rig.bone_layout(m.parents, m.offsets)
+    rest = phasemp.Motion(m.skeleton, m.offsets[None], np.tile([1.0, 0, 0, 0], (1, m.joints, 1)), 30.0)
+    np.testing.assert_allclose(heads @ rotations.Z_UP_TO_Y_UP.T, rest.global_positions()[0], atol=1e-5)
+    assert (np.linalg.norm(tails - heads, axis=1) > 1e-3).all()  # no zero-length bone
