@@ -17,30 +17,9 @@ use phasemp_motion::Motion;
 
 use crate::error::{PaeError, Result};
 
-/// The joints the PAE reads, in feature order.
-pub const INPUT_JOINTS: [&str; 21] = [
-    "Hips",
-    "Spine",
-    "Chest",
-    "Neck",
-    "Head",
-    "Shoulder_L",
-    "UpperArm_L",
-    "LowerArm_L",
-    "Hand_L",
-    "Shoulder_R",
-    "UpperArm_R",
-    "LowerArm_R",
-    "Hand_R",
-    "UpperLeg_L",
-    "LowerLeg_L",
-    "Foot_L",
-    "Toes_L",
-    "UpperLeg_R",
-    "LowerLeg_R",
-    "Foot_R",
-    "Toes_R",
-];
+/// The joints the PAE reads, in feature order: the canonical skeleton's joints
+/// ([`phasemp_motion::retarget::canonical::JOINT_NAMES`], Bandai's order).
+pub const INPUT_JOINTS: [&str; 21] = phasemp_motion::retarget::canonical::JOINT_NAMES;
 
 /// Features per frame (3 per input joint).
 pub const INPUT_FEATURES: usize = 3 * INPUT_JOINTS.len();
