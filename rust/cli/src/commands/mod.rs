@@ -4,3 +4,5 @@ pub mod bench;
 pub mod convert;
 pub mod eval;
 pub mod info;
+pub mod phase;
+pub mod train;
