@@ -10,7 +10,6 @@
 //! `--train-group G` / `--val-group G` keep only some clips of each split, for
 //! the BENCHMARKS `phase` table ([`phasemp_pae::groups`]).
 
-use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -86,21 +85,6 @@ impl Args {
         config.val_stride = self.val_stride;
         config
     }
-}
-
-/// This process's command line as `phasemp …`, quoted for a POSIX shell.
-fn command_line(args: impl Iterator<Item = OsString>) -> String {
-    let quote = |a: String| {
-        if !a.is_empty() && a.chars().all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c)) {
-            a
-        } else {
-            format!("'{}'", a.replace('\'', r"'\''"))
-        }
-    };
-    std::iter::once("phasemp".to_string())
-        .chain(args.map(|a| quote(a.to_string_lossy().into_owned())))
-        .collect::<Vec<_>>()
-        .join(" ")
 }
 
 fn load(data: &Path, list: &Path, what: &str) -> Result<Vec<Clip>> {
@@ -243,7 +227,7 @@ pub fn run(a: Args) -> Result<()> {
     card_data.train_group = (a.train_group != Group::All).then(|| a.train_group.to_string());
     card_data.val_group = (a.val_group != Group::All).then(|| a.val_group.to_string());
     card_data.limit_clips = a.limit_clips;
-    let command = command_line(std::env::args_os().skip(1));
+    let command = super::command_line(std::env::args_os().skip(1));
     let card = ModelCard::new(command, &config, card_data, &report, full, started.elapsed().as_secs_f64());
     let path = a.out.join(CARD_FILE);
     card.write(&path)?;
@@ -253,10 +237,10 @@ pub fn run(a: Args) -> Result<()> {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
-
     #[test]
     fn the_command_line_is_quoted_for_a_shell() {
+        use super::super::command_line;
+        use std::ffi::OsString;
         let args = ["train", "pae", "--out", "/tmp/my run", "--data", "it's"].map(OsString::from);
         assert_eq!(
             command_line(args.into_iter()),

@@ -1,0 +1,238 @@
+//! Validation figures of trained priors (issue "Phase-conditioned motion
+//! prior", on `val.txt`):
+//! * reconstruction through encoder → decoder over 30- and 90-frame windows
+//!   (closed loop: each frame decoded from the model's own previous state,
+//!   latents at the posterior means): MPJPE in mm of the rebuilt motion
+//!   (FK of the decoded rotations and integrated root, same start), KL per
+//!   frame, contact accuracy;
+//! * 10-second samples from the prior (x_0 and the phase of a val clip's
+//!   first frame, the phase advanced by Eq. 10): whether the state stays in
+//!   the data's range, root height range, foot skating, and a picture strip.
+//!
+//! ```text
+//! cargo run --release -p phasemp-prior --example evaluate -- \
+//!     --model rust/prior/model/phase --model rust/prior/model/nophase \
+//!     [--data ../shared/data/bandai] [--samples 32] [--seconds 10] [--strip out.png] [--json out.json]
+//! ```
+
+use std::path::PathBuf;
+
+use glam::Vec3;
+use phasemp_motion::dataset::{load_clips, LoadOptions};
+use phasemp_motion::retarget::{self, canonical};
+use phasemp_prior::data::{prepare_clip, TRIM_FRACTION};
+use phasemp_prior::state::{decode, encode, Placement, States, CONTACTS, STATE_DIM};
+use phasemp_prior::{advancing_track, strip, track_features, PriorModel};
+use rand::SeedableRng;
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
+
+/// Global MPJPE (mm) between two motions decoded from the same start, frames 1.. .
+fn mpjpe_mm(a: &States, b: &States) -> Result<(f64, usize), Box<dyn std::error::Error>> {
+    let start = Placement {
+        ground: Vec3::ZERO,
+        heading: 0.0,
+    };
+    let sk = canonical::skeleton();
+    let pa = decode(a, start, sk.clone())?.global_positions();
+    let pb = decode(b, start, sk)?.global_positions();
+    let n = 21;
+    let mut sum = 0.0f64;
+    let mut count = 0usize;
+    for i in n..pa.len() {
+        sum += pa[i].distance(pb[i]) as f64;
+        count += 1;
+    }
+    Ok((sum * 1000.0, count))
+}
+
+/// Mean horizontal toe speed (mm/frame) over frames where the toe is below 4 cm.
+fn skating_mm(positions: &[Vec3], toes: &[usize]) -> (f64, usize) {
+    let n = 21;
+    let frames = positions.len() / n;
+    let (mut sum, mut count) = (0.0f64, 0usize);
+    for t in 1..frames {
+        for &j in toes {
+            let (p, q) = (positions[t * n + j], positions[(t - 1) * n + j]);
+            if p.y < phasemp_motion::contacts::CONTACT_HEIGHT && q.y < phasemp_motion::contacts::CONTACT_HEIGHT {
+                sum += Vec3::new(p.x - q.x, 0.0, p.z - q.z).length() as f64 * 1000.0;
+                count += 1;
+            }
+        }
+    }
+    (sum, count)
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let get = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
+    let models: Vec<PathBuf> = args
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| *a == "--model")
+        .filter_map(|(i, _)| args.get(i + 1).map(PathBuf::from))
+        .collect();
+    if models.is_empty() {
+        return Err("give at least one --model DIR".into());
+    }
+    let data = PathBuf::from(get("--data").unwrap_or_else(|| "../shared/data/bandai".into()));
+    let samples: usize = get("--samples").map(|v| v.parse()).transpose()?.unwrap_or(32);
+    let seconds: f32 = get("--seconds").map(|v| v.parse()).transpose()?.unwrap_or(10.0);
+    let val = load_clips(&data, &data.join("val.txt"), &LoadOptions::default())?;
+    let pae = phasemp_pae::embedded::default_model()?;
+    let toes: Vec<usize> = ["Toes_L", "Toes_R"].iter().map(|t| canonical::skeleton().index_of(t).unwrap()).collect();
+    let mut report = serde_json::Map::new();
+
+    for dir in &models {
+        let model = PriorModel::load(dir)?;
+        let config = model.config().clone();
+        let name = if config.uses_phase() { "phase" } else { "nophase" };
+        let prepared: Vec<_> = val.iter().filter_map(|c| prepare_clip(c, &config, Some(&pae)).transpose()).collect::<Result<_, _>>()?;
+        let mut entry = serde_json::Map::new();
+        println!("== {} ({name}): {} val clips", dir.display(), prepared.len());
+
+        // Reconstruction over non-overlapping windows.
+        for window in [30usize, 90] {
+            let mut states: Vec<States> = Vec::new();
+            let mut phases: Vec<Vec<f32>> = Vec::new();
+            let mut labels: Vec<Vec<f32>> = Vec::new();
+            let p = config.phase_features;
+            for c in &prepared {
+                let mut s = 0;
+                while s + window <= c.frames {
+                    states.push(States {
+                        fps: config.fps,
+                        values: c.states[s * STATE_DIM..(s + window) * STATE_DIM].to_vec(),
+                    });
+                    phases.push(c.phase[s * p..(s + window) * p].to_vec());
+                    labels.push(c.contacts[s * CONTACTS..(s + window) * CONTACTS].to_vec());
+                    s += window;
+                }
+            }
+            let (mut err, mut n, mut kl, mut kl_n, mut right, mut lab) = (0.0f64, 0usize, 0.0f64, 0usize, 0usize, 0usize);
+            for chunk in (0..states.len()).collect::<Vec<_>>().chunks(256) {
+                let refs: Vec<&States> = chunk.iter().map(|&i| &states[i]).collect();
+                let prefs: Vec<&[f32]> = chunk.iter().map(|&i| phases[i].as_slice()).collect();
+                let out = model.reconstruct(&refs, &prefs)?;
+                for (k, r) in chunk.iter().zip(out) {
+                    let (e, c) = mpjpe_mm(&r.states, &states[*k])?;
+                    err += e;
+                    n += c;
+                    for v in r.kl.iter().filter(|v| v.is_finite()) {
+                        kl += *v as f64;
+                        kl_n += 1;
+                    }
+                    for (pr, y) in r.contacts.iter().zip(&labels[*k]).skip(CONTACTS) {
+                        right += usize::from((*pr > 0.5) == (*y > 0.5));
+                        lab += 1;
+                    }
+                }
+            }
+            // The same windows rolled out with the prior's mean latents (no
+            // encoder): how much the latents carry.
+            let (mut err0, mut n0) = (0.0f64, 0usize);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+            for (k, s) in states.iter().enumerate() {
+                let r = model.sample(s.frame(0), &phases[k], window, 0.0, &mut rng)?;
+                let (e, c) = mpjpe_mm(&r.states, s)?;
+                err0 += e;
+                n0 += c;
+            }
+            let positives = labels.iter().flat_map(|l| l.iter().skip(CONTACTS)).filter(|y| **y > 0.5).count();
+            let (mpjpe, kl, acc) = (err / n.max(1) as f64, kl / kl_n.max(1) as f64, right as f64 / lab.max(1) as f64);
+            let mpjpe0 = err0 / n0.max(1) as f64;
+            println!(
+                "reconstruction over {window} frames: {} windows, MPJPE {mpjpe:.1} mm (prior-mean rollout {mpjpe0:.1} mm), \
+                 KL {kl:.2} nats/frame, contact accuracy {acc:.4} ({positives} of {lab} labels are contacts)",
+                states.len()
+            );
+            entry.insert(
+                format!("reconstruction_{window}"),
+                serde_json::json!({"windows": states.len(), "mpjpe_mm": mpjpe, "prior_mean_rollout_mpjpe_mm": mpjpe0,
+                    "kl_per_frame": kl, "contact_accuracy": acc, "contact_labels": lab, "contact_positives": positives}),
+            );
+        }
+
+        // Samples.
+        let frames = (seconds * config.fps).round() as usize + 1;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+        let (mut max_z, mut data_max_z) = (0.0f32, 0.0f32);
+        let (mut h_min, mut h_max) = (f32::INFINITY, f32::NEG_INFINITY);
+        let (mut skate, mut skate_n, mut gt_skate, mut gt_skate_n) = (0.0, 0usize, 0.0, 0usize);
+        let mut finite = true;
+        let mut drawn = false;
+        let step = (val.len() / samples.max(1)).max(1);
+        let mut done = 0;
+        for clip in val.iter().step_by(step).take(samples) {
+            let motion = retarget::to_canonical(&clip.motion)?;
+            if motion.frames() < pae.min_frames_at(motion.fps) {
+                continue;
+            }
+            let track = pae.extract_phase(&motion)?;
+            let start = (motion.frames() as f32 * TRIM_FRACTION) as usize;
+            let (states, _) = encode(&motion)?;
+            let x0 = states.frame(start).to_vec();
+            let first: Vec<_> = (0..track.channels).map(|c| track.get(start, c)).collect();
+            let feats = if config.uses_phase() { track_features(&advancing_track(&first, frames, config.fps)) } else { vec![] };
+            let r = model.sample(&x0, &feats, frames, 1.0, &mut rng)?;
+            finite &= r.states.values.iter().all(|v| v.is_finite());
+            for x in r.states.values.chunks(STATE_DIM) {
+                let mut z = x.to_vec();
+                model.stats().normalise_state(&mut z);
+                max_z = z.iter().fold(max_z, |m, v| m.max(v.abs()));
+                h_min = h_min.min(x[0]);
+                h_max = h_max.max(x[0]);
+            }
+            for x in states.values.chunks(STATE_DIM) {
+                let mut z = x.to_vec();
+                model.stats().normalise_state(&mut z);
+                data_max_z = z.iter().fold(data_max_z, |m, v| m.max(v.abs()));
+            }
+            let start_place = Placement {
+                ground: Vec3::ZERO,
+                heading: 0.0,
+            };
+            let m = decode(&r.states, start_place, canonical::skeleton())?;
+            let (s, c) = skating_mm(&m.global_positions(), &toes);
+            skate += s;
+            skate_n += c;
+            let (s, c) = skating_mm(&motion.global_positions(), &toes);
+            gt_skate += s;
+            gt_skate_n += c;
+            if !drawn {
+                if let Some(path) = get("--strip") {
+                    let path = if models.len() > 1 { PathBuf::from(path.replace(".png", &format!("-{name}.png"))) } else { PathBuf::from(path) };
+                    strip::draw_strip(&m, 15, &path)?;
+                    println!("strip of a sample from {} (x0 at frame {start}): {}", clip.name, path.display());
+                }
+                drawn = true;
+            }
+            done += 1;
+        }
+        let mean_skate = skate / skate_n.max(1) as f64;
+        let gt = gt_skate / gt_skate_n.max(1) as f64;
+        println!(
+            "{done} samples of {seconds} s: finite {finite}, max |normalised state| {max_z:.1} (val data {data_max_z:.1}), \
+             root height {h_min:.2}–{h_max:.2} m, foot skating {mean_skate:.2} mm/frame over {skate_n} low-toe frames (val data {gt:.2})"
+        );
+        entry.insert(
+            "samples".into(),
+            serde_json::json!({
+                "count": done, "seconds": seconds, "finite": finite, "max_abs_normalised_state": max_z,
+                "val_data_max_abs_normalised_state": data_max_z, "root_height_m": [h_min, h_max],
+                "foot_skating_mm_per_frame": mean_skate, "low_toe_frames": skate_n, "val_data_foot_skating_mm_per_frame": gt,
+            }),
+        );
+        report.insert(name.into(), serde_json::Value::Object(entry));
+    }
+    if let Some(path) = get("--json") {
+        std::fs::write(&path, serde_json::to_string_pretty(&report)?)?;
+        println!("wrote {path}");
+    }
+    Ok(())
+}

@@ -1,0 +1,497 @@
+//! Training (seed C.2, "Training Strategy"): 10-frame subsequences, the loss
+//! `reconstruction + β·KL(q ‖ p) + w_c·contact BCE`, averaged over the
+//! predicted frames, with
+//! * KL annealing (β rises linearly over the first epochs);
+//! * scheduled sampling in three stages: the ground-truth previous state,
+//!   then a rising chance of the model's own previous prediction, then
+//!   predictions only. The fed-back predictions are *detached* (no gradient
+//!   through the loop): in a first full run with gradients through the loop,
+//!   the ω₀ = 60 sine layers made them explode as soon as predictions were fed
+//!   back — within one epoch the one-step validation error doubled (0.032 →
+//!   0.066) and the closed-loop one nearly tripled (0.21 → 0.58);
+//! * AdamW with warm-up + cosine, gradient-norm clipping;
+//! * validation after every epoch on `val` (own predictions, posterior means);
+//!   the best epoch by `reconstruction + β·KL` is kept.
+//!
+//! `checkpoint_dir` holds `checkpoint/{model.bpk, optim.bpk, state.json}`
+//! (written after every epoch, so an interrupted run resumes where it
+//! stopped) and `best/{prior.bpk, prior.json}`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use burn::module::Module;
+use burn::grad_clipping::GradientClippingConfig;
+use burn::optim::{AdamWConfig, GradientsParams};
+use burn::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
+
+use crate::config::TrainingConfig;
+use crate::data::{sample_starts, HostBatch, Split, TrainingData};
+use crate::error::{PriorError, Result};
+use crate::model::{bce_with_logits, gaussian_kl, Prior};
+use crate::stats::NormStats;
+use crate::store::{self, write_atomic, ModelMeta};
+
+/// Validation figures (normalised state units).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalStats {
+    /// Mean squared error of the predicted states, feeding back the model's
+    /// own predictions, latents at the posterior means.
+    pub recon: f64,
+    /// The same, feeding the ground-truth previous state (one-step).
+    pub recon_teacher: f64,
+    /// Mean `KL(q ‖ p)` per frame, nats.
+    pub kl: f64,
+    /// Share of contact labels predicted right (logit > 0 ⇔ contact).
+    pub contact_accuracy: f64,
+    pub sequences: usize,
+}
+
+impl EvalStats {
+    /// What "best" means: `recon + β·KL` at the full KL weight.
+    pub fn score(&self, kl_weight: f64) -> f64 {
+        self.recon + kl_weight * self.kl
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpochReport {
+    pub epoch: usize,
+    pub train_loss: f64,
+    pub train_recon: f64,
+    pub train_kl: f64,
+    pub sampling_probability: f64,
+    pub kl_weight: f64,
+    pub val: EvalStats,
+    pub best: bool,
+    pub seconds: f64,
+}
+
+#[derive(Clone, Debug)]
+pub enum Progress {
+    Start {
+        epoch: usize,
+        epochs: usize,
+        steps_per_epoch: usize,
+        resumed: bool,
+    },
+    Step {
+        epoch: usize,
+        step: usize,
+        steps: usize,
+        loss: f64,
+        learning_rate: f64,
+    },
+    Epoch(EpochReport),
+}
+
+#[derive(Clone, Debug)]
+pub struct TrainingReport {
+    pub history: Vec<EpochReport>,
+    pub best_epoch: usize,
+    pub best_val: EvalStats,
+    pub best_dir: PathBuf,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct CheckpointState {
+    config: TrainingConfig,
+    stats: NormStats,
+    epochs_done: usize,
+    history: Vec<EpochReport>,
+}
+
+/// The device training runs on: the PAE's default device with autodiff.
+pub fn training_device() -> Device {
+    phasemp_pae::default_device().autodiff()
+}
+
+fn tensor(values: &[f32], rows: usize, device: &Device) -> Tensor<2> {
+    let cols = values.len() / rows.max(1);
+    Tensor::from_data(TensorData::new(values.to_vec(), [rows, cols]), device)
+}
+
+/// The loss terms of one batch of subsequences, each averaged over the
+/// predicted frames.
+pub struct SequenceLoss {
+    /// Mean squared error of the predicted states.
+    pub recon: Tensor<1>,
+    /// Mean over the batch of `KL(q ‖ p)`.
+    pub kl: Tensor<1>,
+    pub contact: Tensor<1>,
+    /// Per predicted frame, `[B, CONTACTS]`.
+    pub contact_logits: Vec<Tensor<2>>,
+}
+
+/// Runs the model over a batch of subsequences: frame `t ≥ 1` is predicted
+/// from frame `t − 1` — the ground truth, or the model's own prediction where
+/// `own[t − 1]` (`own[0]` is ignored: the first step always starts from the
+/// data). `noise[t − 1]` (`[B * latent]`) draws `z_t = μ_q + σ_q·ε`; `None`
+/// takes the posterior means.
+pub fn sequence_loss(
+    model: &Prior,
+    batch: &HostBatch,
+    affine: (&Tensor<2>, &Tensor<2>),
+    own: &[bool],
+    noise: Option<&[Vec<f32>]>,
+    device: &Device,
+) -> SequenceLoss {
+    let b = batch.batch;
+    let frames = batch.states.len();
+    let predicted = frames - 1;
+    let mut prev = tensor(&batch.states[0], b, device);
+    let mut recon = Vec::with_capacity(predicted);
+    let mut kl = Vec::with_capacity(predicted);
+    let mut contact = Vec::with_capacity(predicted);
+    let mut logits = Vec::with_capacity(predicted);
+    let mut last: Option<Tensor<2>> = None;
+    for t in 1..frames {
+        if t > 1 && own[t - 1] {
+            // Detached: the loss does not differentiate through the fed-back
+            // prediction (see the module documentation).
+            prev = last.take().expect("a previous prediction").detach();
+        } else if t > 1 {
+            prev = tensor(&batch.states[t - 1], b, device);
+        }
+        let target = tensor(&batch.states[t], b, device);
+        let phase = (batch.phase_features > 0).then(|| tensor(&batch.phase[t], b, device));
+        let (mq, lq) = model.posterior(prev.clone(), target.clone(), &phase);
+        let (mp, lp) = model.prior_dist(prev.clone(), &phase);
+        let z = match noise {
+            Some(n) => {
+                let eps = tensor(&n[t - 1], b, device);
+                mq.clone() + lq.clone().mul_scalar(0.5).exp() * eps
+            }
+            None => mq.clone(),
+        };
+        let step = model.decode(prev.clone(), z, &phase, affine.0, affine.1);
+        recon.push((step.next.clone() - target).powi_scalar(2).mean());
+        kl.push(gaussian_kl(mq, lq, mp, lp).mean());
+        let labels = tensor(&batch.contacts[t], b, device);
+        contact.push(bce_with_logits(step.contact_logits.clone(), labels));
+        logits.push(step.contact_logits);
+        last = Some(step.next);
+    }
+    let n = predicted as f32;
+    SequenceLoss {
+        recon: Tensor::cat(recon, 0).sum().div_scalar(n),
+        kl: Tensor::cat(kl, 0).sum().div_scalar(n),
+        contact: Tensor::cat(contact, 0).sum().div_scalar(n),
+        contact_logits: logits,
+    }
+}
+
+fn scalar(t: Tensor<1>) -> f64 {
+    t.into_scalar::<f32>() as f64
+}
+
+/// Validation figures of `model` on subsequences of `split` (no autodiff).
+pub fn evaluate(model: &Prior, split: &Split, starts: &[(u32, u32)], frames: usize, stats: &NormStats, device: &Device) -> Result<EvalStats> {
+    let device = device.clone().without_autodiff();
+    let model = model.valid().to_device(&device);
+    let (a, b) = stats.delta_affine_tensors(&device);
+    let (mut recon, mut teacher, mut kl, mut right, mut labels, mut n) = (0.0, 0.0, 0.0, 0usize, 0usize, 0usize);
+    for chunk in starts.chunks(512) {
+        let batch = split.batch(chunk, frames + 1);
+        let own = vec![true; frames];
+        let l = sequence_loss(&model, &batch, (&a, &b), &own, None, &device);
+        let w = chunk.len() as f64;
+        recon += scalar(l.recon) * w;
+        kl += scalar(l.kl) * w;
+        for (t, logits) in l.contact_logits.into_iter().enumerate() {
+            let v: Vec<f32> = logits
+                .into_data()
+                .try_into_vec()
+                .map_err(|e| PriorError::Invalid(format!("reading logits: {e:?}")))?;
+            for (p, y) in v.iter().zip(&batch.contacts[t + 1]) {
+                right += usize::from((*p > 0.0) == (*y > 0.5));
+                labels += 1;
+            }
+        }
+        let l = sequence_loss(&model, &batch, (&a, &b), &vec![false; frames], None, &device);
+        teacher += scalar(l.recon) * w;
+        n += chunk.len();
+    }
+    let d = n.max(1) as f64;
+    Ok(EvalStats {
+        recon: recon / d,
+        recon_teacher: teacher / d,
+        kl: kl / d,
+        contact_accuracy: right as f64 / labels.max(1) as f64,
+        sequences: n,
+    })
+}
+
+fn epoch_rng(seed: u64, epoch: usize) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed ^ ((epoch as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15)))
+}
+
+struct Paths {
+    checkpoint: PathBuf,
+    model: PathBuf,
+    optim: PathBuf,
+    state: PathBuf,
+    best: PathBuf,
+}
+
+impl Paths {
+    fn new(dir: &Path) -> Paths {
+        let checkpoint = dir.join("checkpoint");
+        Paths {
+            model: checkpoint.join("model.bpk"),
+            optim: checkpoint.join("optim.bpk"),
+            state: checkpoint.join("state.json"),
+            best: dir.join("best"),
+            checkpoint,
+        }
+    }
+}
+
+/// Trains on `data.train`, validating on `data.val` after every epoch; at most
+/// `max_epochs` epochs in this call (resume goes on from the checkpoint).
+///
+/// `resume`: continue from `checkpoint_dir/checkpoint` when it exists (its
+/// config must equal `config` but for `epochs`, and its statistics `data.stats`).
+pub fn train(
+    config: &TrainingConfig,
+    data: &TrainingData,
+    progress: &mut dyn FnMut(&Progress),
+    checkpoint_dir: &Path,
+    resume: bool,
+    max_epochs: usize,
+) -> Result<TrainingReport> {
+    config.validate()?;
+    data.stats.validate(&config.model)?;
+    let frames = config.sequence_frames + 1;
+    let train_starts = data.train.starts(frames, 1);
+    if train_starts.is_empty() {
+        return Err(PriorError::Data(format!("no training clip has {frames} frames")));
+    }
+    let val_starts = data.val.starts(frames, config.val_stride);
+    let device = training_device();
+    let paths = Paths::new(checkpoint_dir);
+    std::fs::create_dir_all(&paths.checkpoint).map_err(|e| PriorError::io(&paths.checkpoint, e))?;
+    let optim_config = AdamWConfig::new()
+        .with_weight_decay(config.weight_decay)
+        .with_grad_clipping(Some(GradientClippingConfig::Norm(config.grad_clip)));
+
+    let resumed = resume && paths.state.exists();
+    let (mut model, mut optim, mut state) = if resumed {
+        let text = std::fs::read_to_string(&paths.state).map_err(|e| PriorError::io(&paths.state, e))?;
+        let state: CheckpointState = serde_json::from_str(&text).map_err(|e| PriorError::json(&paths.state, e))?;
+        let mut stored = state.config.clone();
+        stored.epochs = config.epochs;
+        if &stored != config {
+            return Err(PriorError::ConfigMismatch(format!(
+                "{}: the checkpoint was made with another training config",
+                paths.state.display()
+            )));
+        }
+        if state.stats != data.stats {
+            return Err(PriorError::ConfigMismatch(format!(
+                "{}: the checkpoint was made with other normalisation statistics (other data)",
+                paths.state.display()
+            )));
+        }
+        let model = store::load_weights(&config.model, &paths.model, &device)?;
+        let optim = optim_config
+            .init()
+            .load(&paths.optim)
+            .map_err(|e| PriorError::record(&paths.optim, e))?;
+        (model, optim, state)
+    } else {
+        let state = CheckpointState {
+            config: config.clone(),
+            stats: data.stats.clone(),
+            epochs_done: 0,
+            history: Vec::new(),
+        };
+        (config.model.init_seeded(&device, config.seed), optim_config.init(), state)
+    };
+    state.config = config.clone();
+
+    let (a, b) = data.stats.delta_affine_tensors(&device);
+    let steps = config.steps_per_epoch();
+    let total_steps = steps * config.epochs;
+    progress(&Progress::Start {
+        epoch: state.epochs_done,
+        epochs: config.epochs,
+        steps_per_epoch: steps,
+        resumed,
+    });
+    let last = config.epochs.min(state.epochs_done.saturating_add(max_epochs));
+    for epoch in state.epochs_done..last {
+        let started = Instant::now();
+        let mut rng = epoch_rng(config.seed, epoch);
+        let starts = sample_starts(&train_starts, config.sequences_per_epoch, &mut rng);
+        let p_own = config.sampling_probability(epoch);
+        let beta = config.kl_weight_at(epoch);
+        let (mut loss_sum, mut recon_sum, mut kl_sum) = (0.0, 0.0, 0.0);
+        for (step, chunk) in starts.chunks(config.batch_size).enumerate() {
+            let batch = data.train.batch(chunk, frames);
+            let own: Vec<bool> = (0..config.sequence_frames).map(|_| rng.random::<f64>() < p_own).collect();
+            let noise: Vec<Vec<f32>> = (0..config.sequence_frames)
+                .map(|_| (0..chunk.len() * config.model.latent).map(|_| rng.sample(StandardNormal)).collect())
+                .collect();
+            let l = sequence_loss(&model, &batch, (&a, &b), &own, Some(&noise), &device);
+            let loss = l.recon.clone() + l.kl.clone().mul_scalar(beta) + l.contact.mul_scalar(config.contact_weight);
+            let value = scalar(loss.clone());
+            if !value.is_finite() {
+                return Err(PriorError::Data(format!("the training loss became {value} at epoch {epoch}, step {step}")));
+            }
+            recon_sum += scalar(l.recon);
+            kl_sum += scalar(l.kl);
+            let grads = GradientsParams::from_grads(loss.backward(), &model);
+            let lr = config.learning_rate_at(epoch * steps + step, total_steps);
+            model = optim.step(lr, model, grads);
+            loss_sum += value;
+            progress(&Progress::Step {
+                epoch,
+                step,
+                steps,
+                loss: value,
+                learning_rate: lr,
+            });
+        }
+        let val = if val_starts.is_empty() {
+            EvalStats {
+                recon: recon_sum / steps as f64,
+                recon_teacher: f64::NAN,
+                kl: kl_sum / steps as f64,
+                contact_accuracy: f64::NAN,
+                sequences: 0,
+            }
+        } else {
+            evaluate(&model, &data.val, &val_starts, config.sequence_frames, &data.stats, &device)?
+        };
+        let score = val.score(config.kl_weight);
+        let best_before = state.history.iter().filter(|h| h.best).map(|h| h.val.score(config.kl_weight)).last();
+        let best = score.is_finite() && best_before.is_none_or(|b| score < b);
+        if best {
+            store::save_model(&paths.best, &model, &ModelMeta::new(config.model.clone(), data.stats.clone()))?;
+        }
+        store::save_weights(&paths.model, &model)?;
+        let optim_tmp = paths.optim.with_extension("tmp");
+        optim.save(&optim_tmp).map_err(|e| PriorError::record(&optim_tmp, e))?;
+        std::fs::rename(&optim_tmp, &paths.optim).map_err(|e| PriorError::io(&paths.optim, e))?;
+        let report = EpochReport {
+            epoch,
+            train_loss: loss_sum / steps as f64,
+            train_recon: recon_sum / steps as f64,
+            train_kl: kl_sum / steps as f64,
+            sampling_probability: p_own,
+            kl_weight: beta,
+            val,
+            best,
+            seconds: started.elapsed().as_secs_f64(),
+        };
+        state.epochs_done = epoch + 1;
+        state.history.push(report.clone());
+        let json = serde_json::to_string_pretty(&state).expect("checkpoint state serialises");
+        write_atomic(&paths.state, json.as_bytes())?;
+        progress(&Progress::Epoch(report));
+    }
+    let (best_epoch, best_val) = state
+        .history
+        .iter()
+        .filter(|h| h.best)
+        .map(|h| (h.epoch, h.val))
+        .last()
+        .ok_or_else(|| PriorError::Data("no epoch was trained".into()))?;
+    Ok(TrainingReport {
+        history: state.history,
+        best_epoch,
+        best_val,
+        best_dir: paths.best,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::PriorConfig;
+    use crate::synthetic::synthetic_arrays;
+
+    fn tiny(phase: bool) -> TrainingConfig {
+        let model = PriorConfig::new()
+            .with_hidden(32)
+            .with_groups(4)
+            .with_latent(8)
+            .with_phase_features(if phase { 24 } else { 0 });
+        let mut c = TrainingConfig::new(model);
+        c.epochs = 2;
+        c.sequences_per_epoch = 32;
+        c.batch_size = 16;
+        c.sequence_frames = 4;
+        c.warmup_steps = 1;
+        c.teacher_epochs = 1;
+        c.mixed_epochs = 0;
+        c.val_stride = 7;
+        c
+    }
+
+    fn tiny_data(config: &TrainingConfig) -> TrainingData {
+        let p = config.model.phase_features;
+        TrainingData::from_arrays(
+            vec![synthetic_arrays(60, p, 1), synthetic_arrays(50, p, 2)],
+            vec![synthetic_arrays(40, p, 3)],
+            &config.model,
+        )
+    }
+
+    #[test]
+    fn training_steps_lower_the_loss_on_a_fixed_batch() {
+        let config = tiny(true);
+        let data = tiny_data(&config);
+        let device = training_device();
+        let mut model = config.model.init_seeded(&device, 0);
+        let (a, b) = data.stats.delta_affine_tensors(&device);
+        let starts = data.train.starts(5, 3);
+        let batch = data.train.batch(&starts[..8], 5);
+        let own = vec![false; 4];
+        let mut optim = AdamWConfig::new().init();
+        let loss_of = |m: &Prior| {
+            let l = sequence_loss(m, &batch, (&a, &b), &own, None, &device);
+            l.recon + l.kl.mul_scalar(1e-3) + l.contact.mul_scalar(0.02)
+        };
+        let first = scalar(loss_of(&model));
+        for _ in 0..15 {
+            let loss = loss_of(&model);
+            let grads = GradientsParams::from_grads(loss.backward(), &model);
+            model = optim.step(1e-3, model, grads);
+        }
+        let after = scalar(loss_of(&model));
+        assert!(after < 0.7 * first, "loss {first} → {after}");
+    }
+
+    #[test]
+    fn a_resumed_run_continues_where_it_stopped() {
+        for phase in [true, false] {
+            let config = tiny(phase);
+            let data = tiny_data(&config);
+            let base = std::env::temp_dir().join(format!("phasemp-prior-resume-{phase}-{}", std::process::id()));
+            let _ = std::fs::remove_dir_all(&base);
+            let whole = train(&config, &data, &mut |_| {}, &base.join("a"), false, usize::MAX).unwrap();
+            train(&config, &data, &mut |_| {}, &base.join("b"), false, 1).unwrap();
+            let resumed = train(&config, &data, &mut |_| {}, &base.join("b"), true, usize::MAX).unwrap();
+            assert_eq!(whole.history.len(), 2);
+            assert_eq!(resumed.history.len(), 2);
+            for (x, y) in whole.history.iter().zip(&resumed.history) {
+                assert!((x.train_loss - y.train_loss).abs() < 1e-4 * x.train_loss.abs().max(1.0), "{x:?} vs {y:?}");
+            }
+            assert!(resumed.best_dir.join(crate::store::WEIGHTS_FILE).is_file());
+            // Another config cannot resume this checkpoint.
+            let mut other = config.clone();
+            other.learning_rate *= 2.0;
+            assert!(matches!(
+                train(&other, &data, &mut |_| {}, &base.join("b"), true, 1),
+                Err(PriorError::ConfigMismatch(_))
+            ));
+            let _ = std::fs::remove_dir_all(&base);
+        }
+    }
+}
