@@ -12,7 +12,7 @@
 //!
 //! Training reads subsequences of `sequence_frames + 1` consecutive frames.
 
-use phasemp_motion::dataset::Clip;
+use phasemp_motion::dataset::{Clip, FeatureStats};
 use phasemp_motion::resample::resample;
 use phasemp_motion::retarget;
 use phasemp_motion::Motion;
@@ -22,7 +22,7 @@ use rand::Rng;
 use crate::config::{PriorConfig, TrainingConfig};
 use crate::error::{PriorError, Result};
 use crate::state::{contact_labels, encode, CONTACTS, STATE_DIM};
-use crate::stats::{Moments, NormStats, MIN_DELTA_STD, MIN_PHASE_STD, MIN_STATE_STD};
+use crate::stats::{mean_std, NormStats, MIN_DELTA_STD, MIN_PHASE_STD, MIN_STATE_STD};
 
 /// Clips this long or shorter are dropped, seconds.
 pub const MIN_CLIP_SECONDS: f32 = 2.0;
@@ -166,9 +166,9 @@ pub struct HostBatch {
 
 /// Statistics of the training split (raw arrays).
 pub fn compute_stats(clips: &[ClipArrays], config: &PriorConfig) -> NormStats {
-    let mut state = Moments::new(STATE_DIM);
-    let mut delta = Moments::new(STATE_DIM);
-    let mut phase = Moments::new(config.phase_features);
+    let mut state = FeatureStats::new(STATE_DIM);
+    let mut delta = FeatureStats::new(STATE_DIM);
+    let mut phase = FeatureStats::new(config.phase_features);
     let mut d = vec![0.0f32; STATE_DIM];
     for c in clips {
         for t in 0..c.frames {
@@ -187,9 +187,9 @@ pub fn compute_stats(clips: &[ClipArrays], config: &PriorConfig) -> NormStats {
             }
         }
     }
-    let (state_mean, state_std) = state.finish(MIN_STATE_STD);
-    let (delta_mean, delta_std) = delta.finish(MIN_DELTA_STD);
-    let (phase_mean, phase_std) = phase.finish(MIN_PHASE_STD);
+    let (state_mean, state_std) = mean_std(&state, MIN_STATE_STD);
+    let (delta_mean, delta_std) = mean_std(&delta, MIN_DELTA_STD);
+    let (phase_mean, phase_std) = mean_std(&phase, MIN_PHASE_STD);
     NormStats {
         state_mean,
         state_std,

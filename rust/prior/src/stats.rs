@@ -2,6 +2,7 @@
 //! state, of the frame-to-frame change of the state, and of the phase features.
 
 use burn::prelude::*;
+use phasemp_motion::dataset::FeatureStats;
 use serde::{Deserialize, Serialize};
 
 use crate::config::PriorConfig;
@@ -26,47 +27,11 @@ pub struct NormStats {
     pub phase_std: Vec<f32>,
 }
 
-/// Running mean and variance (f64 sums).
-#[derive(Clone, Debug)]
-pub struct Moments {
-    n: u64,
-    sum: Vec<f64>,
-    sum_sq: Vec<f64>,
-}
-
-impl Moments {
-    pub fn new(dim: usize) -> Moments {
-        Moments {
-            n: 0,
-            sum: vec![0.0; dim],
-            sum_sq: vec![0.0; dim],
-        }
-    }
-
-    pub fn push(&mut self, x: &[f32]) {
-        self.n += 1;
-        for (i, &v) in x.iter().enumerate() {
-            self.sum[i] += v as f64;
-            self.sum_sq[i] += (v as f64) * (v as f64);
-        }
-    }
-
-    pub fn count(&self) -> u64 {
-        self.n
-    }
-
-    /// (mean, standard deviation floored at `min_std`).
-    pub fn finish(&self, min_std: f32) -> (Vec<f32>, Vec<f32>) {
-        let n = self.n.max(1) as f64;
-        let mean: Vec<f64> = self.sum.iter().map(|s| s / n).collect();
-        let std = self
-            .sum_sq
-            .iter()
-            .zip(&mean)
-            .map(|(q, m)| ((q / n - m * m).max(0.0).sqrt() as f32).max(min_std))
-            .collect();
-        (mean.into_iter().map(|m| m as f32).collect(), std)
-    }
+/// (mean, standard deviation floored at `min_std`) of accumulated statistics.
+pub fn mean_std(stats: &FeatureStats, min_std: f32) -> (Vec<f32>, Vec<f32>) {
+    let mean = stats.mean.iter().map(|m| *m as f32).collect();
+    let std = stats.std(min_std as f64).into_iter().map(|s| s as f32).collect();
+    (mean, std)
 }
 
 impl NormStats {
