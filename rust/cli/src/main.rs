@@ -26,6 +26,10 @@ enum Command {
     Bench(commands::bench::Args),
     /// Per-frame phase of a clip (periodic autoencoder): summary, JSON, plot.
     Phase(commands::phase::Args),
+    /// Fill the frames between key poses (keys kept exactly).
+    Inbetween(commands::inbetween::Args),
+    /// Remove jitter and spikes from mocap.
+    Denoise(commands::denoise::Args),
     /// Train a network (`phasemp train pae`).
     Train(commands::train::Args),
 }
@@ -45,6 +49,8 @@ fn main() {
         Command::Eval(a) => commands::eval::run(a),
         Command::Bench(a) => commands::bench::run(a),
         Command::Phase(a) => commands::phase::run(a),
+        Command::Inbetween(a) => commands::inbetween::run(a),
+        Command::Denoise(a) => commands::denoise::run(a),
         Command::Train(a) => commands::train::run(a),
     };
     if let Err(e) = result {

@@ -51,7 +51,9 @@ fn mpjpe_mm(a: &States, b: &States) -> Result<(f64, usize), Box<dyn std::error::
     Ok((sum * 1000.0, count))
 }
 
-/// Mean horizontal toe speed (mm/frame) over frames where the toe is below 4 cm.
+/// Mean horizontal toe speed (mm/frame) over frames where the toe is within
+/// 4 cm of its planted height (`PLANTED_TOE_HEIGHT`: Bandai's toe joint rests
+/// 4.2 cm above the floor), in this frame and the one before.
 fn skating_mm(positions: &[Vec3], toes: &[usize]) -> (f64, usize) {
     let n = 21;
     let frames = positions.len() / n;
@@ -59,7 +61,8 @@ fn skating_mm(positions: &[Vec3], toes: &[usize]) -> (f64, usize) {
     for t in 1..frames {
         for &j in toes {
             let (p, q) = (positions[t * n + j], positions[(t - 1) * n + j]);
-            if p.y < phasemp_motion::contacts::CONTACT_HEIGHT && q.y < phasemp_motion::contacts::CONTACT_HEIGHT {
+            let low = |y: f32| y - phasemp_prior::state::PLANTED_TOE_HEIGHT < phasemp_motion::contacts::CONTACT_HEIGHT;
+            if low(p.y) && low(q.y) {
                 sum += Vec3::new(p.x - q.x, 0.0, p.z - q.z).length() as f64 * 1000.0;
                 count += 1;
             }

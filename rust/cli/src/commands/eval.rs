@@ -4,6 +4,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use phasemp_eval::baselines;
+use phasemp_fit::method::FitMethod;
+use phasemp_fit::Models;
+use phasemp_prior::embedded::Shipped;
 use phasemp_eval::metrics::PositionStats;
 use phasemp_eval::protocol::{self, Protocol, Variant};
 use phasemp_eval::report::{self, TaskResult};
@@ -109,14 +112,41 @@ fn l2p_stats(data: &Path, train: &Path, no_cache: bool) -> Result<Option<Positio
     Ok(Some(stats))
 }
 
+/// The learned methods: the fit with the shipped phase prior and with the no-phase ablation.
+const LEARNED: [&str; 2] = ["phasemp", "nophase"];
+
+fn learned(name: &str) -> Result<Option<Box<dyn Method>>> {
+    let which = match name {
+        "phasemp" => Shipped::Phase,
+        "nophase" => Shipped::NoPhase,
+        _ => return Ok(None),
+    };
+    let models = Models::embedded(which).with_context(|| format!("loading the {} prior", which.name()))?;
+    Ok(Some(Box::new(FitMethod::new(name, models))))
+}
+
+fn by_name(name: &str) -> Result<Option<Box<dyn Method>>> {
+    Ok(match baselines::by_name(name) {
+        Some(m) => Some(m),
+        None => learned(name)?,
+    })
+}
+
 fn methods_for(task: TaskKind, spec: &str) -> Result<Vec<Box<dyn Method>>> {
     if spec == "all" {
-        return Ok(baselines::all().into_iter().filter(|m| m.supports(task)).collect());
+        let mut all: Vec<Box<dyn Method>> = baselines::all().into_iter().filter(|m| m.supports(task)).collect();
+        for name in LEARNED {
+            if let Some(m) = learned(name)?.filter(|m| m.supports(task)) {
+                all.push(m);
+            }
+        }
+        return Ok(all);
     }
     let mut out = Vec::new();
     for name in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let Some(m) = baselines::by_name(name) else {
-            let known: Vec<String> = baselines::all().iter().map(|m| m.name().to_string()).collect();
+        let Some(m) = by_name(name)? else {
+            let mut known: Vec<String> = baselines::all().iter().map(|m| m.name().to_string()).collect();
+            known.extend(LEARNED.iter().map(|s| s.to_string()));
             bail!("unknown method '{name}' (known: {})", known.join(", "));
         };
         if !m.supports(task) {

@@ -2,7 +2,10 @@
 
 pub mod bench;
 pub mod convert;
+pub mod denoise;
 pub mod eval;
+pub mod fit_io;
+pub mod inbetween;
 pub mod info;
 pub mod phase;
 pub mod train;

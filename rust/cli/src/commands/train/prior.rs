@@ -44,6 +44,10 @@ pub struct Args {
     /// Peak learning rate of AdamW (linear warm-up, then cosine decay).
     #[arg(long, default_value_t = defaults().learning_rate)]
     pub lr: f64,
+    /// Weight of the KL term once annealed (the reconstruction term is a mean
+    /// over the state's values, the KL a sum over the latent).
+    #[arg(long, default_value_t = defaults().kl_weight)]
+    pub kl_weight: f64,
     /// Seed of the weights, the subsequences, the latent noise and the scheduled sampling.
     #[arg(long, default_value_t = defaults().seed)]
     pub seed: u64,
@@ -73,6 +77,7 @@ impl Args {
         c.sequences_per_epoch = self.sequences;
         c.batch_size = self.batch;
         c.learning_rate = self.lr;
+        c.kl_weight = self.kl_weight;
         c.seed = self.seed;
         c.model.hidden = self.hidden;
         req.no_phase = self.no_phase;

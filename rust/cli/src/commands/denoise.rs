@@ -1,0 +1,32 @@
+//! `phasemp denoise IN.bvh -o OUT.bvh`: removes jitter and spikes from
+//! mocap by fitting the phase-conditioned prior to every frame.
+
+use std::time::Instant;
+
+use anyhow::Result;
+use phasemp_fit::{denoise, CancelToken, Control, DenoiseConfig};
+
+use super::fit_io::{self, FitArgs};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub fit: FitArgs,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let input = fit_io::read(&a.fit)?;
+    let models = fit_io::models(&a.fit)?;
+    let cancel = CancelToken::new();
+    let mut bar = fit_io::bar("denoising");
+    let started = Instant::now();
+    let out = denoise(
+        &models,
+        &input.canonical,
+        &DenoiseConfig::default(),
+        &mut Control { cancel: Some(&cancel), progress: Some(&mut bar) },
+    )?;
+    println!("{} frames ({} prior)", input.canonical.frames(), if models.uses_phase() { "phase" } else { "no-phase" });
+    fit_io::report(&out, a.fit.json.as_deref(), started.elapsed().as_secs_f64())?;
+    fit_io::write(&out.motion, &input, &a.fit.out)
+}

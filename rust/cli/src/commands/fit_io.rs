@@ -1,0 +1,142 @@
+//! What the fitting subcommands (`inbetween`, `denoise`) share: reading the
+//! input onto the canonical skeleton, choosing the prior, progress, writing
+//! the result back onto the input's own skeleton, and the diagnostics JSON.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use phasemp_fit::tasks::FitOutput;
+use phasemp_fit::Models;
+use phasemp_motion::bvh::{self, WriteOptions};
+use phasemp_motion::retarget::{self, Preset};
+use phasemp_motion::Motion;
+use phasemp_prior::embedded::Shipped;
+
+use crate::input::read_bvh;
+use crate::progress;
+
+/// Options every fitting subcommand takes.
+#[derive(clap::Args, Debug)]
+pub struct FitArgs {
+    /// Input BVH file (.bvh or .bvh.gz) on any skeleton a bone-map preset knows, at 30 fps.
+    pub input: PathBuf,
+    /// Output BVH file, on the input's skeleton (the input is never changed).
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// Use the prior trained without phase (the ablation).
+    #[arg(long)]
+    pub nophase: bool,
+    /// A prior folder from `phasemp train prior` (OUT/best) instead of the embedded one.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Write per-frame diagnostics (contacts, per-clip energies) as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Input length unit in metres (0.01 for centimetres); default: the preset's unit.
+    #[arg(long)]
+    pub scale: Option<f32>,
+}
+
+/// The input on the canonical skeleton, the original and its unit.
+pub struct Input {
+    pub original: Motion,
+    pub canonical: Motion,
+    pub unit: f32,
+}
+
+pub fn read(a: &FitArgs) -> Result<Input> {
+    if a.out == a.input {
+        bail!("--out must not be the input file ({}): the input is never overwritten", a.input.display());
+    }
+    let (original, preset) = read_bvh(&a.input, a.scale)?;
+    let canonical = retarget::to_canonical(&original).with_context(|| format!("mapping {} onto the canonical skeleton", a.input.display()))?;
+    if (canonical.fps - 30.0).abs() > 1e-3 {
+        bail!(
+            "{} runs at {} fps; the prior works at 30 fps: resample it first (phasemp convert {} --fps 30 -o clip30.bvh)",
+            a.input.display(),
+            canonical.fps,
+            a.input.display()
+        );
+    }
+    let unit = a.scale.unwrap_or_else(|| preset.map_or(0.01, |p| p.default_scale()));
+    Ok(Input { original, canonical, unit })
+}
+
+pub fn models(a: &FitArgs) -> Result<Models> {
+    Ok(match &a.model {
+        Some(dir) => Models::load(dir, None).with_context(|| format!("loading the prior from {}", dir.display()))?,
+        None => Models::embedded(if a.nophase { Shipped::NoPhase } else { Shipped::Phase })?,
+    })
+}
+
+/// A progress bar over the fit's iterations.
+pub fn bar(what: &str) -> impl FnMut(usize, usize) {
+    let mut bar: Option<indicatif::ProgressBar> = None;
+    let what = what.to_string();
+    move |done, total| {
+        let b = bar.get_or_insert_with(|| progress::bar(total as u64, &what));
+        b.set_position(done as u64);
+        if done >= total {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// Writes `fitted` (canonical) onto the input's skeleton, in the input's unit.
+pub fn write(fitted: &Motion, input: &Input, path: &Path) -> Result<()> {
+    // The input's preset was detected when it was read (to_canonical succeeded).
+    let preset = Preset::detect(&input.original.skeleton).context("no bone-map preset fits the input skeleton")?;
+    let back = preset.bone_map_for(&input.original.skeleton).inverse();
+    let out = retarget::retarget(fitted, &back, input.original.skeleton.clone())?;
+    bvh::write_file(path, &out, &WriteOptions { scale: 1.0 / input.unit, ..WriteOptions::default() })?;
+    println!("wrote {} ({} frames at {} fps, {} joints)", path.display(), out.frames(), out.fps, out.joints());
+    Ok(())
+}
+
+/// Prints the per-clip energies and writes the diagnostics JSON.
+pub fn report(out: &FitOutput, json: Option<&Path>, seconds: f64) -> Result<()> {
+    for c in &out.clips {
+        println!(
+            "  frames {}–{}: energy {:.1} → {:.1} (obs {:.1}, prior {:.2}, smooth {:.1}){}",
+            c.first_frame,
+            c.first_frame + c.frames - 1,
+            c.initial.total(),
+            c.best.total(),
+            c.best.obs + c.best.rotation,
+            c.best.prior,
+            c.best.smooth,
+            if c.diverged { " — diverged, best iterate kept" } else { "" }
+        );
+    }
+    if out.diverged() {
+        eprintln!("warning: the optimisation diverged in a clip; its best iterate was kept");
+    }
+    println!("fit in {seconds:.2} s");
+    if let Some(path) = json {
+        let clips: Vec<serde_json::Value> = out
+            .clips
+            .iter()
+            .map(|c| {
+                serde_json::json!({
+                    "first_frame": c.first_frame, "frames": c.frames, "diverged": c.diverged,
+                    "initial": terms(&c.initial), "best": terms(&c.best),
+                })
+            })
+            .collect();
+        let v = serde_json::json!({
+            "frames": out.motion.frames(),
+            "contacts": out.contacts.chunks(2).collect::<Vec<_>>(),
+            "clips": clips,
+        });
+        std::fs::write(path, serde_json::to_string_pretty(&v)?).with_context(|| format!("writing {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn terms(t: &phasemp_fit::energy::Terms) -> serde_json::Value {
+    serde_json::json!({
+        "total": t.total(), "obs": t.obs, "rotation": t.rotation, "prior": t.prior,
+        "smooth": t.smooth, "contact": t.contact, "ground": t.ground,
+    })
+}

@@ -1,0 +1,161 @@
+//! The energies of stage 3 (seed Eq. 1) on a rollout, with their gradients
+//! written into [`Gradients`] for [`crate::kernels::Unroll::backward`].
+//!
+//! Units: distances are measured in centimetres (`(Δ / 1 cm)²`), so that an
+//! energy of 1 is a 1 cm error at one joint of one frame.
+//!
+//! | term | what |
+//! |---|---|
+//! | `obs` | `Σ w_{t,j}·|p_{t,j} − o_{t,j}|²` over observed world positions |
+//! | `rotation` | `Σ w_t·|r_t − r̂_t|²` over the 6D rotation slices of frames with full poses |
+//! | `prior` | `−log p(z_t | x_{t−1}, P_t)` up to a constant: `½ Σ ((z − μ)²/σ² + log σ²)` |
+//! | `smooth` | `Σ |p_{t+1} − 2p_t + p_{t−1}|²` (world positions) |
+//! | `contact` | `Σ c_t·|horizontal toe velocity|²`, `c_t` the predicted contact probability (held fixed) |
+//! | `ground` | `Σ max(0, planted height − toe height)²` |
+
+use glam::Vec3;
+use phasemp_motion::retarget::canonical;
+use phasemp_prior::state::{CONTACT_JOINTS, JOINTS, LOCAL_ROTATIONS, PLANTED_TOE_HEIGHT, ROOT_ROTATION};
+use phasemp_prior::stats::NormStats;
+
+use crate::kernels::{FrozenPrior, Gradients, Unroll};
+
+/// Centimetres per metre: positions are compared in centimetres.
+const CM: f32 = 100.0;
+/// The rotation slices (root rotation in the heading frame, then the 20 local rotations), 6D each.
+pub const ROTATIONS: std::ops::Range<usize> = ROOT_ROTATION.start..LOCAL_ROTATIONS.end;
+
+/// What is observed of a clip of `frames` frames (world space, canonical skeleton).
+#[derive(Clone, Debug, Default)]
+pub struct Observations {
+    /// `[frames * JOINTS]` target positions, metres.
+    pub positions: Vec<Vec3>,
+    /// `[frames * JOINTS]` weights (0: not observed).
+    pub weights: Vec<f32>,
+    /// `[frames * 126]` rotation slices (raw state units) of frames with a full pose…
+    pub rotations: Vec<f32>,
+    /// …and `[frames]` their weights (0: no pose).
+    pub rotation_weights: Vec<f32>,
+}
+
+impl Observations {
+    pub fn frames(&self) -> usize {
+        self.positions.len() / JOINTS
+    }
+}
+
+/// Weights of the energy terms.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Weights {
+    pub obs: f32,
+    pub rotation: f32,
+    pub prior: f32,
+    pub smooth: f32,
+    pub contact: f32,
+    pub ground: f32,
+}
+
+/// The value of each term (weighted) at one iterate.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Terms {
+    pub obs: f64,
+    pub rotation: f64,
+    pub prior: f64,
+    pub smooth: f64,
+    pub contact: f64,
+    pub ground: f64,
+}
+
+impl Terms {
+    pub fn total(&self) -> f64 {
+        self.obs + self.rotation + self.prior + self.smooth + self.contact + self.ground
+    }
+}
+
+fn toes() -> [usize; 2] {
+    CONTACT_JOINTS.map(|n| canonical::index_of(n).expect("canonical skeleton has the toes"))
+}
+
+fn sigmoid(x: f32) -> f32 {
+    1.0 / (1.0 + (-x).exp())
+}
+
+/// Evaluates every term on the last forward pass of `u` (frames `0..=u.steps`
+/// against `obs` frames `first..`), and writes their gradients into `g`
+/// (cleared first). `z`: `[steps * latent]`.
+pub fn evaluate(u: &Unroll, net: &FrozenPrior, stats: &NormStats, obs: &Observations, first: usize, z: &[f32], w: &Weights, g: &mut Gradients) -> Terms {
+    g.clear();
+    let (t_max, sd, l, c) = (u.steps, net.state_dim(), net.latent(), net.contacts());
+    let mut terms = Terms::default();
+    let cm2 = CM * CM;
+    // Observations.
+    for t in 0..=t_max {
+        let o = first + t;
+        for j in 0..JOINTS {
+            let k = o * JOINTS + j;
+            let wt = obs.weights[k];
+            if wt > 0.0 {
+                let d = u.world[t * JOINTS + j] - obs.positions[k];
+                terms.obs += (w.obs * wt * cm2 * d.length_squared()) as f64;
+                g.world[t * JOINTS + j] += d * (2.0 * w.obs * wt * cm2);
+            }
+        }
+        let wr = obs.rotation_weights.get(o).copied().unwrap_or(0.0);
+        if wr > 0.0 && w.rotation > 0.0 {
+            let n = ROTATIONS.len();
+            for (i, s) in ROTATIONS.enumerate() {
+                let d = u.raw[t * sd + s] - obs.rotations[o * n + i];
+                terms.rotation += (w.rotation * wr * d * d) as f64;
+                g.states[t * sd + s] += 2.0 * w.rotation * wr * d * stats.state_std[s];
+            }
+        }
+    }
+    // Prior.
+    for t in 1..=t_max {
+        let (mean, log_var) = u.prior(t);
+        for k in 0..l {
+            let i = (t - 1) * l + k;
+            let inv = (-log_var[k]).exp();
+            let d = z[i] - mean[k];
+            terms.prior += (0.5 * w.prior * (d * d * inv + log_var[k])) as f64;
+            g.z[i] += w.prior * d * inv;
+            g.mean[i] -= w.prior * d * inv;
+            g.log_var[i] += 0.5 * w.prior * (1.0 - d * d * inv);
+        }
+    }
+    // Smoothness: second differences of world positions.
+    if w.smooth > 0.0 {
+        for t in 1..t_max {
+            for j in 0..JOINTS {
+                let (a, b, cc) = ((t - 1) * JOINTS + j, t * JOINTS + j, (t + 1) * JOINTS + j);
+                let acc = u.world[cc] - 2.0 * u.world[b] + u.world[a];
+                terms.smooth += (w.smooth * cm2 * acc.length_squared()) as f64;
+                let ga = acc * (2.0 * w.smooth * cm2);
+                g.world[a] += ga;
+                g.world[b] -= 2.0 * ga;
+                g.world[cc] += ga;
+            }
+        }
+    }
+    // Contacts and ground.
+    for (ci, &toe) in toes().iter().enumerate() {
+        for t in 0..=t_max {
+            let k = t * JOINTS + toe;
+            if w.contact > 0.0 && t >= 1 {
+                let p = sigmoid(u.logits(t)[ci.min(c - 1)]);
+                let v = u.world[k] - u.world[k - JOINTS];
+                let v = Vec3::new(v.x, 0.0, v.z);
+                terms.contact += (w.contact * p * cm2 * v.length_squared()) as f64;
+                let gv = v * (2.0 * w.contact * p * cm2);
+                g.world[k] += gv;
+                g.world[k - JOINTS] -= gv;
+            }
+            let below = PLANTED_TOE_HEIGHT - u.world[k].y;
+            if w.ground > 0.0 && below > 0.0 {
+                terms.ground += (w.ground * cm2 * below * below) as f64;
+                g.world[k].y -= 2.0 * w.ground * cm2 * below;
+            }
+        }
+    }
+    terms
+}

@@ -1,0 +1,14 @@
+//! The hot loop of stage 3: the frozen prior's forward and backward passes
+//! written by hand on `f32` slices (gradients with respect to inputs only),
+//! with every buffer allocated once per fit.
+//!
+//! * [`dense`] — a frozen linear layer.
+//! * [`network`] — one step of the prior MLP and the SIREN decoder.
+//! * [`unroll`] — the rollout over a clip, world positions, and its backward pass.
+
+pub mod dense;
+pub mod network;
+pub mod unroll;
+
+pub use network::FrozenPrior;
+pub use unroll::{Gradients, Unroll};

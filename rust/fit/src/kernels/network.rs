@@ -1,0 +1,328 @@
+//! The frozen prior network on plain `f32` slices: one step's forward pass
+//! with everything its backward pass needs, and the backward pass to the
+//! step's inputs `x_{t−1}` and `z_t` (never to the weights).
+//!
+//! ```text
+//! prior    [x_{t−1}, P_t] ─ (Dense ─ GroupNorm ─ ReLU)×(L−1) ─ Dense ─> μ_p, log σ²_p (clamped)
+//! decoder  [x_{t−1}, z_t, P_t] ─ sin(ω₀·Dense) ─ [·, P_t] … ─ Dense ─> Δ̂, contact logits
+//! x_t = x_{t−1} + a + b ⊙ Δ̂
+//! ```
+//! The same network as `phasemp_prior::model::Prior` (whose weights it
+//! copies); `tests/parity.rs` checks values and gradients against burn's
+//! autodiff.
+
+use phasemp_prior::config::PriorConfig;
+use phasemp_prior::model::{Prior, LOG_VAR_RANGE};
+use phasemp_prior::rollout::PriorModel;
+
+use super::dense::Dense;
+
+/// A GroupNorm over the channels of one vector (burn's definition: biased
+/// variance, `ε` inside the square root, per-channel affine).
+#[derive(Clone, Debug)]
+struct Norm {
+    groups: usize,
+    gamma: Vec<f32>,
+    beta: Vec<f32>,
+    epsilon: f32,
+}
+
+impl Norm {
+    fn from_burn(n: &burn::nn::GroupNorm) -> Norm {
+        let read = |p: &Option<burn::module::Param<burn::prelude::Tensor<1>>>, fill: f32| match p {
+            Some(p) => p.val().into_data().convert::<f32>().try_into_vec::<f32>().expect("f32"),
+            None => vec![fill; n.num_channels],
+        };
+        Norm {
+            groups: n.num_groups,
+            gamma: read(&n.gamma, 1.0),
+            beta: read(&n.beta, 0.0),
+            epsilon: n.epsilon as f32,
+        }
+    }
+
+    /// `y = γ ⊙ n + β` with `n` the group-normalised `h`; stores `n` and the
+    /// per-group `1/σ`.
+    fn forward(&self, h: &[f32], normalised: &mut [f32], inv_std: &mut [f32], y: &mut [f32]) {
+        let m = h.len() / self.groups;
+        for g in 0..self.groups {
+            let r = g * m..(g + 1) * m;
+            let mean = h[r.clone()].iter().sum::<f32>() / m as f32;
+            let var = h[r.clone()].iter().map(|v| (v - mean) * (v - mean)).sum::<f32>() / m as f32;
+            let s = 1.0 / (var + self.epsilon).sqrt();
+            inv_std[g] = s;
+            for i in r {
+                normalised[i] = (h[i] - mean) * s;
+                y[i] = self.gamma[i] * normalised[i] + self.beta[i];
+            }
+        }
+    }
+
+    /// `dh` from `dy` (overwrites `dh`).
+    fn backward(&self, dy: &[f32], normalised: &[f32], inv_std: &[f32], dh: &mut [f32]) {
+        let m = dy.len() / self.groups;
+        for g in 0..self.groups {
+            let r = g * m..(g + 1) * m;
+            let (mut mean_dn, mut mean_dn_n) = (0.0f32, 0.0f32);
+            for i in r.clone() {
+                let dn = self.gamma[i] * dy[i];
+                mean_dn += dn;
+                mean_dn_n += dn * normalised[i];
+            }
+            mean_dn /= m as f32;
+            mean_dn_n /= m as f32;
+            for i in r {
+                let dn = self.gamma[i] * dy[i];
+                dh[i] = inv_std[g] * (dn - mean_dn - normalised[i] * mean_dn_n);
+            }
+        }
+    }
+}
+
+/// What one step's forward pass leaves for its backward pass, and its
+/// outputs. Allocated once per frame and reused across iterations.
+#[derive(Clone, Debug)]
+pub struct StepCache {
+    /// Decoder input `[x_{t−1}, z_t, P_t]`.
+    dec_input: Vec<f32>,
+    /// Per sine layer: the layer's input (`[h, P_t]` from the second on) and `ω₀·cos(ω₀·a)`.
+    sine_inputs: Vec<Vec<f32>>,
+    sine_slopes: Vec<Vec<f32>>,
+    /// Input of the output layer `[h, P_t]`.
+    out_input: Vec<f32>,
+    /// Prior MLP input `[x_{t−1}, P_t]`, then per hidden layer: normalised
+    /// values, per-group `1/σ`, and the ReLU outputs (the next layer's input).
+    mlp_input: Vec<f32>,
+    mlp_normalised: Vec<Vec<f32>>,
+    mlp_inv_std: Vec<Vec<f32>>,
+    mlp_active: Vec<Vec<f32>>,
+    /// `x_t` (normalised), `[state_dim]`.
+    pub next: Vec<f32>,
+    /// Contact logits, `[contacts]`.
+    pub logits: Vec<f32>,
+    /// `μ_p`, `log σ²_p` of `p(z_t | x_{t−1}, P_t)`, `[latent]` each.
+    pub mean: Vec<f32>,
+    pub log_var: Vec<f32>,
+    /// Whether each log-variance was clamped (its gradient is then 0).
+    clamped: Vec<bool>,
+}
+
+/// Temporary vectors of the backward pass (one per thread).
+#[derive(Clone, Debug)]
+pub struct Scratch {
+    a: Vec<f32>,
+    b: Vec<f32>,
+    c: Vec<f32>,
+    out: Vec<f32>,
+    input: Vec<f32>,
+}
+
+/// The prior network's frozen weights: the prior MLP and the decoder (the
+/// encoder is not needed at test time), and the affine `a`, `b` of the
+/// state change.
+#[derive(Clone, Debug)]
+pub struct FrozenPrior {
+    pub config: PriorConfig,
+    mlp: Vec<Dense>,
+    norms: Vec<Norm>,
+    sines: Vec<Dense>,
+    output: Dense,
+    a: Vec<f32>,
+    b: Vec<f32>,
+}
+
+impl FrozenPrior {
+    /// Copies the weights of a loaded model.
+    pub fn new(model: &PriorModel) -> FrozenPrior {
+        let (a, b) = model.stats().delta_affine();
+        FrozenPrior::from_module(model.module(), model.config().clone(), a, b)
+    }
+
+    /// Copies the weights of a burn module (`a`, `b`: `[state_dim]`).
+    pub fn from_module(module: &Prior, config: PriorConfig, a: Vec<f32>, b: Vec<f32>) -> FrozenPrior {
+        FrozenPrior {
+            mlp: module.prior.layers.iter().map(Dense::from_linear).collect(),
+            norms: module.prior.norms.iter().map(Norm::from_burn).collect(),
+            sines: module.decoder.sines.iter().map(Dense::from_linear).collect(),
+            output: Dense::from_linear(&module.decoder.output),
+            a,
+            b,
+            config,
+        }
+    }
+
+    pub fn state_dim(&self) -> usize {
+        self.config.state_dim
+    }
+
+    pub fn latent(&self) -> usize {
+        self.config.latent
+    }
+
+    pub fn phase_features(&self) -> usize {
+        self.config.phase_features
+    }
+
+    pub fn contacts(&self) -> usize {
+        self.config.contacts
+    }
+
+    pub fn cache(&self) -> StepCache {
+        let c = &self.config;
+        let (h, p) = (c.hidden, c.phase_features);
+        let hidden_layers = self.mlp.len() - 1;
+        StepCache {
+            dec_input: vec![0.0; c.state_dim + c.latent + p],
+            sine_inputs: (1..self.sines.len()).map(|_| vec![0.0; h + p]).collect(),
+            sine_slopes: self.sines.iter().map(|_| vec![0.0; h]).collect(),
+            out_input: vec![0.0; h + p],
+            mlp_input: vec![0.0; c.state_dim + p],
+            mlp_normalised: (0..hidden_layers).map(|_| vec![0.0; h]).collect(),
+            mlp_inv_std: (0..hidden_layers).map(|_| vec![0.0; c.groups]).collect(),
+            mlp_active: (0..hidden_layers).map(|_| vec![0.0; h]).collect(),
+            next: vec![0.0; c.state_dim],
+            logits: vec![0.0; c.contacts],
+            mean: vec![0.0; c.latent],
+            log_var: vec![0.0; c.latent],
+            clamped: vec![false; c.latent],
+        }
+    }
+
+    pub fn scratch(&self) -> Scratch {
+        let c = &self.config;
+        let widest = (c.hidden + c.phase_features).max(c.state_dim + c.latent + c.phase_features);
+        Scratch {
+            a: vec![0.0; widest],
+            b: vec![0.0; widest],
+            c: vec![0.0; widest],
+            out: vec![0.0; (2 * c.latent).max(c.state_dim + c.contacts)],
+            input: vec![0.0; widest],
+        }
+    }
+
+    /// One step forward: `x_t`, contact logits and `p(z_t | x_{t−1}, P_t)`
+    /// into `cache`. # Shapes: `x_prev` `[state_dim]`, `z` `[latent]`,
+    /// `phase` `[phase_features]` (empty without phase).
+    pub fn forward(&self, x_prev: &[f32], z: &[f32], phase: &[f32], cache: &mut StepCache, s: &mut Scratch) {
+        let c = &self.config;
+        let (sd, l, p, h) = (c.state_dim, c.latent, c.phase_features, c.hidden);
+        debug_assert_eq!(phase.len(), p);
+        // Decoder.
+        cache.dec_input[..sd].copy_from_slice(x_prev);
+        cache.dec_input[sd..sd + l].copy_from_slice(z);
+        cache.dec_input[sd + l..].copy_from_slice(phase);
+        let pre = &mut s.a;
+        for (k, layer) in self.sines.iter().enumerate() {
+            let input: &[f32] = if k == 0 { &cache.dec_input } else { &cache.sine_inputs[k - 1] };
+            layer.forward(input, &mut pre[..h]);
+            let target = if k + 1 < self.sines.len() { &mut cache.sine_inputs[k] } else { &mut cache.out_input };
+            let slope = &mut cache.sine_slopes[k];
+            for i in 0..h {
+                let a = c.siren_omega * pre[i];
+                let (s, co) = a.sin_cos();
+                target[i] = s;
+                slope[i] = c.siren_omega * co;
+            }
+            target[h..].copy_from_slice(phase);
+        }
+        let out = &mut s.out;
+        self.output.forward(&cache.out_input, &mut out[..sd + c.contacts]);
+        for i in 0..sd {
+            cache.next[i] = x_prev[i] + self.a[i] + self.b[i] * out[i];
+        }
+        cache.logits.copy_from_slice(&out[sd..sd + c.contacts]);
+        // Prior MLP.
+        cache.mlp_input[..sd].copy_from_slice(x_prev);
+        cache.mlp_input[sd..].copy_from_slice(phase);
+        let hidden_layers = self.mlp.len() - 1;
+        for k in 0..hidden_layers {
+            let input: &[f32] = if k == 0 { &cache.mlp_input } else { &cache.mlp_active[k - 1] };
+            self.mlp[k].forward(input, &mut pre[..h]);
+            let y = &mut s.b;
+            self.norms[k].forward(&pre[..h], &mut cache.mlp_normalised[k], &mut cache.mlp_inv_std[k], &mut y[..h]);
+            for i in 0..h {
+                cache.mlp_active[k][i] = y[i].max(0.0);
+            }
+        }
+        let gauss = &mut s.out;
+        let input: &[f32] = if hidden_layers == 0 { &cache.mlp_input } else { &cache.mlp_active[hidden_layers - 1] };
+        self.mlp[hidden_layers].forward(input, &mut gauss[..2 * l]);
+        cache.mean.copy_from_slice(&gauss[..l]);
+        for i in 0..l {
+            let v = gauss[l + i];
+            cache.clamped[i] = !(LOG_VAR_RANGE.0..=LOG_VAR_RANGE.1).contains(&v);
+            cache.log_var[i] = v.clamp(LOG_VAR_RANGE.0, LOG_VAR_RANGE.1);
+        }
+    }
+
+    /// One step backward. Given the gradients of an energy with respect to
+    /// this step's outputs (`d_next` `[state_dim]`, `d_logits` `[contacts]`,
+    /// `d_mean`, `d_log_var` `[latent]`), **adds** its gradients with respect
+    /// to `x_{t−1}` (`d_prev`) and `z_t` (`d_z`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn backward(
+        &self,
+        cache: &StepCache,
+        d_next: &[f32],
+        d_logits: &[f32],
+        d_mean: &[f32],
+        d_log_var: &[f32],
+        s: &mut Scratch,
+        d_prev: &mut [f32],
+        d_z: &mut [f32],
+    ) {
+        let c = &self.config;
+        let (sd, l, p, h) = (c.state_dim, c.latent, c.phase_features, c.hidden);
+        // x_t = x_{t−1} + a + b ⊙ Δ̂.
+        for i in 0..sd {
+            d_prev[i] += d_next[i];
+            s.out[i] = self.b[i] * d_next[i];
+        }
+        s.out[sd..sd + c.contacts].copy_from_slice(d_logits);
+        // Output layer → d[h, P]; keep d h in `a`.
+        s.a[..h + p].fill(0.0);
+        self.output.backward(&s.out[..sd + c.contacts], &mut s.a[..h + p]);
+        for k in (0..self.sines.len()).rev() {
+            // d pre-activation = d h ⊙ ω₀·cos(ω₀·pre).
+            for i in 0..h {
+                s.b[i] = s.a[i] * cache.sine_slopes[k][i];
+            }
+            let width = self.sines[k].inputs;
+            s.a[..width].fill(0.0);
+            self.sines[k].backward(&s.b[..h], &mut s.a[..width]);
+        }
+        // s.a = d [x_{t−1}, z_t, P_t].
+        for i in 0..sd {
+            d_prev[i] += s.a[i];
+        }
+        for i in 0..l {
+            d_z[i] += s.a[sd + i];
+        }
+        // Prior MLP: d [μ, log σ²] → d x_{t−1}.
+        let hidden_layers = self.mlp.len() - 1;
+        for i in 0..l {
+            s.out[i] = d_mean[i];
+            s.out[l + i] = if cache.clamped[i] { 0.0 } else { d_log_var[i] };
+        }
+        if s.out[..2 * l].iter().all(|v| *v == 0.0) {
+            return;
+        }
+        let width = self.mlp[hidden_layers].inputs;
+        s.a[..width].fill(0.0);
+        self.mlp[hidden_layers].backward(&s.out[..2 * l], &mut s.a[..width]);
+        for k in (0..hidden_layers).rev() {
+            // ReLU, then GroupNorm.
+            for i in 0..h {
+                s.b[i] = if cache.mlp_active[k][i] > 0.0 { s.a[i] } else { 0.0 };
+            }
+            self.norms[k].backward(&s.b[..h], &cache.mlp_normalised[k], &cache.mlp_inv_std[k], &mut s.c[..h]);
+            let width = self.mlp[k].inputs;
+            s.input[..width].fill(0.0);
+            self.mlp[k].backward(&s.c[..h], &mut s.input[..width]);
+            s.a[..width].copy_from_slice(&s.input[..width]);
+        }
+        for i in 0..sd {
+            d_prev[i] += s.a[i];
+        }
+    }
+}

@@ -1,0 +1,30 @@
+//! PhaseMP's test-time optimisation (seed section D): three stages that fit
+//! motion to what is observed through the phase-conditioned prior.
+//!
+//! * [`kernels`] — hand-written forward/backward passes over the frozen prior
+//!   (the hot loop), checked against burn's autodiff in `tests/parity.rs`.
+//! * [`energy`] — the energies of Eq. 1 and their gradients.
+//! * [`adam`] — the optimiser.
+//! * [`stage2`] — phase (PAE + Eq. 10 smoothing) and latents (encoder) of the stage-1 motion.
+//! * [`stage3`] — the clip-by-clip optimisation with the seed's schedule.
+//! * [`tasks`] — one function per task (in-betweening, denoising), with exact keys.
+//! * [`method`] — the fit as `phasemp` / `nophase` methods of the benchmark harness.
+//! * [`models`] — the networks a fit needs; [`control`] — cancel and progress.
+//!
+//! All motions are on the canonical skeleton at the prior's frame rate (30 fps).
+
+pub mod adam;
+pub mod control;
+pub mod energy;
+pub mod error;
+pub mod kernels;
+pub mod method;
+pub mod models;
+pub mod stage2;
+pub mod stage3;
+pub mod tasks;
+
+pub use control::{CancelToken, Control};
+pub use error::{FitError, Result};
+pub use models::Models;
+pub use tasks::{denoise, inbetween, DenoiseConfig, FitOutput, InbetweenConfig};

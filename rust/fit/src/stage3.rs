@@ -1,0 +1,223 @@
+//! Stage 3 (seed D.3, D.5): optimise `x_0` and `z_{1:T}` through the prior
+//! over clips of 90 frames, each clip starting from the last frame of the one
+//! before. Per clip, the default schedule: the first 15 frames for 30
+//! iterations (`x_0` and their latents), then the latents alone for 25, then
+//! everything for 15. Adam; the best iterate of the full-clip iterations is
+//! kept, and a non-finite or exploding energy stops the clip there.
+
+use phasemp_prior::state::{Placement, States};
+use phasemp_prior::stats::NormStats;
+
+use crate::adam::Adam;
+use crate::control::Control;
+use crate::energy::{evaluate, Observations, Terms, Weights};
+use crate::error::{FitError, Result};
+use crate::kernels::{FrozenPrior, Unroll};
+use crate::stage2::Initialisation;
+
+/// Iterations of each part of a clip's optimisation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Schedule {
+    /// Frames per clip (the seed: 90).
+    pub clip_frames: usize,
+    /// Frames of the warm-up part (the seed: 15)…
+    pub warm_frames: usize,
+    /// …and its iterations (30).
+    pub warm_iterations: usize,
+    /// Iterations on the latents alone, `x_0` fixed (25).
+    pub latent_iterations: usize,
+    /// Iterations on everything (15).
+    pub joint_iterations: usize,
+}
+
+impl Default for Schedule {
+    fn default() -> Schedule {
+        Schedule {
+            clip_frames: 90,
+            warm_frames: 15,
+            warm_iterations: 30,
+            latent_iterations: 25,
+            joint_iterations: 15,
+        }
+    }
+}
+
+impl Schedule {
+    pub fn iterations_per_clip(&self) -> usize {
+        self.warm_iterations + self.latent_iterations + self.joint_iterations
+    }
+}
+
+/// Settings of stage 3.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stage3Config {
+    pub schedule: Schedule,
+    pub weights: Weights,
+    /// Adam step sizes of `x_0` (normalised state units) and of the latents.
+    pub state_rate: f32,
+    pub latent_rate: f32,
+    /// An energy above this many times the clip's starting energy counts as divergence.
+    pub divergence_factor: f64,
+}
+
+/// What stage 3 gives back.
+#[derive(Clone, Debug)]
+pub struct Stage3Result {
+    /// Raw states of every frame.
+    pub states: States,
+    /// Where frame 0 stands (as the initialisation).
+    pub start: Placement,
+    /// `[frames * contacts]` contact probabilities (frame 0 copies frame 1).
+    pub contacts: Vec<f32>,
+    /// Per clip: energy terms at the start and at the returned iterate.
+    pub clips: Vec<ClipReport>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClipReport {
+    pub first_frame: usize,
+    pub frames: usize,
+    pub initial: Terms,
+    pub best: Terms,
+    /// The energy became non-finite or exploded; the best iterate was returned.
+    pub diverged: bool,
+}
+
+fn sigmoid(x: f32) -> f32 {
+    1.0 / (1.0 + (-x).exp())
+}
+
+/// Runs stage 3 over the whole motion of `init`; `obs` covers the same frames.
+pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Observations, cfg: &Stage3Config, control: &mut Control) -> Result<Stage3Result> {
+    let (sd, l, p, c) = (net.state_dim(), net.latent(), net.phase_features(), net.contacts());
+    let frames = init.states.frames();
+    let fps = init.states.fps;
+    if obs.frames() != frames {
+        return Err(FitError::Input(format!("observations cover {} frames, the motion has {frames}", obs.frames())));
+    }
+    let s = cfg.schedule;
+    if s.clip_frames == 0 || s.warm_frames == 0 {
+        return Err(FitError::Input("clip_frames and warm_frames must be ≥ 1".into()));
+    }
+    let clips = (frames - 1).div_ceil(s.clip_frames).max(1);
+    let total_iterations = clips * s.iterations_per_clip();
+    let mut done = 0usize;
+
+    let mut out = init.states.values.clone();
+    let mut contacts = vec![0.0f32; frames * c];
+    let mut reports = Vec::with_capacity(clips);
+    let mut x0: Vec<f32> = init.states.frame(0).to_vec();
+    stats.normalise_state(&mut x0);
+    let mut start = init.start;
+
+    for k in 0..clips {
+        let first = k * s.clip_frames;
+        let last = (first + s.clip_frames).min(frames - 1);
+        let steps = last - first;
+        if steps == 0 {
+            break;
+        }
+        let free_x0 = k == 0;
+        let mut z = init.latents[first * l..last * l].to_vec();
+        let phase = &init.phase[first * p..(last + 1) * p];
+        let (mut dx, mut dz) = (vec![0.0f32; sd], vec![0.0f32; z.len()]);
+
+        // Warm-up on the first frames.
+        let warm = s.warm_frames.min(steps);
+        let mut adam_x = Adam::new(sd, cfg.state_rate);
+        let mut adam_z = Adam::new(warm * l, cfg.latent_rate);
+        let mut u = Unroll::new(net, warm);
+        let mut g = u.gradients(net);
+        for _ in 0..s.warm_iterations {
+            control.tick(done, total_iterations)?;
+            done += 1;
+            u.forward(net, stats, &x0, &z[..warm * l], phase, start, fps);
+            let terms = evaluate(&u, net, stats, obs, first, &z[..warm * l], &cfg.weights, &mut g);
+            if !terms.total().is_finite() {
+                break;
+            }
+            u.backward(net, stats, &g, fps, &mut dx, &mut dz[..warm * l]);
+            if free_x0 {
+                adam_x.step(&mut x0, &dx, None);
+            }
+            adam_z.step(&mut z[..warm * l], &dz[..warm * l], None);
+        }
+        let mut adam_x = Adam::new(sd, cfg.state_rate);
+        let mut adam_z = Adam::new(z.len(), cfg.latent_rate);
+
+        // The whole clip: latents alone, then everything.
+        let mut u = Unroll::new(net, steps);
+        let mut g = u.gradients(net);
+        let mut best: Option<(f64, Terms, Vec<f32>, Vec<f32>)> = None;
+        let mut initial = Terms::default();
+        let mut diverged = false;
+        let mut reference = f64::NAN;
+        for it in 0..s.latent_iterations + s.joint_iterations {
+            control.tick(done, total_iterations)?;
+            done += 1;
+            u.forward(net, stats, &x0, &z, phase, start, fps);
+            let terms = evaluate(&u, net, stats, obs, first, &z, &cfg.weights, &mut g);
+            let total = terms.total();
+            if it == 0 {
+                initial = terms;
+                reference = total;
+            }
+            if !total.is_finite() || (reference.is_finite() && total > cfg.divergence_factor * reference.max(1e-6)) {
+                diverged = true;
+                break;
+            }
+            if best.as_ref().is_none_or(|b| total < b.0) {
+                best = Some((total, terms, x0.clone(), z.clone()));
+            }
+            if it == s.latent_iterations {
+                adam_z.reset();
+            }
+            u.backward(net, stats, &g, fps, &mut dx, &mut dz);
+            if free_x0 && it >= s.latent_iterations {
+                adam_x.step(&mut x0, &dx, None);
+            }
+            adam_z.step(&mut z, &dz, None);
+        }
+        // The last iterate, if it was never scored, gets one more evaluation.
+        if !diverged {
+            u.forward(net, stats, &x0, &z, phase, start, fps);
+            let terms = evaluate(&u, net, stats, obs, first, &z, &cfg.weights, &mut g);
+            if terms.total().is_finite() && best.as_ref().is_none_or(|b| terms.total() < b.0) {
+                best = Some((terms.total(), terms, x0.clone(), z.clone()));
+            }
+        }
+        let (_, best_terms, bx, bz) = best.ok_or_else(|| FitError::Input("the energy was not finite at the first iterate (NaN in the observations or the initialisation?)".into()))?;
+        u.forward(net, stats, &bx, &bz, phase, start, fps);
+        out[first * sd..(last + 1) * sd].copy_from_slice(&u.raw);
+        for t in 1..=steps {
+            for (ci, v) in u.logits(t).iter().enumerate() {
+                contacts[(first + t) * c + ci] = sigmoid(*v);
+            }
+        }
+        if k == 0 {
+            for ci in 0..c {
+                contacts[ci] = contacts[c + ci];
+            }
+        }
+        reports.push(ClipReport {
+            first_frame: first,
+            frames: steps + 1,
+            initial,
+            best: best_terms,
+            diverged,
+        });
+        // The next clip starts from this clip's last frame.
+        x0.copy_from_slice(&u.states[steps * sd..]);
+        start = Placement {
+            ground: u.grounds[steps],
+            heading: u.headings[steps],
+        };
+    }
+    control.tick(total_iterations, total_iterations)?;
+    Ok(Stage3Result {
+        states: States { fps, values: out },
+        start: init.start,
+        contacts,
+        clips: reports,
+    })
+}

@@ -1,0 +1,73 @@
+//! Denoising full poses (noisy mocap).
+//!
+//! Stage 1 is alignment plus smoothness on the poses themselves; here the
+//! zero-phase Butterworth low-pass of the noisy channels
+//! (`phasemp_eval::baselines::butterworth_motion`, order 4, 3 Hz) gives it.
+//! Stage 2 takes phase and latents from it; stage 3 fits the prior's rollout
+//! to the noisy positions and rotations of every frame.
+
+use phasemp_eval::baselines::butterworth_motion;
+use phasemp_motion::Motion;
+
+use super::observe::full_poses;
+use super::FitOutput;
+use crate::control::Control;
+use crate::energy::Weights;
+use crate::error::{FitError, Result};
+use crate::models::Models;
+use crate::stage2::initialise;
+use crate::stage3::{self, Schedule, Stage3Config};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DenoiseConfig {
+    pub stage3: Stage3Config,
+    /// Low-pass cut-off of stage 1, Hz.
+    pub cutoff_hz: f32,
+}
+
+impl Default for DenoiseConfig {
+    /// The seed's Table 2 row for 3D denoising (λ_obs 0.5, λ_prior 1e-3,
+    /// λ_reg 1) as the start.
+    fn default() -> DenoiseConfig {
+        DenoiseConfig {
+            stage3: Stage3Config {
+                schedule: Schedule::default(),
+                weights: Weights {
+                    obs: 0.5,
+                    rotation: 5.0,
+                    prior: 1e-3,
+                    smooth: 1.0,
+                    contact: 1.0,
+                    ground: 1.0,
+                },
+                state_rate: 0.01,
+                latent_rate: 0.05,
+                divergence_factor: 100.0,
+            },
+            cutoff_hz: 3.0,
+        }
+    }
+}
+
+/// Denoises `motion` (canonical skeleton at the prior's frame rate, ≥ 2 frames).
+pub fn denoise(models: &Models, motion: &Motion, config: &DenoiseConfig, control: &mut Control) -> Result<FitOutput> {
+    phasemp_prior::state::check_skeleton(&motion.skeleton)?;
+    let fps = models.prior.config().fps;
+    if (motion.fps - fps).abs() > 1e-3 {
+        return Err(FitError::Input(format!("the motion runs at {} fps; the prior works at {fps} fps (resample first)", motion.fps)));
+    }
+    if motion.frames() < 2 {
+        return Err(FitError::Input(format!("denoising needs at least 2 frames, the motion has {}", motion.frames())));
+    }
+    let obs = full_poses(motion, &vec![1.0; motion.frames()])?;
+    let stage1 = butterworth_motion(motion, config.cutoff_hz, 4).map_err(|e| FitError::Input(e.to_string()))?;
+    let init = initialise(&models.prior, models.pae.as_ref(), &stage1)?;
+    let result = stage3::run(&models.net, models.prior.stats(), &init, &obs, &config.stage3, control)?;
+    let fitted = phasemp_prior::state::decode(&result.states, result.start, motion.skeleton.clone())?;
+    Ok(FitOutput {
+        motion: fitted,
+        contacts: result.contacts,
+        phase: init.phase,
+        clips: result.clips,
+    })
+}

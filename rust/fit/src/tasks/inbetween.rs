@@ -1,0 +1,96 @@
+//! In-betweening from key poses.
+//!
+//! Stage 1 for keys is the smooth curve through them (per-channel Bézier with
+//! Blender's auto-clamped handles, `phasemp_eval::baselines::bezier_motion`):
+//! with full poses at the keys and nothing between, alignment plus smoothness
+//! is what such a curve already minimises. Stage 2 takes phase and latents
+//! from it; stage 3 fits the prior's rollout to the keys (positions and
+//! rotations), and [`super::keys::enforce_keys`] makes the keys exact.
+
+use phasemp_eval::baselines::bezier_motion;
+use phasemp_motion::Motion;
+
+use super::keys::{check_keys, enforce_keys};
+use super::observe::full_poses;
+use super::FitOutput;
+use crate::control::Control;
+use crate::energy::Weights;
+use crate::error::{FitError, Result};
+use crate::models::Models;
+use crate::stage2::initialise;
+use crate::stage3::{self, Schedule, Stage3Config};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InbetweenConfig {
+    pub stage3: Stage3Config,
+}
+
+impl Default for InbetweenConfig {
+    /// The seed's Table 2 row for in-betweening (λ_obs 1, λ_prior 1e-3,
+    /// λ_reg 0.1) as the start.
+    fn default() -> InbetweenConfig {
+        InbetweenConfig {
+            stage3: Stage3Config {
+                schedule: Schedule::default(),
+                weights: Weights {
+                    obs: 1.0,
+                    rotation: 10.0,
+                    prior: 1e-3,
+                    smooth: 0.1,
+                    contact: 0.1,
+                    ground: 0.1,
+                },
+                state_rate: 0.01,
+                latent_rate: 0.05,
+                divergence_factor: 100.0,
+            },
+        }
+    }
+}
+
+/// Fills the frames between `keys` of `motion` (canonical skeleton at the
+/// prior's frame rate; only the key frames are read). The keys come back
+/// exactly.
+pub fn inbetween(models: &Models, motion: &Motion, keys: &[usize], config: &InbetweenConfig, control: &mut Control) -> Result<FitOutput> {
+    phasemp_prior::state::check_skeleton(&motion.skeleton)?;
+    check_keys(keys, motion.frames())?;
+    let fps = models.prior.config().fps;
+    if (motion.fps - fps).abs() > 1e-3 {
+        return Err(FitError::Input(format!("the motion runs at {} fps; the prior works at {fps} fps (resample first)", motion.fps)));
+    }
+    let mut known = vec![false; motion.frames()];
+    for &k in keys {
+        known[k] = true;
+    }
+    // Frames before the first key and after the last are not in-between: fit the keyed span.
+    let (first, last) = (keys[0], *keys.last().expect("≥ 2 keys"));
+    let span = motion.slice(first, last + 1)?;
+    let span_keys: Vec<usize> = keys.iter().map(|k| k - first).collect();
+    let span_known: Vec<bool> = known[first..=last].to_vec();
+    let weight: Vec<f32> = span_known.iter().map(|k| if *k { 1.0 } else { 0.0 }).collect();
+    let obs = full_poses(&span, &weight)?;
+    let stage1 = bezier_motion(&span, &span_known).map_err(|e| FitError::Input(e.to_string()))?;
+    let init = initialise(&models.prior, models.pae.as_ref(), &stage1)?;
+    let result = stage3::run(&models.net, models.prior.stats(), &init, &obs, &config.stage3, control)?;
+    let mut fitted = phasemp_prior::state::decode(&result.states, result.start, span.skeleton.clone())?;
+    enforce_keys(&mut fitted, &span, &span_keys)?;
+    // Put the span back into the whole motion; outside it, hold the end keys.
+    let mut out = motion.clone();
+    let n = motion.joints();
+    for t in 0..motion.frames() {
+        let s = t.clamp(first, last) - first;
+        for j in 0..n {
+            out.translations[t * n + j] = fitted.translations[s * n + j];
+            out.rotations[t * n + j] = fitted.rotations[s * n + j];
+        }
+    }
+    let c = result.contacts.len() / span.frames();
+    let p = init.phase.len() / span.frames();
+    let frame_of = |t: usize| t.clamp(first, last) - first;
+    Ok(FitOutput {
+        motion: out,
+        contacts: (0..motion.frames()).flat_map(|t| result.contacts[frame_of(t) * c..(frame_of(t) + 1) * c].to_vec()).collect(),
+        phase: (0..motion.frames()).flat_map(|t| init.phase[frame_of(t) * p..(frame_of(t) + 1) * p].to_vec()).collect(),
+        clips: result.clips,
+    })
+}

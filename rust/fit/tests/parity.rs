@@ -1,0 +1,164 @@
+//! The hand-written kernels against burn's autodiff on a small network:
+//! outputs and gradients with respect to `x_{t−1}` and `z_t` agree to 1e-3
+//! relative; the rollout's world-position gradients against finite
+//! differences.
+
+use burn::module::Param;
+use burn::prelude::*;
+use glam::Vec3;
+use phasemp_fit::kernels::{FrozenPrior, Unroll};
+use phasemp_prior::config::PriorConfig;
+use phasemp_prior::model::Prior;
+use phasemp_prior::state::{Placement, JOINTS, STATE_DIM};
+use phasemp_prior::stats::NormStats;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn small(phase: bool) -> PriorConfig {
+    PriorConfig::new()
+        .with_hidden(32)
+        .with_groups(4)
+        .with_latent(8)
+        .with_phase_features(if phase { 24 } else { 0 })
+}
+
+fn random(n: usize, scale: f32, rng: &mut ChaCha8Rng) -> Vec<f32> {
+    (0..n).map(|_| rng.random_range(-scale..scale)).collect()
+}
+
+/// A seeded network whose GroupNorm affines are random too (trained ones are not 1 and 0).
+fn network(config: &PriorConfig, device: &Device, rng: &mut ChaCha8Rng) -> Prior {
+    let mut m = config.init_seeded(device, 7);
+    for n in m.prior.norms.iter_mut() {
+        let c = n.num_channels;
+        n.gamma = Some(Param::from_data(TensorData::new(random(c, 1.0, rng).iter().map(|v| 1.0 + 0.5 * v).collect::<Vec<f32>>(), [c]), device));
+        n.beta = Some(Param::from_data(TensorData::new(random(c, 0.3, rng), [c]), device));
+    }
+    m
+}
+
+fn t2(v: &[f32], cols: usize, device: &Device) -> Tensor<2> {
+    Tensor::from_data(TensorData::new(v.to_vec(), [v.len() / cols, cols]), device)
+}
+
+fn close(a: &[f32], b: &[f32], what: &str) {
+    let scale = b.iter().map(|v| v.abs()).fold(0.0f32, f32::max).max(1e-6);
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        assert!((x - y).abs() <= 1e-3 * scale, "{what}[{i}]: kernel {x} vs burn {y} (scale {scale})");
+    }
+}
+
+fn step_parity(phase: bool) {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let config = small(phase);
+    let ad = phasemp_prior::training::training_device();
+    let module = network(&config, &ad, &mut rng);
+    let (sd, l, p, c) = (STATE_DIM, config.latent, config.phase_features, config.contacts);
+    let a = random(sd, 0.05, &mut rng);
+    let b: Vec<f32> = random(sd, 1.0, &mut rng).iter().map(|v| 0.5 + 0.4 * v).collect();
+    let x = random(sd, 1.5, &mut rng);
+    let z = random(l, 1.5, &mut rng);
+    let ph = random(p, 1.0, &mut rng);
+    // A scalar of every output with fixed random weights.
+    let (w_next, w_logit, w_mean, w_var) = (random(sd, 1.0, &mut rng), random(c, 1.0, &mut rng), random(l, 1.0, &mut rng), random(l, 1.0, &mut rng));
+
+    let xt = t2(&x, sd, &ad).require_grad();
+    let zt = t2(&z, l, &ad).require_grad();
+    let pt = (p > 0).then(|| t2(&ph, p, &ad));
+    let step = module.decode(xt.clone(), zt.clone(), &pt, &t2(&a, sd, &ad), &t2(&b, sd, &ad));
+    let (mean, log_var) = module.prior_dist(xt.clone(), &pt);
+    let read = |t: Tensor<2>| -> Vec<f32> { t.into_data().convert::<f32>().try_into_vec::<f32>().unwrap() };
+    let (bn, bl, bm, bv) = (read(step.next.clone()), read(step.contact_logits.clone()), read(mean.clone()), read(log_var.clone()));
+    let energy = (step.next * t2(&w_next, sd, &ad)).sum()
+        + (step.contact_logits * t2(&w_logit, c, &ad)).sum()
+        + (mean * t2(&w_mean, l, &ad)).sum()
+        + (log_var * t2(&w_var, l, &ad)).sum();
+    let grads = energy.backward();
+    let gx: Vec<f32> = xt.grad(&grads).unwrap().into_data().convert::<f32>().try_into_vec::<f32>().unwrap();
+    let gz: Vec<f32> = zt.grad(&grads).unwrap().into_data().convert::<f32>().try_into_vec::<f32>().unwrap();
+
+    let net = FrozenPrior::from_module(&module, config.clone(), a, b);
+    let mut cache = net.cache();
+    let mut scratch = net.scratch();
+    net.forward(&x, &z, &ph, &mut cache, &mut scratch);
+    close(&cache.next, &bn, "next");
+    close(&cache.logits, &bl, "logits");
+    close(&cache.mean, &bm, "mean");
+    close(&cache.log_var, &bv, "log_var");
+    let (mut dx, mut dz) = (vec![0.0; sd], vec![0.0; l]);
+    net.backward(&cache, &w_next, &w_logit, &w_mean, &w_var, &mut scratch, &mut dx, &mut dz);
+    close(&dx, &gx, "d x_prev");
+    close(&dz, &gz, "d z");
+}
+
+#[test]
+fn one_step_matches_burn_autodiff_with_phase() {
+    step_parity(true);
+}
+
+#[test]
+fn one_step_matches_burn_autodiff_without_phase() {
+    step_parity(false);
+}
+
+#[test]
+fn rollout_gradients_match_finite_differences() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let config = small(true);
+    let device = phasemp_pae::default_device();
+    let module = network(&config, &device, &mut rng);
+    let (sd, l, p) = (STATE_DIM, config.latent, config.phase_features);
+    // Small steps so that the rollout stays in a sensible range.
+    let a = random(sd, 0.01, &mut rng);
+    let b: Vec<f32> = vec![0.05; sd];
+    let net = FrozenPrior::from_module(&module, config.clone(), a, b);
+    let mut stats = NormStats::identity(&config);
+    for (i, s) in stats.state_std.iter_mut().enumerate() {
+        *s = 0.2 + 0.01 * (i % 7) as f32;
+    }
+    let steps = 6;
+    let x0 = random(sd, 1.0, &mut rng);
+    let z = random(steps * l, 1.0, &mut rng);
+    let phase = random((steps + 1) * p, 1.0, &mut rng);
+    let start = Placement { ground: Vec3::new(0.3, 0.0, -0.2), heading: 0.7 };
+    let fps = 30.0;
+    let targets: Vec<Vec3> = (0..(steps + 1) * JOINTS).map(|i| Vec3::new((i as f32).sin(), 1.0, (i as f32 * 0.3).cos())).collect();
+    let mut unroll = Unroll::new(&net, steps);
+    // E = ½ Σ |p − target|² over world positions + ½ Σ x² over states + Σ μ (prior mean).
+    let energy = |u: &mut Unroll, x0: &[f32], z: &[f32]| -> f64 {
+        u.forward(&net, &stats, x0, z, &phase, start, fps);
+        let pos: f64 = u.world.iter().zip(&targets).map(|(p, q)| 0.5 * (*p - *q).length_squared() as f64).sum();
+        let st: f64 = u.states.iter().map(|v| 0.5 * (*v as f64) * (*v as f64)).sum();
+        let mu: f64 = (1..=steps).map(|t| u.prior(t).0.iter().map(|v| *v as f64).sum::<f64>()).sum();
+        pos + st + mu
+    };
+    energy(&mut unroll, &x0, &z);
+    let mut g = unroll.gradients(&net);
+    g.clear();
+    for (i, p) in unroll.world.iter().enumerate() {
+        g.world[i] = *p - targets[i];
+    }
+    g.states.copy_from_slice(&unroll.states);
+    g.mean.fill(1.0);
+    let (mut dx0, mut dz) = (vec![0.0; sd], vec![0.0; steps * l]);
+    unroll.backward(&net, &stats, &g, fps, &mut dx0, &mut dz);
+    let h = 1e-2f32;
+    let check = |analytic: f32, plus: f64, minus: f64, what: String| {
+        let fd = (plus - minus) / (2.0 * h as f64);
+        assert!((fd - analytic as f64).abs() <= 2e-2 * (1.0 + fd.abs()), "{what}: finite difference {fd} vs kernel {analytic}");
+    };
+    for i in [0usize, 2, 4, 7, 20, 131, 140, 200, 256] {
+        let (mut up, mut down) = (x0.clone(), x0.clone());
+        up[i] += h;
+        down[i] -= h;
+        let (e1, e2) = (energy(&mut unroll, &up, &z), energy(&mut unroll, &down, &z));
+        check(dx0[i], e1, e2, format!("d x0[{i}]"));
+    }
+    for i in [0usize, 5, l + 3, 3 * l + 1, steps * l - 1] {
+        let (mut up, mut down) = (z.clone(), z.clone());
+        up[i] += h;
+        down[i] -= h;
+        let (e1, e2) = (energy(&mut unroll, &x0, &up), energy(&mut unroll, &x0, &down));
+        check(dz[i], e1, e2, format!("d z[{i}]"));
+    }
+}

@@ -1,0 +1,89 @@
+//! The tasks end to end with the shipped models, on the bundled Bandai
+//! sample clip: keys come back exactly, outputs are finite, denoising gets
+//! closer to the clean motion than its noisy input, and bad input gives
+//! typed errors.
+
+use std::path::Path;
+
+use glam::Vec3;
+use phasemp_eval::corruption::{jitter, window_rng};
+use phasemp_fit::{denoise, inbetween, CancelToken, Control, DenoiseConfig, FitError, InbetweenConfig, Models};
+use phasemp_motion::bvh::{self, ReadOptions};
+use phasemp_motion::retarget::to_canonical;
+use phasemp_motion::Motion;
+use phasemp_prior::embedded::Shipped;
+
+fn sample(frames: usize) -> Motion {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../samples/bandai/dataset-1_walk_proud_001.bvh.gz");
+    let raw = bvh::read_file(&path, &ReadOptions { scale: 0.01 }).unwrap();
+    to_canonical(&raw).unwrap().slice(30, 30 + frames).unwrap()
+}
+
+fn mean_error(a: &Motion, b: &Motion) -> f32 {
+    let (pa, pb) = (a.global_positions(), b.global_positions());
+    pa.iter().zip(&pb).map(|(x, y)| (*x - *y).length()).sum::<f32>() / pa.len() as f32
+}
+
+/// A short schedule keeps the test fast; the real one is tested by the benchmarks.
+fn quick_inbetween() -> InbetweenConfig {
+    let mut c = InbetweenConfig::default();
+    c.stage3.schedule.warm_iterations = 5;
+    c.stage3.schedule.latent_iterations = 8;
+    c.stage3.schedule.joint_iterations = 5;
+    c
+}
+
+#[test]
+fn inbetweening_keeps_the_keys_exactly_and_stays_finite() {
+    let models = Models::embedded(Shipped::Phase).unwrap();
+    let motion = sample(46);
+    let keys = [0, 15, 30, 45];
+    let mut ticks = 0;
+    let mut progress = |_: usize, _: usize| ticks += 1;
+    let out = inbetween(&models, &motion, &keys, &quick_inbetween(), &mut Control { cancel: None, progress: Some(&mut progress) }).unwrap();
+    assert!(ticks > 10);
+    let n = motion.joints();
+    for &k in &keys {
+        assert_eq!(&out.motion.rotations[k * n..(k + 1) * n], &motion.rotations[k * n..(k + 1) * n]);
+        assert_eq!(&out.motion.translations[k * n..(k + 1) * n], &motion.translations[k * n..(k + 1) * n]);
+    }
+    assert!(out.motion.global_positions().iter().all(|p| p.is_finite()));
+    assert!(out.contacts.iter().all(|c| (0.0..=1.0).contains(c)));
+    for c in &out.clips {
+        assert!(c.best.total() <= c.initial.total(), "{c:?}");
+    }
+    // The in-between frames are a walk near the real one, not the rest pose.
+    let err = mean_error(&out.motion, &motion);
+    assert!(err < 0.15, "mean joint error {err} m");
+}
+
+#[test]
+fn denoising_gets_closer_to_the_clean_motion() {
+    let models = Models::embedded(Shipped::Phase).unwrap();
+    let clean = sample(40);
+    let noisy = jitter(&clean, &mut window_rng(0, 0));
+    let mut c = DenoiseConfig::default();
+    c.stage3.schedule.warm_iterations = 5;
+    c.stage3.schedule.latent_iterations = 10;
+    c.stage3.schedule.joint_iterations = 5;
+    let out = denoise(&models, &noisy, &c, &mut Control::none()).unwrap();
+    let (before, after) = (mean_error(&noisy, &clean), mean_error(&out.motion, &clean));
+    assert!(after < before, "noisy {before} m, denoised {after} m");
+}
+
+#[test]
+fn bad_input_gives_typed_errors() {
+    let models = Models::embedded(Shipped::NoPhase).unwrap();
+    let motion = sample(31);
+    let c = quick_inbetween();
+    let run = |keys: &[usize], m: &Motion| inbetween(&models, m, keys, &c, &mut Control::none());
+    assert!(matches!(run(&[0], &motion), Err(FitError::Input(_))));
+    assert!(matches!(run(&[0, 31], &motion), Err(FitError::Input(_))));
+    let mut broken = motion.clone();
+    broken.translations[0] = Vec3::NAN;
+    assert!(matches!(run(&[0, 30], &broken), Err(FitError::Input(_))));
+    let cancel = CancelToken::new();
+    cancel.cancel();
+    let r = inbetween(&models, &motion, &[0, 30], &c, &mut Control { cancel: Some(&cancel), progress: None });
+    assert!(matches!(r, Err(FitError::Cancelled)));
+}
