@@ -12,6 +12,7 @@
 //! | `smooth` | `Σ |p_{t+1} − 2p_t + p_{t−1}|²` (world positions) |
 //! | `contact` | `Σ c_t·|horizontal toe velocity|²`, `c_t` the predicted contact probability (held fixed) |
 //! | `ground` | `Σ max(0, planted height − toe height)²` |
+//! | `phase` | `Σ |P_t − P̂_t|²`: the phase features the rollout reads against stage 2's (normalised units) |
 
 use glam::Vec3;
 use phasemp_motion::retarget::canonical;
@@ -53,6 +54,7 @@ pub struct Weights {
     pub smooth: f32,
     pub contact: f32,
     pub ground: f32,
+    pub phase: f32,
 }
 
 /// The value of each term (weighted) at one iterate.
@@ -64,11 +66,12 @@ pub struct Terms {
     pub smooth: f64,
     pub contact: f64,
     pub ground: f64,
+    pub phase: f64,
 }
 
 impl Terms {
     pub fn total(&self) -> f64 {
-        self.obs + self.rotation + self.prior + self.smooth + self.contact + self.ground
+        self.obs + self.rotation + self.prior + self.smooth + self.contact + self.ground + self.phase
     }
 }
 
@@ -82,8 +85,21 @@ fn sigmoid(x: f32) -> f32 {
 
 /// Evaluates every term on the last forward pass of `u` (frames `0..=u.steps`
 /// against `obs` frames `first..`), and writes their gradients into `g`
-/// (cleared first). `z`: `[steps * latent]`.
-pub fn evaluate(u: &Unroll, net: &FrozenPrior, stats: &NormStats, obs: &Observations, first: usize, z: &[f32], w: &Weights, g: &mut Gradients) -> Terms {
+/// (cleared first). `z`: `[steps * latent]`; `phase`, `phase_target`:
+/// `[(steps+1) * phase_features]` (normalised; frame 0's is not scored).
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate(
+    u: &Unroll,
+    net: &FrozenPrior,
+    stats: &NormStats,
+    obs: &Observations,
+    first: usize,
+    z: &[f32],
+    phase: &[f32],
+    phase_target: &[f32],
+    w: &Weights,
+    g: &mut Gradients,
+) -> Terms {
     g.clear();
     let (t_max, sd, l, c) = (u.steps, net.state_dim(), net.latent(), net.contacts());
     let mut terms = Terms::default();
@@ -121,6 +137,15 @@ pub fn evaluate(u: &Unroll, net: &FrozenPrior, stats: &NormStats, obs: &Observat
             g.z[i] += w.prior * d * inv;
             g.mean[i] -= w.prior * d * inv;
             g.log_var[i] += 0.5 * w.prior * (1.0 - d * d * inv);
+        }
+    }
+    // Phase: stay near stage 2's phase.
+    let p = net.phase_features();
+    if w.phase > 0.0 && p > 0 {
+        for i in p..(t_max + 1) * p {
+            let d = phase[i] - phase_target[i];
+            terms.phase += (w.phase * d * d) as f64;
+            g.phase[i] += 2.0 * w.phase * d;
         }
     }
     // Smoothness: second differences of world positions.

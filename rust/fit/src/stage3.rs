@@ -2,7 +2,9 @@
 //! over clips of 90 frames, each clip starting from the last frame of the one
 //! before. Per clip, the default schedule: the first 15 frames for 30
 //! iterations (`x_0` and their latents), then the latents alone for 25, then
-//! everything for 15. Adam; the best iterate of the full-clip iterations is
+//! everything for 15. The phase features the rollout reads are refined with
+//! the latents every iteration (gradient steps held near stage 2's phase by
+//! the phase term). Adam; the best iterate of the full-clip iterations is
 //! kept, and a non-finite or exploding energy stops the clip there.
 
 use phasemp_prior::state::{Placement, States};
@@ -53,9 +55,11 @@ impl Schedule {
 pub struct Stage3Config {
     pub schedule: Schedule,
     pub weights: Weights,
-    /// Adam step sizes of `x_0` (normalised state units) and of the latents.
+    /// Adam step sizes of `x_0` (normalised state units), of the latents and
+    /// of the phase features (normalised units; 0 keeps stage 2's phase).
     pub state_rate: f32,
     pub latent_rate: f32,
+    pub phase_rate: f32,
     /// An energy above this many times the clip's starting energy counts as divergence.
     pub divergence_factor: f64,
 }
@@ -69,6 +73,9 @@ pub struct Stage3Result {
     pub start: Placement,
     /// `[frames * contacts]` contact probabilities (frame 0 copies frame 1).
     pub contacts: Vec<f32>,
+    /// `[frames * phase_features]` the refined phase features the rollout read
+    /// (normalised; frame 0 keeps stage 2's).
+    pub phase: Vec<f32>,
     /// Per clip: energy terms at the start and at the returned iterate.
     pub clips: Vec<ClipReport>,
 }
@@ -105,6 +112,7 @@ pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Ob
 
     let mut out = init.states.values.clone();
     let mut contacts = vec![0.0f32; frames * c];
+    let mut out_phase = init.phase.clone();
     let mut reports = Vec::with_capacity(clips);
     let mut x0: Vec<f32> = init.states.frame(0).to_vec();
     stats.normalise_state(&mut x0);
@@ -119,44 +127,52 @@ pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Ob
         }
         let free_x0 = k == 0;
         let mut z = init.latents[first * l..last * l].to_vec();
-        let phase = &init.phase[first * p..(last + 1) * p];
+        let target = &init.phase[first * p..(last + 1) * p];
+        let mut phase = target.to_vec();
+        let mut dp = vec![0.0f32; phase.len()];
         let (mut dx, mut dz) = (vec![0.0f32; sd], vec![0.0f32; z.len()]);
 
         // Warm-up on the first frames.
         let warm = s.warm_frames.min(steps);
         let mut adam_x = Adam::new(sd, cfg.state_rate);
         let mut adam_z = Adam::new(warm * l, cfg.latent_rate);
+        let mut adam_p = Adam::new((warm + 1) * p, cfg.phase_rate);
         let mut u = Unroll::new(net, warm);
         let mut g = u.gradients(net);
         for _ in 0..s.warm_iterations {
             control.tick(done, total_iterations)?;
             done += 1;
-            u.forward(net, stats, &x0, &z[..warm * l], phase, start, fps);
-            let terms = evaluate(&u, net, stats, obs, first, &z[..warm * l], &cfg.weights, &mut g);
+            let wp = (warm + 1) * p;
+            u.forward(net, stats, &x0, &z[..warm * l], &phase[..wp], start, fps);
+            let terms = evaluate(&u, net, stats, obs, first, &z[..warm * l], &phase[..wp], &target[..wp], &cfg.weights, &mut g);
             if !terms.total().is_finite() {
                 break;
             }
-            u.backward(net, stats, &g, fps, &mut dx, &mut dz[..warm * l]);
+            u.backward(net, stats, &g, fps, &mut dx, &mut dz[..warm * l], &mut dp[..wp]);
             if free_x0 {
                 adam_x.step(&mut x0, &dx, None);
             }
             adam_z.step(&mut z[..warm * l], &dz[..warm * l], None);
+            if cfg.phase_rate > 0.0 {
+                adam_p.step(&mut phase[..wp], &dp[..wp], None);
+            }
         }
         let mut adam_x = Adam::new(sd, cfg.state_rate);
         let mut adam_z = Adam::new(z.len(), cfg.latent_rate);
+        let mut adam_p = Adam::new(phase.len(), cfg.phase_rate);
 
         // The whole clip: latents alone, then everything.
         let mut u = Unroll::new(net, steps);
         let mut g = u.gradients(net);
-        let mut best: Option<(f64, Terms, Vec<f32>, Vec<f32>)> = None;
+        let mut best: Option<(f64, Terms, Vec<f32>, Vec<f32>, Vec<f32>)> = None;
         let mut initial = Terms::default();
         let mut diverged = false;
         let mut reference = f64::NAN;
         for it in 0..s.latent_iterations + s.joint_iterations {
             control.tick(done, total_iterations)?;
             done += 1;
-            u.forward(net, stats, &x0, &z, phase, start, fps);
-            let terms = evaluate(&u, net, stats, obs, first, &z, &cfg.weights, &mut g);
+            u.forward(net, stats, &x0, &z, &phase, start, fps);
+            let terms = evaluate(&u, net, stats, obs, first, &z, &phase, target, &cfg.weights, &mut g);
             let total = terms.total();
             if it == 0 {
                 initial = terms;
@@ -167,28 +183,33 @@ pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Ob
                 break;
             }
             if best.as_ref().is_none_or(|b| total < b.0) {
-                best = Some((total, terms, x0.clone(), z.clone()));
+                best = Some((total, terms, x0.clone(), z.clone(), phase.clone()));
             }
             if it == s.latent_iterations {
                 adam_z.reset();
+                adam_p.reset();
             }
-            u.backward(net, stats, &g, fps, &mut dx, &mut dz);
+            u.backward(net, stats, &g, fps, &mut dx, &mut dz, &mut dp);
             if free_x0 && it >= s.latent_iterations {
                 adam_x.step(&mut x0, &dx, None);
             }
             adam_z.step(&mut z, &dz, None);
+            if cfg.phase_rate > 0.0 {
+                adam_p.step(&mut phase, &dp, None);
+            }
         }
         // The last iterate, if it was never scored, gets one more evaluation.
         if !diverged {
-            u.forward(net, stats, &x0, &z, phase, start, fps);
-            let terms = evaluate(&u, net, stats, obs, first, &z, &cfg.weights, &mut g);
+            u.forward(net, stats, &x0, &z, &phase, start, fps);
+            let terms = evaluate(&u, net, stats, obs, first, &z, &phase, target, &cfg.weights, &mut g);
             if terms.total().is_finite() && best.as_ref().is_none_or(|b| terms.total() < b.0) {
-                best = Some((terms.total(), terms, x0.clone(), z.clone()));
+                best = Some((terms.total(), terms, x0.clone(), z.clone(), phase.clone()));
             }
         }
-        let (_, best_terms, bx, bz) = best.ok_or_else(|| FitError::Input("the energy was not finite at the first iterate (NaN in the observations or the initialisation?)".into()))?;
-        u.forward(net, stats, &bx, &bz, phase, start, fps);
+        let (_, best_terms, bx, bz, bp) = best.ok_or_else(|| FitError::Input("the energy was not finite at the first iterate (NaN in the observations or the initialisation?)".into()))?;
+        u.forward(net, stats, &bx, &bz, &bp, start, fps);
         out[first * sd..(last + 1) * sd].copy_from_slice(&u.raw);
+        out_phase[(first + 1) * p..(last + 1) * p].copy_from_slice(&bp[p..]);
         for t in 1..=steps {
             for (ci, v) in u.logits(t).iter().enumerate() {
                 contacts[(first + t) * c + ci] = sigmoid(*v);
@@ -218,6 +239,7 @@ pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Ob
         states: States { fps, values: out },
         start: init.start,
         contacts,
+        phase: out_phase,
         clips: reports,
     })
 }

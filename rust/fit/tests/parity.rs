@@ -1,5 +1,5 @@
 //! The hand-written kernels against burn's autodiff on a small network:
-//! outputs and gradients with respect to `x_{t−1}` and `z_t` agree to 1e-3
+//! outputs and gradients with respect to `x_{t−1}`, `z_t` and `P_t` agree to 1e-3
 //! relative; the rollout's world-position gradients against finite
 //! differences.
 
@@ -64,7 +64,7 @@ fn step_parity(phase: bool) {
 
     let xt = t2(&x, sd, &ad).require_grad();
     let zt = t2(&z, l, &ad).require_grad();
-    let pt = (p > 0).then(|| t2(&ph, p, &ad));
+    let pt = (p > 0).then(|| t2(&ph, p, &ad).require_grad());
     let step = module.decode(xt.clone(), zt.clone(), &pt, &t2(&a, sd, &ad), &t2(&b, sd, &ad));
     let (mean, log_var) = module.prior_dist(xt.clone(), &pt);
     let read = |t: Tensor<2>| -> Vec<f32> { t.into_data().convert::<f32>().try_into_vec::<f32>().unwrap() };
@@ -76,6 +76,10 @@ fn step_parity(phase: bool) {
     let grads = energy.backward();
     let gx: Vec<f32> = xt.grad(&grads).unwrap().into_data().convert::<f32>().try_into_vec::<f32>().unwrap();
     let gz: Vec<f32> = zt.grad(&grads).unwrap().into_data().convert::<f32>().try_into_vec::<f32>().unwrap();
+    let gp: Vec<f32> = match &pt {
+        Some(t) => t.grad(&grads).unwrap().into_data().convert::<f32>().try_into_vec::<f32>().unwrap(),
+        None => Vec::new(),
+    };
 
     let net = FrozenPrior::from_module(&module, config.clone(), a, b);
     let mut cache = net.cache();
@@ -85,10 +89,11 @@ fn step_parity(phase: bool) {
     close(&cache.logits, &bl, "logits");
     close(&cache.mean, &bm, "mean");
     close(&cache.log_var, &bv, "log_var");
-    let (mut dx, mut dz) = (vec![0.0; sd], vec![0.0; l]);
-    net.backward(&cache, &w_next, &w_logit, &w_mean, &w_var, &mut scratch, &mut dx, &mut dz);
+    let (mut dx, mut dz, mut dp) = (vec![0.0; sd], vec![0.0; l], vec![0.0; p]);
+    net.backward(&cache, &w_next, &w_logit, &w_mean, &w_var, &mut scratch, &mut dx, &mut dz, &mut dp);
     close(&dx, &gx, "d x_prev");
     close(&dz, &gz, "d z");
+    close(&dp, &gp, "d phase");
 }
 
 #[test]
@@ -125,14 +130,14 @@ fn rollout_gradients_match_finite_differences() {
     let targets: Vec<Vec3> = (0..(steps + 1) * JOINTS).map(|i| Vec3::new((i as f32).sin(), 1.0, (i as f32 * 0.3).cos())).collect();
     let mut unroll = Unroll::new(&net, steps);
     // E = ½ Σ |p − target|² over world positions + ½ Σ x² over states + Σ μ (prior mean).
-    let energy = |u: &mut Unroll, x0: &[f32], z: &[f32]| -> f64 {
-        u.forward(&net, &stats, x0, z, &phase, start, fps);
+    let energy = |u: &mut Unroll, x0: &[f32], z: &[f32], phase: &[f32]| -> f64 {
+        u.forward(&net, &stats, x0, z, phase, start, fps);
         let pos: f64 = u.world.iter().zip(&targets).map(|(p, q)| 0.5 * (*p - *q).length_squared() as f64).sum();
         let st: f64 = u.states.iter().map(|v| 0.5 * (*v as f64) * (*v as f64)).sum();
         let mu: f64 = (1..=steps).map(|t| u.prior(t).0.iter().map(|v| *v as f64).sum::<f64>()).sum();
         pos + st + mu
     };
-    energy(&mut unroll, &x0, &z);
+    energy(&mut unroll, &x0, &z, &phase);
     let mut g = unroll.gradients(&net);
     g.clear();
     for (i, p) in unroll.world.iter().enumerate() {
@@ -140,8 +145,8 @@ fn rollout_gradients_match_finite_differences() {
     }
     g.states.copy_from_slice(&unroll.states);
     g.mean.fill(1.0);
-    let (mut dx0, mut dz) = (vec![0.0; sd], vec![0.0; steps * l]);
-    unroll.backward(&net, &stats, &g, fps, &mut dx0, &mut dz);
+    let (mut dx0, mut dz, mut dp) = (vec![0.0; sd], vec![0.0; steps * l], vec![0.0; phase.len()]);
+    unroll.backward(&net, &stats, &g, fps, &mut dx0, &mut dz, &mut dp);
     let h = 1e-2f32;
     let check = |analytic: f32, plus: f64, minus: f64, what: String| {
         let fd = (plus - minus) / (2.0 * h as f64);
@@ -151,14 +156,22 @@ fn rollout_gradients_match_finite_differences() {
         let (mut up, mut down) = (x0.clone(), x0.clone());
         up[i] += h;
         down[i] -= h;
-        let (e1, e2) = (energy(&mut unroll, &up, &z), energy(&mut unroll, &down, &z));
+        let (e1, e2) = (energy(&mut unroll, &up, &z, &phase), energy(&mut unroll, &down, &z, &phase));
         check(dx0[i], e1, e2, format!("d x0[{i}]"));
     }
     for i in [0usize, 5, l + 3, 3 * l + 1, steps * l - 1] {
         let (mut up, mut down) = (z.clone(), z.clone());
         up[i] += h;
         down[i] -= h;
-        let (e1, e2) = (energy(&mut unroll, &x0, &up), energy(&mut unroll, &x0, &down));
+        let (e1, e2) = (energy(&mut unroll, &x0, &up, &phase), energy(&mut unroll, &x0, &down, &phase));
         check(dz[i], e1, e2, format!("d z[{i}]"));
     }
+    for i in [p + 1, 2 * p + 5, steps * p + 23] {
+        let (mut up, mut down) = (phase.clone(), phase.clone());
+        up[i] += h;
+        down[i] -= h;
+        let (e1, e2) = (energy(&mut unroll, &x0, &z, &up), energy(&mut unroll, &x0, &z, &down));
+        check(dp[i], e1, e2, format!("d phase[{i}]"));
+    }
+    assert!(dp[..p].iter().all(|v| *v == 0.0), "frame 0's phase is not read");
 }

@@ -1,4 +1,4 @@
-//! `phasemp bench`: speed benchmarks.
+//! `phasemp bench`: speed benchmarks (`fit`: see `bench_fit`).
 //!
 //! `phasemp bench io` measures BVH parse throughput (one thread, text already
 //! in memory) and the time to load a whole split from disk without the cache
@@ -32,6 +32,19 @@ pub enum What {
         #[arg(long, default_value_t = 200)]
         parse_clips: usize,
     },
+    /// Test-time optimisation: a 90-frame fit per task, kernels against burn
+    /// autodiff, a long denoise, peak memory.
+    Fit {
+        /// A clip of at least 91 frames (any rig a preset knows).
+        #[arg(long, default_value = "samples/bandai/dataset-1_walk_proud_001.bvh.gz")]
+        clip: PathBuf,
+        /// Runs per figure (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        runs: usize,
+        /// Frames of the long denoise.
+        #[arg(long, default_value_t = 3000)]
+        long_frames: usize,
+    },
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -41,6 +54,7 @@ pub fn run(a: Args) -> Result<()> {
             list,
             parse_clips,
         } => io(data, list, parse_clips),
+        What::Fit { clip, runs, long_frames } => super::bench_fit::run(clip, runs.max(1), long_frames),
     }
 }
 

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod bench;
+pub mod bench_fit;
 pub mod convert;
 pub mod denoise;
 pub mod eval;

@@ -100,7 +100,7 @@ mod tests {
         let reference: Vec<f32> = layer
             .forward(Tensor::<2>::from_data(TensorData::new(u.clone(), [1, 13]), &device))
             .into_data()
-            .to_vec()
+            .try_into_vec::<f32>()
             .unwrap();
         let mut y = vec![0.0; 7];
         dense.forward(&u, &mut y);

@@ -258,7 +258,8 @@ impl FrozenPrior {
     /// One step backward. Given the gradients of an energy with respect to
     /// this step's outputs (`d_next` `[state_dim]`, `d_logits` `[contacts]`,
     /// `d_mean`, `d_log_var` `[latent]`), **adds** its gradients with respect
-    /// to `x_{t−1}` (`d_prev`) and `z_t` (`d_z`).
+    /// to `x_{t−1}` (`d_prev`), `z_t` (`d_z`) and the phase features `P_t`
+    /// (`d_phase`, `[phase_features]`).
     #[allow(clippy::too_many_arguments)]
     pub fn backward(
         &self,
@@ -270,6 +271,7 @@ impl FrozenPrior {
         s: &mut Scratch,
         d_prev: &mut [f32],
         d_z: &mut [f32],
+        d_phase: &mut [f32],
     ) {
         let c = &self.config;
         let (sd, l, p, h) = (c.state_dim, c.latent, c.phase_features, c.hidden);
@@ -282,6 +284,9 @@ impl FrozenPrior {
         // Output layer → d[h, P]; keep d h in `a`.
         s.a[..h + p].fill(0.0);
         self.output.backward(&s.out[..sd + c.contacts], &mut s.a[..h + p]);
+        for i in 0..p {
+            d_phase[i] += s.a[h + i];
+        }
         for k in (0..self.sines.len()).rev() {
             // d pre-activation = d h ⊙ ω₀·cos(ω₀·pre).
             for i in 0..h {
@@ -290,6 +295,11 @@ impl FrozenPrior {
             let width = self.sines[k].inputs;
             s.a[..width].fill(0.0);
             self.sines[k].backward(&s.b[..h], &mut s.a[..width]);
+            if k > 0 {
+                for i in 0..p {
+                    d_phase[i] += s.a[h + i];
+                }
+            }
         }
         // s.a = d [x_{t−1}, z_t, P_t].
         for i in 0..sd {
@@ -297,6 +307,9 @@ impl FrozenPrior {
         }
         for i in 0..l {
             d_z[i] += s.a[sd + i];
+        }
+        for i in 0..p {
+            d_phase[i] += s.a[sd + l + i];
         }
         // Prior MLP: d [μ, log σ²] → d x_{t−1}.
         let hidden_layers = self.mlp.len() - 1;
@@ -323,6 +336,9 @@ impl FrozenPrior {
         }
         for i in 0..sd {
             d_prev[i] += s.a[i];
+        }
+        for i in 0..p {
+            d_phase[i] += s.a[sd + i];
         }
     }
 }

@@ -50,6 +50,9 @@ pub struct Gradients {
     /// `[T * latent]`, direct gradients with respect to `z` (e.g. the prior
     /// term's `(z − μ)/σ²`); [`Unroll::backward`] adds the decoder's.
     pub z: Vec<f32>,
+    /// `[(T+1) * phase_features]`, direct gradients with respect to the
+    /// normalised phase features (the phase term); the network's are added.
+    pub phase: Vec<f32>,
 }
 
 impl Gradients {
@@ -60,6 +63,7 @@ impl Gradients {
         self.mean.fill(0.0);
         self.log_var.fill(0.0);
         self.z.fill(0.0);
+        self.phase.fill(0.0);
     }
 }
 
@@ -108,6 +112,7 @@ impl Unroll {
             mean: vec![0.0; t * l],
             log_var: vec![0.0; t * l],
             z: vec![0.0; t * l],
+            phase: vec![0.0; (t + 1) * net.phase_features()],
         }
     }
 
@@ -159,8 +164,11 @@ impl Unroll {
 
     /// Backpropagates `g` (see [`Gradients`]) through the last
     /// [`Unroll::forward`]: writes `d_x0` `[state_dim]` and `d_z` `[T * latent]`
-    /// (`d_z` starts from `g.z`).
-    pub fn backward(&mut self, net: &FrozenPrior, stats: &NormStats, g: &Gradients, fps: f32, d_x0: &mut [f32], d_z: &mut [f32]) {
+    /// (`d_z` starts from `g.z`), and `d_phase` `[(T+1) * phase_features]`
+    /// (frame 0's stays 0; starts from `g.phase`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn backward(&mut self, net: &FrozenPrior, stats: &NormStats, g: &Gradients, fps: f32, d_x0: &mut [f32], d_z: &mut [f32], d_phase: &mut [f32]) {
+        let p = net.phase_features();
         let (sd, l, c) = (net.state_dim(), net.latent(), net.contacts());
         // World positions → state units, then normalised.
         let d = &mut self.d_states;
@@ -198,6 +206,7 @@ impl Unroll {
         }
         // Back through time.
         d_z.copy_from_slice(&g.z);
+        d_phase.copy_from_slice(&g.phase);
         for t in (1..=self.steps).rev() {
             let (before, after) = d.split_at_mut(t * sd);
             let d_next = &after[..sd];
@@ -211,6 +220,7 @@ impl Unroll {
                 &mut self.scratch,
                 d_prev,
                 &mut d_z[(t - 1) * l..t * l],
+                &mut d_phase[t * p..(t + 1) * p],
             );
         }
         d_x0.copy_from_slice(&d[..sd]);

@@ -27,7 +27,7 @@ pub struct DenoiseConfig {
 
 impl Default for DenoiseConfig {
     /// The seed's Table 2 row for 3D denoising (λ_obs 0.5, λ_prior 1e-3,
-    /// λ_reg 1) as the start.
+    /// λ_reg 1, λ_phase 0.2) as the start.
     fn default() -> DenoiseConfig {
         DenoiseConfig {
             stage3: Stage3Config {
@@ -38,10 +38,12 @@ impl Default for DenoiseConfig {
                     prior: 1e-3,
                     smooth: 1.0,
                     contact: 1.0,
+                    phase: 0.2,
                     ground: 1.0,
                 },
                 state_rate: 0.01,
                 latent_rate: 0.05,
+                phase_rate: 0.02,
                 divergence_factor: 100.0,
             },
             cutoff_hz: 3.0,
@@ -67,7 +69,7 @@ pub fn denoise(models: &Models, motion: &Motion, config: &DenoiseConfig, control
     Ok(FitOutput {
         motion: fitted,
         contacts: result.contacts,
-        phase: init.phase,
+        phase: result.phase,
         clips: result.clips,
     })
 }

@@ -27,7 +27,7 @@ pub struct InbetweenConfig {
 
 impl Default for InbetweenConfig {
     /// The seed's Table 2 row for in-betweening (λ_obs 1, λ_prior 1e-3,
-    /// λ_reg 0.1) as the start.
+    /// λ_reg 0.1, λ_phase 0.2) as the start.
     fn default() -> InbetweenConfig {
         InbetweenConfig {
             stage3: Stage3Config {
@@ -38,10 +38,12 @@ impl Default for InbetweenConfig {
                     prior: 1e-3,
                     smooth: 0.1,
                     contact: 0.1,
+                    phase: 0.2,
                     ground: 0.1,
                 },
                 state_rate: 0.01,
                 latent_rate: 0.05,
+                phase_rate: 0.02,
                 divergence_factor: 100.0,
             },
         }
@@ -90,7 +92,7 @@ pub fn inbetween(models: &Models, motion: &Motion, keys: &[usize], config: &Inbe
     Ok(FitOutput {
         motion: out,
         contacts: (0..motion.frames()).flat_map(|t| result.contacts[frame_of(t) * c..(frame_of(t) + 1) * c].to_vec()).collect(),
-        phase: (0..motion.frames()).flat_map(|t| init.phase[frame_of(t) * p..(frame_of(t) + 1) * p].to_vec()).collect(),
+        phase: (0..motion.frames()).flat_map(|t| result.phase[frame_of(t) * p..(frame_of(t) + 1) * p].to_vec()).collect(),
         clips: result.clips,
     })
 }
