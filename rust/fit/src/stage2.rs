@@ -31,7 +31,7 @@ pub fn initialise(prior: &PriorModel, pae: Option<&PhaseModel>, motion: &Motion)
     let frames = states.frames();
     let (track, phase) = if prior.config().uses_phase() {
         let pae = pae.ok_or(crate::error::FitError::Input("a phase-conditioned prior needs the PAE".into()))?;
-        let mut track = pae.extract_phase(motion)?;
+        let mut track = phase_of(pae, motion)?;
         smooth_phase(&mut track, SMOOTH_PASSES, SMOOTH_BLEND);
         let raw: Vec<f32> = (0..frames).flat_map(|t| track.network_features(t)).collect();
         (Some(track), raw)
@@ -54,4 +54,24 @@ pub fn initialise(prior: &PriorModel, pae: Option<&PhaseModel>, motion: &Motion)
         phase,
         latents,
     })
+}
+
+/// The PAE's phase of `motion`; a motion shorter than the PAE's shortest
+/// input is lengthened by holding its first and last poses (split evenly
+/// before and after), and the track cut back to its frames.
+fn phase_of(pae: &PhaseModel, motion: &Motion) -> Result<PhaseTrack> {
+    let min = pae.min_frames_at(motion.fps);
+    let frames = motion.frames();
+    if frames >= min {
+        return Ok(pae.extract_phase(motion)?);
+    }
+    let before = (min - frames).div_ceil(2);
+    let n = motion.joints();
+    let mut long = Motion::rest(motion.skeleton.clone(), motion.fps, min);
+    for t in 0..min {
+        let s = t.saturating_sub(before).min(frames - 1);
+        long.translations[t * n..(t + 1) * n].copy_from_slice(&motion.translations[s * n..(s + 1) * n]);
+        long.rotations[t * n..(t + 1) * n].copy_from_slice(&motion.rotations[s * n..(s + 1) * n]);
+    }
+    Ok(pae.extract_phase(&long)?.slice(before, before + frames))
 }

@@ -60,6 +60,10 @@ pub struct Stage3Config {
     pub state_rate: f32,
     pub latent_rate: f32,
     pub phase_rate: f32,
+    /// Share of the gradient passed back through the decoder's Jacobian with
+    /// respect to the previous state (1 = exact; see
+    /// [`crate::kernels::Unroll::backward`]).
+    pub through_network: f32,
     /// An energy above this many times the clip's starting energy counts as divergence.
     pub divergence_factor: f64,
 }
@@ -89,6 +93,9 @@ pub struct ClipReport {
     /// The energy became non-finite or exploded; the best iterate was returned.
     pub diverged: bool,
 }
+
+/// A scored iterate: total energy, its terms, `x_0`, latents, phase features.
+type Iterate = (f64, Terms, Vec<f32>, Vec<f32>, Vec<f32>);
 
 fn sigmoid(x: f32) -> f32 {
     1.0 / (1.0 + (-x).exp())
@@ -148,7 +155,7 @@ pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Ob
             if !terms.total().is_finite() {
                 break;
             }
-            u.backward(net, stats, &g, fps, &mut dx, &mut dz[..warm * l], &mut dp[..wp]);
+            u.backward(net, stats, &g, fps, cfg.through_network, &mut dx, &mut dz[..warm * l], &mut dp[..wp]);
             if free_x0 {
                 adam_x.step(&mut x0, &dx, None);
             }
@@ -164,7 +171,7 @@ pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Ob
         // The whole clip: latents alone, then everything.
         let mut u = Unroll::new(net, steps);
         let mut g = u.gradients(net);
-        let mut best: Option<(f64, Terms, Vec<f32>, Vec<f32>, Vec<f32>)> = None;
+        let mut best: Option<Iterate> = None;
         let mut initial = Terms::default();
         let mut diverged = false;
         let mut reference = f64::NAN;
@@ -189,7 +196,7 @@ pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Ob
                 adam_z.reset();
                 adam_p.reset();
             }
-            u.backward(net, stats, &g, fps, &mut dx, &mut dz, &mut dp);
+            u.backward(net, stats, &g, fps, cfg.through_network, &mut dx, &mut dz, &mut dp);
             if free_x0 && it >= s.latent_iterations {
                 adam_x.step(&mut x0, &dx, None);
             }

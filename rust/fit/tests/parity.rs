@@ -90,7 +90,7 @@ fn step_parity(phase: bool) {
     close(&cache.mean, &bm, "mean");
     close(&cache.log_var, &bv, "log_var");
     let (mut dx, mut dz, mut dp) = (vec![0.0; sd], vec![0.0; l], vec![0.0; p]);
-    net.backward(&cache, &w_next, &w_logit, &w_mean, &w_var, &mut scratch, &mut dx, &mut dz, &mut dp);
+    net.backward(&cache, 1.0, &w_next, &w_logit, &w_mean, &w_var, &mut scratch, &mut dx, &mut dz, &mut dp);
     close(&dx, &gx, "d x_prev");
     close(&dz, &gz, "d z");
     close(&dp, &gp, "d phase");
@@ -146,7 +146,7 @@ fn rollout_gradients_match_finite_differences() {
     g.states.copy_from_slice(&unroll.states);
     g.mean.fill(1.0);
     let (mut dx0, mut dz, mut dp) = (vec![0.0; sd], vec![0.0; steps * l], vec![0.0; phase.len()]);
-    unroll.backward(&net, &stats, &g, fps, &mut dx0, &mut dz, &mut dp);
+    unroll.backward(&net, &stats, &g, fps, 1.0, &mut dx0, &mut dz, &mut dp);
     let h = 1e-2f32;
     let check = |analytic: f32, plus: f64, minus: f64, what: String| {
         let fd = (plus - minus) / (2.0 * h as f64);

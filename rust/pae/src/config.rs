@@ -81,10 +81,10 @@ impl PaeConfig {
         if self.input_channels == 0 || self.hidden_channels == 0 || self.latent_channels == 0 {
             return bad("channel counts must be positive".into());
         }
-        if self.kernel_size == 0 || self.kernel_size % 2 == 0 {
+        if self.kernel_size == 0 || self.kernel_size.is_multiple_of(2) {
             return bad(format!("kernel_size must be odd, got {}", self.kernel_size));
         }
-        if self.window < 3 || self.window % 2 == 0 {
+        if self.window < 3 || self.window.is_multiple_of(2) {
             return bad(format!("window must be odd and at least 3, got {}", self.window));
         }
         if !(self.fps.is_finite() && self.fps > 0.0) {

@@ -149,7 +149,7 @@ impl PhaseModel {
     pub fn extract_from_velocities(&self, velocities: &[f32]) -> Result<PhaseTrack> {
         let c = self.config();
         let d = c.input_channels;
-        if velocities.len() % d != 0 {
+        if !velocities.len().is_multiple_of(d) {
             return Err(PaeError::ConfigMismatch(format!(
                 "{} values are not a whole number of {d}-feature frames",
                 velocities.len()

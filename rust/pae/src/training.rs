@@ -281,7 +281,7 @@ pub fn train_for(
         } else {
             evaluate(&model, &data.val, &val_windows, 256, &device)?
         };
-        let best_before = state.history.iter().filter(|h| h.best).map(|h| h.val.mean).last();
+        let best_before = state.history.iter().filter(|h| h.best).map(|h| h.val.mean).next_back();
         let best = best_before.is_none_or(|b| val.mean < b);
         if best {
             let meta = ModelMeta::new(config.model.clone(), data.stats.clone());
@@ -310,7 +310,7 @@ pub fn train_for(
         .iter()
         .filter(|h| h.best)
         .map(|h| (h.epoch, h.val))
-        .last()
+        .next_back()
         .ok_or_else(|| PaeError::Data("no epoch was trained".into()))?;
     Ok(TrainingReport {
         history: state.history,

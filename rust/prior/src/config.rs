@@ -80,7 +80,7 @@ impl PriorConfig {
         if self.latent == 0 || self.hidden == 0 || self.mlp_layers < 2 || self.siren_layers < 1 {
             return bad("latent and hidden must be > 0, mlp_layers ≥ 2, siren_layers ≥ 1".into());
         }
-        if self.groups == 0 || self.hidden % self.groups != 0 {
+        if self.groups == 0 || !self.hidden.is_multiple_of(self.groups) {
             return bad(format!("hidden {} must be a multiple of groups {}", self.hidden, self.groups));
         }
         if !(self.siren_omega.is_finite() && self.siren_omega > 0.0) || !(self.fps.is_finite() && self.fps > 0.0) {

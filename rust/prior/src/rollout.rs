@@ -108,7 +108,7 @@ impl PriorModel {
 
     fn check_inputs(&self, states: &[f32], frames: usize, phase: &[f32]) -> Result<()> {
         let p = self.config().phase_features;
-        if states.len() % STATE_DIM != 0 {
+        if !states.len().is_multiple_of(STATE_DIM) {
             return Err(PriorError::Data(format!("{} state values is not a whole number of {STATE_DIM}-value frames", states.len())));
         }
         if phase.len() != frames * p {

@@ -369,7 +369,7 @@ pub fn train(
             evaluate(&model, &data.val, &val_starts, config.sequence_frames, &data.stats, &device)?
         };
         let score = val.score(config.kl_weight);
-        let best_before = state.history.iter().filter(|h| h.best).map(|h| h.val.score(config.kl_weight)).last();
+        let best_before = state.history.iter().filter(|h| h.best).map(|h| h.val.score(config.kl_weight)).next_back();
         let best = score.is_finite() && best_before.is_none_or(|b| score < b);
         if best {
             store::save_model(&paths.best, &model, &ModelMeta::new(config.model.clone(), data.stats.clone()))?;
@@ -400,7 +400,7 @@ pub fn train(
         .iter()
         .filter(|h| h.best)
         .map(|h| (h.epoch, h.val))
-        .last()
+        .next_back()
         .ok_or_else(|| PriorError::Data("no epoch was trained".into()))?;
     Ok(TrainingReport {
         history: state.history,

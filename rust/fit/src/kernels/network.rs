@@ -11,6 +11,8 @@
 //! copies); `tests/parity.rs` checks values and gradients against burn's
 //! autodiff.
 
+#![allow(clippy::needless_range_loop)] // index loops over parallel slices read best in the kernels
+
 use phasemp_prior::config::PriorConfig;
 use phasemp_prior::model::{Prior, LOG_VAR_RANGE};
 use phasemp_prior::rollout::PriorModel;
@@ -260,10 +262,15 @@ impl FrozenPrior {
     /// `d_mean`, `d_log_var` `[latent]`), **adds** its gradients with respect
     /// to `x_{t−1}` (`d_prev`), `z_t` (`d_z`) and the phase features `P_t`
     /// (`d_phase`, `[phase_features]`).
+    ///
+    /// `through_network` scales the part of `d_prev` that passes through the
+    /// networks' Jacobians (1 = the exact gradient); the residual path
+    /// `x_t = x_{t−1} + …` always passes whole.
     #[allow(clippy::too_many_arguments)]
     pub fn backward(
         &self,
         cache: &StepCache,
+        through_network: f32,
         d_next: &[f32],
         d_logits: &[f32],
         d_mean: &[f32],
@@ -302,8 +309,10 @@ impl FrozenPrior {
             }
         }
         // s.a = d [x_{t−1}, z_t, P_t].
-        for i in 0..sd {
-            d_prev[i] += s.a[i];
+        if through_network != 0.0 {
+            for i in 0..sd {
+                d_prev[i] += through_network * s.a[i];
+            }
         }
         for i in 0..l {
             d_z[i] += s.a[sd + i];
@@ -334,8 +343,10 @@ impl FrozenPrior {
             self.mlp[k].backward(&s.c[..h], &mut s.input[..width]);
             s.a[..width].copy_from_slice(&s.input[..width]);
         }
-        for i in 0..sd {
-            d_prev[i] += s.a[i];
+        if through_network != 0.0 {
+            for i in 0..sd {
+                d_prev[i] += through_network * s.a[i];
+            }
         }
         for i in 0..p {
             d_phase[i] += s.a[sd + i];

@@ -166,8 +166,25 @@ impl Unroll {
     /// [`Unroll::forward`]: writes `d_x0` `[state_dim]` and `d_z` `[T * latent]`
     /// (`d_z` starts from `g.z`), and `d_phase` `[(T+1) * phase_features]`
     /// (frame 0's stays 0; starts from `g.phase`).
+    ///
+    /// `through_network` (1 = the exact gradient) scales what passes back
+    /// through the networks' Jacobians with respect to the previous state:
+    /// a trained decoder can amplify it by orders of magnitude per frame, so
+    /// that the exact gradient of a long rollout overflows; with 0 each latent
+    /// sees its own frame's decoder gradient, carried forward by the residual
+    /// path `x_t = x_{t−1} + …` (see [`FrozenPrior::backward`]).
     #[allow(clippy::too_many_arguments)]
-    pub fn backward(&mut self, net: &FrozenPrior, stats: &NormStats, g: &Gradients, fps: f32, d_x0: &mut [f32], d_z: &mut [f32], d_phase: &mut [f32]) {
+    pub fn backward(
+        &mut self,
+        net: &FrozenPrior,
+        stats: &NormStats,
+        g: &Gradients,
+        fps: f32,
+        through_network: f32,
+        d_x0: &mut [f32],
+        d_z: &mut [f32],
+        d_phase: &mut [f32],
+    ) {
         let p = net.phase_features();
         let (sd, l, c) = (net.state_dim(), net.latent(), net.contacts());
         // World positions → state units, then normalised.
@@ -213,6 +230,7 @@ impl Unroll {
             let d_prev = &mut before[(t - 1) * sd..];
             net.backward(
                 &self.caches[t - 1],
+                through_network,
                 d_next,
                 &g.logits[(t - 1) * c..t * c],
                 &g.mean[(t - 1) * l..t * l],

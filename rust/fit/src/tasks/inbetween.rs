@@ -44,6 +44,7 @@ impl Default for InbetweenConfig {
                 state_rate: 0.01,
                 latent_rate: 0.05,
                 phase_rate: 0.02,
+                through_network: 0.0,
                 divergence_factor: 100.0,
             },
         }

@@ -46,8 +46,8 @@ pub fn enforce_keys(fitted: &mut Motion, keyed: &Motion, keys: &[usize]) -> Resu
         for &(ki, w) in parts {
             let (dt, dq) = &corrections[ki];
             m.translations[t * n] += *dt * w;
-            for j in 0..n {
-                let q = Quat::IDENTITY.slerp(dq[j], w);
+            for (j, d) in dq.iter().enumerate() {
+                let q = Quat::IDENTITY.slerp(*d, w);
                 m.rotations[t * n + j] = (q * m.rotations[t * n + j]).normalize();
             }
         }
