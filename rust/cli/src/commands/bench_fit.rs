@@ -88,7 +88,7 @@ pub fn run(clip: PathBuf, runs: usize, long_frames: usize) -> Result<()> {
     let s = time(runs, || {
         for _ in 0..iters {
             u.forward(net, stats, &x0, &z, &init.phase[..dp.len()], init.start, 30.0);
-            u.backward(net, stats, &g, 30.0, &mut dx, &mut dz, &mut dp);
+            u.backward(net, stats, &g, 30.0, 0.0, &mut dx, &mut dz, &mut dp);
         }
         Ok(())
     })? / iters as f64;
