@@ -1,13 +1,15 @@
 //! In-betweening from key poses.
 //!
-//! Stage 1 for keys is the smooth curve through them (per-channel Bézier with
-//! Blender's auto-clamped handles, `phasemp_eval::baselines::bezier_motion`):
-//! with full poses at the keys and nothing between, alignment plus smoothness
-//! is what such a curve already minimises. Stage 2 takes phase and latents
+//! Stage 1 for keys is a curve through them ([`KeyCurve`]): with full poses
+//! at the keys and nothing between, alignment plus smoothness is what such a
+//! curve already minimises. The default is root LERP with rotation SLERP
+//! (`phasemp_eval::baselines::interp_motion`), which is closer to val.txt's
+//! motion between keys 30 frames apart than the per-channel Bézier (39.7 against
+//! 48.1 mm MPJPE on the first 40 `keys` windows). Stage 2 takes phase and latents
 //! from it; stage 3 fits the prior's rollout to the keys (positions and
 //! rotations), and [`super::keys::enforce_keys`] makes the keys exact.
 
-use phasemp_eval::baselines::bezier_motion;
+use phasemp_eval::baselines::{bezier_motion, interp_motion};
 use phasemp_motion::Motion;
 
 use super::keys::{check_keys, enforce_keys};
@@ -20,8 +22,18 @@ use crate::models::Models;
 use crate::stage2::initialise;
 use crate::stage3::{self, Schedule, Stage3Config};
 
+/// The stage-1 curve through the keys.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KeyCurve {
+    /// Root LERP, rotation SLERP between neighbouring keys.
+    Interp,
+    /// Per-channel cubic Bézier with Blender's auto-clamped handles.
+    Bezier,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InbetweenConfig {
+    pub stage1: KeyCurve,
     pub stage3: Stage3Config,
 }
 
@@ -30,6 +42,7 @@ impl Default for InbetweenConfig {
     /// λ_reg 0.1, λ_phase 0.2) as the start.
     fn default() -> InbetweenConfig {
         InbetweenConfig {
+            stage1: KeyCurve::Interp,
             stage3: Stage3Config {
                 schedule: Schedule::default(),
                 weights: Weights {
@@ -72,7 +85,11 @@ pub fn inbetween(models: &Models, motion: &Motion, keys: &[usize], config: &Inbe
     let span_known: Vec<bool> = known[first..=last].to_vec();
     let weight: Vec<f32> = span_known.iter().map(|k| if *k { 1.0 } else { 0.0 }).collect();
     let obs = full_poses(&span, &weight)?;
-    let stage1 = bezier_motion(&span, &span_known).map_err(|e| FitError::Input(e.to_string()))?;
+    let stage1 = match config.stage1 {
+        KeyCurve::Interp => interp_motion(&span, &span_known),
+        KeyCurve::Bezier => bezier_motion(&span, &span_known),
+    }
+    .map_err(|e| FitError::Input(e.to_string()))?;
     let init = initialise(&models.prior, models.pae.as_ref(), &stage1)?;
     let result = stage3::run(&models.net, models.prior.stats(), &init, &obs, &config.stage3, control)?;
     let mut fitted = phasemp_prior::state::decode(&result.states, result.start, span.skeleton.clone())?;

@@ -14,7 +14,7 @@ use phasemp_motion::Motion;
 use crate::stage3::ClipReport;
 
 pub use denoise::{denoise, DenoiseConfig};
-pub use inbetween::{inbetween, InbetweenConfig};
+pub use inbetween::{inbetween, InbetweenConfig, KeyCurve};
 
 /// A task's result: the motion (canonical skeleton) and per-frame diagnostics.
 #[derive(Clone, Debug)]
