@@ -175,3 +175,77 @@ fn rollout_gradients_match_finite_differences() {
     }
     assert!(dp[..p].iter().all(|v| *v == 0.0), "frame 0's phase is not read");
 }
+
+/// Every energy term's gradient (but the contact term's, whose contact
+/// probability is held fixed by design) against finite differences of the
+/// total energy, through a short rollout with the exact gradient.
+#[test]
+fn energy_gradients_match_finite_differences() {
+    use phasemp_fit::energy::{evaluate, Observations, Weights, ROTATIONS};
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let config = small(true);
+    let device = phasemp_pae::default_device();
+    let module = network(&config, &device, &mut rng);
+    let (sd, l, p) = (STATE_DIM, config.latent, config.phase_features);
+    let net = FrozenPrior::from_module(&module, config.clone(), random(sd, 0.01, &mut rng), vec![0.05; sd]);
+    let mut stats = NormStats::identity(&config);
+    for (i, s) in stats.state_std.iter_mut().enumerate() {
+        *s = 0.05 + 0.01 * (i % 5) as f32;
+    }
+    let steps = 5;
+    let frames = steps + 1;
+    let n = ROTATIONS.len();
+    let obs = Observations {
+        positions: (0..frames * JOINTS).map(|_| Vec3::new(rng.random_range(-0.1..0.1), rng.random_range(0.0..0.3), rng.random_range(-0.1..0.1))).collect(),
+        weights: (0..frames * JOINTS).map(|i| if i % 3 == 0 { 0.0 } else { 1.0 }).collect(),
+        rotations: random(frames * n, 0.5, &mut rng),
+        rotation_weights: (0..frames).map(|t| if t % 2 == 0 { 1.0 } else { 0.0 }).collect(),
+    };
+    let w = Weights { obs: 1.0, rotation: 2.0, prior: 0.5, smooth: 0.3, contact: 0.0, ground: 0.7, phase: 0.4 };
+    let x0 = random(sd, 1.0, &mut rng);
+    let z = random(steps * l, 1.0, &mut rng);
+    let phase = random(frames * p, 1.0, &mut rng);
+    let target = random(frames * p, 1.0, &mut rng);
+    let start = Placement { ground: Vec3::ZERO, heading: 0.2 };
+    let mut u = Unroll::new(&net, steps);
+    let mut g = u.gradients(&net);
+    let energy = |x0: &[f32], z: &[f32], ph: &[f32], g: &mut phasemp_fit::kernels::Gradients, u: &mut Unroll| -> f64 {
+        u.forward(&net, &stats, x0, z, ph, start, 30.0);
+        evaluate(u, &net, &stats, &obs, 0, z, ph, &target, &w, g).total()
+    };
+    let e0 = energy(&x0, &z, &phase, &mut g, &mut u);
+    assert!(e0.is_finite() && e0 > 0.0);
+    let (mut dx, mut dz, mut dp) = (vec![0.0; sd], vec![0.0; steps * l], vec![0.0; frames * p]);
+    u.backward(&net, &stats, &g, 30.0, 1.0, &mut dx, &mut dz, &mut dp);
+    // The energy is summed from f32 terms of size ~1e4, so a finite difference
+    // carries noise of a few hundredths here: the tolerance adds 1e-4 of the
+    // largest gradient (about 0.24; the obs gradients are ~100).
+    let h = 1e-2f32;
+    let mut scratch = u.gradients(&net);
+    let largest = dx.iter().chain(&dz).chain(&dp).fold(0.0f32, |m, v| m.max(v.abs())) as f64;
+    let check = |analytic: f32, plus: f64, minus: f64, what: String| {
+        let fd = (plus - minus) / (2.0 * h as f64);
+        assert!((fd - analytic as f64).abs() <= 2e-2 * fd.abs() + 1e-4 * largest, "{what}: finite difference {fd} vs kernel {analytic} (largest gradient {largest})");
+    };
+    for i in [1usize, 3, 6, 12, 60, 131, 133, 150, 200, 250] {
+        let (mut a, mut b) = (x0.clone(), x0.clone());
+        a[i] += h;
+        b[i] -= h;
+        let (ea, eb) = (energy(&a, &z, &phase, &mut scratch, &mut u), energy(&b, &z, &phase, &mut scratch, &mut u));
+        check(dx[i], ea, eb, format!("d x0[{i}]"));
+    }
+    for i in [0usize, 7, l + 2, 4 * l + 5] {
+        let (mut a, mut b) = (z.clone(), z.clone());
+        a[i] += h;
+        b[i] -= h;
+        let (ea, eb) = (energy(&x0, &a, &phase, &mut scratch, &mut u), energy(&x0, &b, &phase, &mut scratch, &mut u));
+        check(dz[i], ea, eb, format!("d z[{i}]"));
+    }
+    for i in [p + 3, 3 * p + 10, 5 * p + 23] {
+        let (mut a, mut b) = (phase.clone(), phase.clone());
+        a[i] += h;
+        b[i] -= h;
+        let (ea, eb) = (energy(&x0, &z, &a, &mut scratch, &mut u), energy(&x0, &z, &b, &mut scratch, &mut u));
+        check(dp[i], ea, eb, format!("d phase[{i}]"));
+    }
+}
