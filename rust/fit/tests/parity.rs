@@ -85,10 +85,10 @@ fn step_parity(phase: bool) {
     let mut cache = net.cache();
     let mut scratch = net.scratch();
     net.forward(&x, &z, &ph, &mut cache, &mut scratch);
-    close(&cache.next, &bn, "next");
-    close(&cache.logits, &bl, "logits");
-    close(&cache.mean, &bm, "mean");
-    close(&cache.log_var, &bv, "log_var");
+    close(&cache.decoder.next, &bn, "next");
+    close(&cache.decoder.logits, &bl, "logits");
+    close(&cache.prior.mean, &bm, "mean");
+    close(&cache.prior.log_var, &bv, "log_var");
     let (mut dx, mut dz, mut dp) = (vec![0.0; sd], vec![0.0; l], vec![0.0; p]);
     net.backward(&cache, 1.0, &w_next, &w_logit, &w_mean, &w_var, &mut scratch, &mut dx, &mut dz, &mut dp);
     close(&dx, &gx, "d x_prev");

@@ -81,27 +81,31 @@ impl Norm {
     }
 }
 
-/// What one step's forward pass leaves for its backward pass, and its
-/// outputs. Allocated once per frame and reused across iterations.
+/// What the decoder's forward pass leaves for its backward pass, and its outputs.
 #[derive(Clone, Debug)]
-pub struct StepCache {
-    /// Decoder input `[x_{t−1}, z_t, P_t]`.
-    dec_input: Vec<f32>,
+pub struct DecoderCache {
+    /// Input `[x_{t−1}, z_t, P_t]`.
+    input: Vec<f32>,
     /// Per sine layer: the layer's input (`[h, P_t]` from the second on) and `ω₀·cos(ω₀·a)`.
     sine_inputs: Vec<Vec<f32>>,
     sine_slopes: Vec<Vec<f32>>,
     /// Input of the output layer `[h, P_t]`.
     out_input: Vec<f32>,
-    /// Prior MLP input `[x_{t−1}, P_t]`, then per hidden layer: normalised
-    /// values, per-group `1/σ`, and the ReLU outputs (the next layer's input).
-    mlp_input: Vec<f32>,
-    mlp_normalised: Vec<Vec<f32>>,
-    mlp_inv_std: Vec<Vec<f32>>,
-    mlp_active: Vec<Vec<f32>>,
     /// `x_t` (normalised), `[state_dim]`.
     pub next: Vec<f32>,
     /// Contact logits, `[contacts]`.
     pub logits: Vec<f32>,
+}
+
+/// What the prior MLP's forward pass leaves for its backward pass, and its outputs.
+#[derive(Clone, Debug)]
+pub struct PriorCache {
+    /// Input `[x_{t−1}, P_t]`, then per hidden layer: normalised values,
+    /// per-group `1/σ`, and the ReLU outputs (the next layer's input).
+    input: Vec<f32>,
+    normalised: Vec<Vec<f32>>,
+    inv_std: Vec<Vec<f32>>,
+    active: Vec<Vec<f32>>,
     /// `μ_p`, `log σ²_p` of `p(z_t | x_{t−1}, P_t)`, `[latent]` each.
     pub mean: Vec<f32>,
     pub log_var: Vec<f32>,
@@ -109,14 +113,32 @@ pub struct StepCache {
     clamped: Vec<bool>,
 }
 
-/// Temporary vectors of the backward pass (one per thread).
+/// One step's caches; allocated once per frame and reused across iterations.
 #[derive(Clone, Debug)]
-pub struct Scratch {
+pub struct StepCache {
+    pub decoder: DecoderCache,
+    pub prior: PriorCache,
+}
+
+/// Temporary vectors of one branch (decoder or prior MLP).
+#[derive(Clone, Debug)]
+struct Buffers {
     a: Vec<f32>,
     b: Vec<f32>,
     c: Vec<f32>,
     out: Vec<f32>,
     input: Vec<f32>,
+    /// The branch's gradient with respect to `x_{t−1}` and `P_t`.
+    d_prev: Vec<f32>,
+    d_phase: Vec<f32>,
+}
+
+/// Temporary vectors of a step, one set per branch so that the decoder and
+/// the prior MLP run side by side (`rayon::join`).
+#[derive(Clone, Debug)]
+pub struct Scratch {
+    decoder: Buffers,
+    prior: Buffers,
 }
 
 /// The prior network's frozen weights: the prior MLP and the decoder (the
@@ -174,55 +196,70 @@ impl FrozenPrior {
         let (h, p) = (c.hidden, c.phase_features);
         let hidden_layers = self.mlp.len() - 1;
         StepCache {
-            dec_input: vec![0.0; c.state_dim + c.latent + p],
-            sine_inputs: (1..self.sines.len()).map(|_| vec![0.0; h + p]).collect(),
-            sine_slopes: self.sines.iter().map(|_| vec![0.0; h]).collect(),
-            out_input: vec![0.0; h + p],
-            mlp_input: vec![0.0; c.state_dim + p],
-            mlp_normalised: (0..hidden_layers).map(|_| vec![0.0; h]).collect(),
-            mlp_inv_std: (0..hidden_layers).map(|_| vec![0.0; c.groups]).collect(),
-            mlp_active: (0..hidden_layers).map(|_| vec![0.0; h]).collect(),
-            next: vec![0.0; c.state_dim],
-            logits: vec![0.0; c.contacts],
-            mean: vec![0.0; c.latent],
-            log_var: vec![0.0; c.latent],
-            clamped: vec![false; c.latent],
+            decoder: DecoderCache {
+                input: vec![0.0; c.state_dim + c.latent + p],
+                sine_inputs: (1..self.sines.len()).map(|_| vec![0.0; h + p]).collect(),
+                sine_slopes: self.sines.iter().map(|_| vec![0.0; h]).collect(),
+                out_input: vec![0.0; h + p],
+                next: vec![0.0; c.state_dim],
+                logits: vec![0.0; c.contacts],
+            },
+            prior: PriorCache {
+                input: vec![0.0; c.state_dim + p],
+                normalised: (0..hidden_layers).map(|_| vec![0.0; h]).collect(),
+                inv_std: (0..hidden_layers).map(|_| vec![0.0; c.groups]).collect(),
+                active: (0..hidden_layers).map(|_| vec![0.0; h]).collect(),
+                mean: vec![0.0; c.latent],
+                log_var: vec![0.0; c.latent],
+                clamped: vec![false; c.latent],
+            },
         }
     }
 
     pub fn scratch(&self) -> Scratch {
         let c = &self.config;
         let widest = (c.hidden + c.phase_features).max(c.state_dim + c.latent + c.phase_features);
-        Scratch {
+        let buffers = || Buffers {
             a: vec![0.0; widest],
             b: vec![0.0; widest],
             c: vec![0.0; widest],
             out: vec![0.0; (2 * c.latent).max(c.state_dim + c.contacts)],
             input: vec![0.0; widest],
+            d_prev: vec![0.0; c.state_dim],
+            d_phase: vec![0.0; c.phase_features],
+        };
+        Scratch {
+            decoder: buffers(),
+            prior: buffers(),
         }
     }
 
     /// One step forward: `x_t`, contact logits and `p(z_t | x_{t−1}, P_t)`
-    /// into `cache`. # Shapes: `x_prev` `[state_dim]`, `z` `[latent]`,
-    /// `phase` `[phase_features]` (empty without phase).
+    /// into `cache` (the decoder and the prior MLP side by side).
+    /// # Shapes: `x_prev` `[state_dim]`, `z` `[latent]`, `phase`
+    /// `[phase_features]` (empty without phase).
     pub fn forward(&self, x_prev: &[f32], z: &[f32], phase: &[f32], cache: &mut StepCache, s: &mut Scratch) {
+        debug_assert_eq!(phase.len(), self.config.phase_features);
+        let (dc, pc) = (&mut cache.decoder, &mut cache.prior);
+        let (ds, ps) = (&mut s.decoder, &mut s.prior);
+        rayon::join(|| self.decoder_forward(x_prev, z, phase, dc, ds), || self.prior_forward(x_prev, phase, pc, ps));
+    }
+
+    fn decoder_forward(&self, x_prev: &[f32], z: &[f32], phase: &[f32], cache: &mut DecoderCache, s: &mut Buffers) {
         let c = &self.config;
-        let (sd, l, p, h) = (c.state_dim, c.latent, c.phase_features, c.hidden);
-        debug_assert_eq!(phase.len(), p);
-        // Decoder.
-        cache.dec_input[..sd].copy_from_slice(x_prev);
-        cache.dec_input[sd..sd + l].copy_from_slice(z);
-        cache.dec_input[sd + l..].copy_from_slice(phase);
+        let (sd, l, h) = (c.state_dim, c.latent, c.hidden);
+        cache.input[..sd].copy_from_slice(x_prev);
+        cache.input[sd..sd + l].copy_from_slice(z);
+        cache.input[sd + l..].copy_from_slice(phase);
         let pre = &mut s.a;
         for (k, layer) in self.sines.iter().enumerate() {
-            let input: &[f32] = if k == 0 { &cache.dec_input } else { &cache.sine_inputs[k - 1] };
+            let input: &[f32] = if k == 0 { &cache.input } else { &cache.sine_inputs[k - 1] };
             layer.forward(input, &mut pre[..h]);
             let target = if k + 1 < self.sines.len() { &mut cache.sine_inputs[k] } else { &mut cache.out_input };
             let slope = &mut cache.sine_slopes[k];
             for i in 0..h {
-                let a = c.siren_omega * pre[i];
-                let (s, co) = a.sin_cos();
-                target[i] = s;
+                let (sn, co) = (c.siren_omega * pre[i]).sin_cos();
+                target[i] = sn;
                 slope[i] = c.siren_omega * co;
             }
             target[h..].copy_from_slice(phase);
@@ -233,25 +270,27 @@ impl FrozenPrior {
             cache.next[i] = x_prev[i] + self.a[i] + self.b[i] * out[i];
         }
         cache.logits.copy_from_slice(&out[sd..sd + c.contacts]);
-        // Prior MLP.
-        cache.mlp_input[..sd].copy_from_slice(x_prev);
-        cache.mlp_input[sd..].copy_from_slice(phase);
+    }
+
+    fn prior_forward(&self, x_prev: &[f32], phase: &[f32], cache: &mut PriorCache, s: &mut Buffers) {
+        let c = &self.config;
+        let (sd, l, h) = (c.state_dim, c.latent, c.hidden);
+        cache.input[..sd].copy_from_slice(x_prev);
+        cache.input[sd..].copy_from_slice(phase);
         let hidden_layers = self.mlp.len() - 1;
         for k in 0..hidden_layers {
-            let input: &[f32] = if k == 0 { &cache.mlp_input } else { &cache.mlp_active[k - 1] };
-            self.mlp[k].forward(input, &mut pre[..h]);
-            let y = &mut s.b;
-            self.norms[k].forward(&pre[..h], &mut cache.mlp_normalised[k], &mut cache.mlp_inv_std[k], &mut y[..h]);
+            let input: &[f32] = if k == 0 { &cache.input } else { &cache.active[k - 1] };
+            self.mlp[k].forward(input, &mut s.a[..h]);
+            self.norms[k].forward(&s.a[..h], &mut cache.normalised[k], &mut cache.inv_std[k], &mut s.b[..h]);
             for i in 0..h {
-                cache.mlp_active[k][i] = y[i].max(0.0);
+                cache.active[k][i] = s.b[i].max(0.0);
             }
         }
-        let gauss = &mut s.out;
-        let input: &[f32] = if hidden_layers == 0 { &cache.mlp_input } else { &cache.mlp_active[hidden_layers - 1] };
-        self.mlp[hidden_layers].forward(input, &mut gauss[..2 * l]);
-        cache.mean.copy_from_slice(&gauss[..l]);
+        let input: &[f32] = if hidden_layers == 0 { &cache.input } else { &cache.active[hidden_layers - 1] };
+        self.mlp[hidden_layers].forward(input, &mut s.out[..2 * l]);
+        cache.mean.copy_from_slice(&s.out[..l]);
         for i in 0..l {
-            let v = gauss[l + i];
+            let v = s.out[l + i];
             cache.clamped[i] = !(LOG_VAR_RANGE.0..=LOG_VAR_RANGE.1).contains(&v);
             cache.log_var[i] = v.clamp(LOG_VAR_RANGE.0, LOG_VAR_RANGE.1);
         }
@@ -280,11 +319,27 @@ impl FrozenPrior {
         d_z: &mut [f32],
         d_phase: &mut [f32],
     ) {
+        let (ds, ps) = (&mut s.decoder, &mut s.prior);
+        rayon::join(
+            || self.decoder_backward(&cache.decoder, d_next, d_logits, ds, d_z),
+            || self.prior_backward(&cache.prior, d_mean, d_log_var, ps),
+        );
+        let sd = self.config.state_dim;
+        for i in 0..sd {
+            d_prev[i] += d_next[i] + through_network * (ds.d_prev[i] + ps.d_prev[i]);
+        }
+        for (i, d) in d_phase.iter_mut().enumerate() {
+            *d += ds.d_phase[i] + ps.d_phase[i];
+        }
+    }
+
+    /// The decoder's part: writes `s.d_prev`, `s.d_phase`, adds to `d_z`.
+    fn decoder_backward(&self, cache: &DecoderCache, d_next: &[f32], d_logits: &[f32], s: &mut Buffers, d_z: &mut [f32]) {
         let c = &self.config;
         let (sd, l, p, h) = (c.state_dim, c.latent, c.phase_features, c.hidden);
+        s.d_phase.fill(0.0);
         // x_t = x_{t−1} + a + b ⊙ Δ̂.
         for i in 0..sd {
-            d_prev[i] += d_next[i];
             s.out[i] = self.b[i] * d_next[i];
         }
         s.out[sd..sd + c.contacts].copy_from_slice(d_logits);
@@ -292,7 +347,7 @@ impl FrozenPrior {
         s.a[..h + p].fill(0.0);
         self.output.backward(&s.out[..sd + c.contacts], &mut s.a[..h + p]);
         for i in 0..p {
-            d_phase[i] += s.a[h + i];
+            s.d_phase[i] += s.a[h + i];
         }
         for k in (0..self.sines.len()).rev() {
             // d pre-activation = d h ⊙ ω₀·cos(ω₀·pre).
@@ -304,23 +359,26 @@ impl FrozenPrior {
             self.sines[k].backward(&s.b[..h], &mut s.a[..width]);
             if k > 0 {
                 for i in 0..p {
-                    d_phase[i] += s.a[h + i];
+                    s.d_phase[i] += s.a[h + i];
                 }
             }
         }
         // s.a = d [x_{t−1}, z_t, P_t].
-        if through_network != 0.0 {
-            for i in 0..sd {
-                d_prev[i] += through_network * s.a[i];
-            }
-        }
+        s.d_prev.copy_from_slice(&s.a[..sd]);
         for i in 0..l {
             d_z[i] += s.a[sd + i];
         }
         for i in 0..p {
-            d_phase[i] += s.a[sd + l + i];
+            s.d_phase[i] += s.a[sd + l + i];
         }
-        // Prior MLP: d [μ, log σ²] → d x_{t−1}.
+    }
+
+    /// The prior MLP's part: `d [μ, log σ²]` → `s.d_prev`, `s.d_phase`.
+    fn prior_backward(&self, cache: &PriorCache, d_mean: &[f32], d_log_var: &[f32], s: &mut Buffers) {
+        let c = &self.config;
+        let (sd, l, p, h) = (c.state_dim, c.latent, c.phase_features, c.hidden);
+        s.d_prev.fill(0.0);
+        s.d_phase.fill(0.0);
         let hidden_layers = self.mlp.len() - 1;
         for i in 0..l {
             s.out[i] = d_mean[i];
@@ -335,21 +393,15 @@ impl FrozenPrior {
         for k in (0..hidden_layers).rev() {
             // ReLU, then GroupNorm.
             for i in 0..h {
-                s.b[i] = if cache.mlp_active[k][i] > 0.0 { s.a[i] } else { 0.0 };
+                s.b[i] = if cache.active[k][i] > 0.0 { s.a[i] } else { 0.0 };
             }
-            self.norms[k].backward(&s.b[..h], &cache.mlp_normalised[k], &cache.mlp_inv_std[k], &mut s.c[..h]);
+            self.norms[k].backward(&s.b[..h], &cache.normalised[k], &cache.inv_std[k], &mut s.c[..h]);
             let width = self.mlp[k].inputs;
             s.input[..width].fill(0.0);
             self.mlp[k].backward(&s.c[..h], &mut s.input[..width]);
             s.a[..width].copy_from_slice(&s.input[..width]);
         }
-        if through_network != 0.0 {
-            for i in 0..sd {
-                d_prev[i] += through_network * s.a[i];
-            }
-        }
-        for i in 0..p {
-            d_phase[i] += s.a[sd + i];
-        }
+        s.d_prev.copy_from_slice(&s.a[..sd]);
+        s.d_phase.copy_from_slice(&s.a[sd..sd + p]);
     }
 }

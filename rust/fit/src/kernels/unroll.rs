@@ -118,12 +118,12 @@ impl Unroll {
 
     /// Contact logits of frame `t ≥ 1`.
     pub fn logits(&self, t: usize) -> &[f32] {
-        &self.caches[t - 1].logits
+        &self.caches[t - 1].decoder.logits
     }
 
     /// `μ_p`, `log σ²_p` of `p(z_t | x_{t−1}, P_t)`, frame `t ≥ 1`.
     pub fn prior(&self, t: usize) -> (&[f32], &[f32]) {
-        (&self.caches[t - 1].mean, &self.caches[t - 1].log_var)
+        (&self.caches[t - 1].prior.mean, &self.caches[t - 1].prior.log_var)
     }
 
     /// Runs the rollout. # Shapes: `x0` `[state_dim]` (normalised), `z`
@@ -137,7 +137,7 @@ impl Unroll {
             let prev = &before[(t - 1) * sd..];
             let cache = &mut self.caches[t - 1];
             net.forward(prev, &z[(t - 1) * l..t * l], &phase[t * p..(t + 1) * p], cache, &mut self.scratch);
-            after[..sd].copy_from_slice(&cache.next);
+            after[..sd].copy_from_slice(&cache.decoder.next);
         }
         for (i, (r, x)) in self.raw.iter_mut().zip(&self.states).enumerate() {
             let k = i % sd;
