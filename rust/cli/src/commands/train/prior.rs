@@ -54,6 +54,9 @@ pub struct Args {
     /// Width of every hidden layer (the test-time fit's speed depends on it).
     #[arg(long, default_value_t = defaults().model.hidden)]
     pub hidden: usize,
+    /// SIREN frequency factor ω₀ of the decoder's sine layers (the seed: 60).
+    #[arg(long, default_value_t = defaults().model.siren_omega)]
+    pub siren_omega: f32,
     /// A PAE model folder for the phase (default: the embedded PAE).
     #[arg(long)]
     pub pae: Option<PathBuf>,
@@ -80,6 +83,7 @@ impl Args {
         c.kl_weight = self.kl_weight;
         c.seed = self.seed;
         c.model.hidden = self.hidden;
+        c.model.siren_omega = self.siren_omega;
         req.no_phase = self.no_phase;
         req.pae = self.pae.clone();
         req.resume = self.resume;
