@@ -4,7 +4,7 @@
 
 use phasemp_eval::task::{Method, Observation, Prediction, TaskKind};
 use phasemp_eval::EvalError;
-use phasemp_motion::retarget::{retarget, to_canonical, Preset};
+use phasemp_motion::retarget::{from_canonical, to_canonical};
 use phasemp_motion::Motion;
 
 use crate::control::Control;
@@ -36,9 +36,7 @@ fn failed(e: impl std::fmt::Display) -> EvalError {
 
 /// Back onto the window's own skeleton.
 fn back(fitted: &Motion, like: &Motion) -> Result<Motion, EvalError> {
-    let preset = Preset::detect(&like.skeleton).unwrap_or(Preset::Bandai);
-    let map = preset.bone_map_for(&like.skeleton).inverse();
-    let mut m = retarget(fitted, &map, like.skeleton.clone()).map_err(failed)?;
+    let mut m = from_canonical(fitted, like.skeleton.clone()).map_err(failed)?;
     m.fps = like.fps;
     Ok(m)
 }

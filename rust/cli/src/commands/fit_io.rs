@@ -8,7 +8,7 @@ use anyhow::{bail, Context, Result};
 use phasemp_fit::tasks::FitOutput;
 use phasemp_fit::Models;
 use phasemp_motion::bvh::{self, WriteOptions};
-use phasemp_motion::retarget::{self, Preset};
+use phasemp_motion::retarget;
 use phasemp_motion::Motion;
 use phasemp_prior::embedded::Shipped;
 
@@ -84,10 +84,7 @@ pub fn bar(what: &str) -> impl FnMut(usize, usize) {
 
 /// Writes `fitted` (canonical) onto the input's skeleton, in the input's unit.
 pub fn write(fitted: &Motion, input: &Input, path: &Path) -> Result<()> {
-    // The input's preset was detected when it was read (to_canonical succeeded).
-    let preset = Preset::detect(&input.original.skeleton).context("no bone-map preset fits the input skeleton")?;
-    let back = preset.bone_map_for(&input.original.skeleton).inverse();
-    let out = retarget::retarget(fitted, &back, input.original.skeleton.clone())?;
+    let out = retarget::from_canonical(fitted, input.original.skeleton.clone())?;
     bvh::write_file(path, &out, &WriteOptions { scale: 1.0 / input.unit, ..WriteOptions::default() })?;
     println!("wrote {} ({} frames at {} fps, {} joints)", path.display(), out.frames(), out.fps, out.joints());
     Ok(())

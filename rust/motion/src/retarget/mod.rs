@@ -7,7 +7,8 @@
 //!   skeletons, and their detection from joint names.
 //! * [`retarget`], [`RetargetPlan`] — global rotation transfer with a constant
 //!   correction per joint (see the `transfer` module doc), onto any target.
-//! * [`to_canonical`] — detect the preset and retarget onto the canonical skeleton.
+//! * [`to_canonical`] — detect the preset and retarget onto the canonical skeleton;
+//!   [`from_canonical`] — back onto a skeleton a preset knows.
 //!
 //! Lengths are metres; a motion keeps its frame rate and frame count.
 
@@ -23,6 +24,8 @@ pub use transfer::{retarget, RetargetPlan};
 
 use crate::error::{MotionError, Result};
 use crate::motion::Motion;
+use crate::skeleton::Skeleton;
+use std::sync::Arc;
 
 /// Detects the source's preset ([`Preset::detect`]) and retargets it onto
 /// [`canonical::skeleton`]. Errors with [`MotionError::BoneMap`] when no preset
@@ -40,6 +43,21 @@ pub fn to_canonical(source: &Motion) -> Result<Motion> {
             )))
         }
     }
+}
+
+/// The way back from [`to_canonical`]: retargets `motion` (on the canonical
+/// skeleton) onto `target`, by the detected preset's map read backwards.
+/// Errors with [`MotionError::BoneMap`] when no preset fits `target`.
+pub fn from_canonical(motion: &Motion, target: Arc<Skeleton>) -> Result<Motion> {
+    let Some(preset) = Preset::detect(&target) else {
+        return Err(MotionError::BoneMap(format!(
+            "no preset fits the target skeleton (root '{}', {} joints)",
+            target.joints[0].name,
+            target.len()
+        )));
+    };
+    let back = preset.bone_map_for(&target).inverse();
+    retarget(motion, &back, target)
 }
 
 /// Retargets `source` onto [`canonical::skeleton`] with `preset`'s map, spelled
