@@ -13,13 +13,16 @@
 //! | `contact` | `Σ c_t·|horizontal toe velocity|²`, `c_t` the predicted contact probability (held fixed) |
 //! | `ground` | `Σ max(0, planted height − toe height)²` |
 //! | `phase` | `Σ |P_t − P̂_t|²`: the phase features the rollout reads against stage 2's (normalised units) |
+//! | `keypoints` | `Σ c_{t,j}·|π(p_{t,j}) − k_{t,j}|²` over 2D keypoints (pixels², `π` the camera) |
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
+use phasemp_eval::camera::Camera;
 use phasemp_motion::retarget::canonical;
 use phasemp_prior::state::{CONTACT_JOINTS, JOINTS, LOCAL_ROTATIONS, PLANTED_TOE_HEIGHT, ROOT_ROTATION};
 use phasemp_prior::stats::NormStats;
 
 use crate::kernels::{FrozenPrior, Gradients, Unroll};
+use crate::stage1::reprojection;
 
 /// Centimetres per metre: positions are compared in centimetres.
 const CM: f32 = 100.0;
@@ -37,6 +40,31 @@ pub struct Observations {
     pub rotations: Vec<f32>,
     /// …and `[frames]` their weights (0: no pose).
     pub rotation_weights: Vec<f32>,
+    /// 2D keypoints seen by a camera (video), if any.
+    pub keypoints: Option<Keypoints>,
+}
+
+/// 2D keypoints of the canonical joints and the camera that saw them.
+#[derive(Clone, Debug)]
+pub struct Keypoints {
+    /// `[frames * JOINTS]` pixels (`u` right, `v` down).
+    pub points: Vec<Vec2>,
+    /// `[frames * JOINTS]` confidences in `[0, 1]` (0: not seen).
+    pub confidence: Vec<f32>,
+    pub camera: Camera,
+}
+
+impl Observations {
+    /// No observation at all over `frames` frames (fill in what is seen).
+    pub fn empty(frames: usize) -> Observations {
+        Observations {
+            positions: vec![Vec3::ZERO; frames * JOINTS],
+            weights: vec![0.0; frames * JOINTS],
+            rotations: vec![0.0; frames * ROTATIONS.len()],
+            rotation_weights: vec![0.0; frames],
+            keypoints: None,
+        }
+    }
 }
 
 impl Observations {
@@ -55,6 +83,8 @@ pub struct Weights {
     pub contact: f32,
     pub ground: f32,
     pub phase: f32,
+    /// Per px² of 2D keypoint error.
+    pub keypoints: f32,
 }
 
 /// The value of each term (weighted) at one iterate.
@@ -67,11 +97,12 @@ pub struct Terms {
     pub contact: f64,
     pub ground: f64,
     pub phase: f64,
+    pub keypoints: f64,
 }
 
 impl Terms {
     pub fn total(&self) -> f64 {
-        self.obs + self.rotation + self.prior + self.smooth + self.contact + self.ground + self.phase
+        self.obs + self.rotation + self.prior + self.smooth + self.contact + self.ground + self.phase + self.keypoints
     }
 }
 
@@ -114,6 +145,18 @@ pub fn evaluate(
                 let d = u.world[t * JOINTS + j] - obs.positions[k];
                 terms.obs += (w.obs * wt * cm2 * d.length_squared()) as f64;
                 g.world[t * JOINTS + j] += d * (2.0 * w.obs * wt * cm2);
+            }
+        }
+        if let Some(kp) = obs.keypoints.as_ref().filter(|_| w.keypoints > 0.0) {
+            for j in 0..JOINTS {
+                let k = o * JOINTS + j;
+                let c = kp.confidence[k];
+                if c > 0.0 {
+                    if let Some((r, gp)) = reprojection(&kp.camera, u.world[t * JOINTS + j], kp.points[k]) {
+                        terms.keypoints += (w.keypoints * c * r.length_squared()) as f64;
+                        g.world[t * JOINTS + j] += gp * (w.keypoints * c);
+                    }
+                }
             }
         }
         let wr = obs.rotation_weights.get(o).copied().unwrap_or(0.0);

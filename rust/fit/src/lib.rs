@@ -5,9 +5,10 @@
 //!   (the hot loop), checked against burn's autodiff in `tests/parity.rs`.
 //! * [`energy`] — the energies of Eq. 1 and their gradients.
 //! * [`adam`] — the optimiser.
+//! * [`stage1`] — alignment to positions or keypoints plus smoothness, no prior (the `stage1` baseline).
 //! * [`stage2`] — phase (PAE + Eq. 10 smoothing) and latents (encoder) of the stage-1 motion.
 //! * [`stage3`] — the clip-by-clip optimisation with the seed's schedule.
-//! * [`tasks`] — one function per task (in-betweening, denoising), with exact keys.
+//! * [`tasks`] — one function per task (in-betweening with exact keys, denoising, fitting to 3D positions or 2D keypoints).
 //! * [`method`] — the fit as `phasemp` / `nophase` methods of the benchmark harness.
 //! * [`models`] — the networks a fit needs; [`control`] — cancel and progress.
 //!
@@ -20,6 +21,7 @@ pub mod error;
 pub mod kernels;
 pub mod method;
 pub mod models;
+pub mod stage1;
 pub mod stage2;
 pub mod stage3;
 pub mod tasks;

@@ -1,15 +1,21 @@
 //! The fit as methods of the benchmark harness (`phasemp eval … --method
-//! phasemp|nophase`): windows on the Bandai skeleton are retargeted onto the
-//! canonical skeleton, fitted, and retargeted back.
+//! phasemp|nophase|stage1`): windows on the Bandai skeleton are retargeted
+//! onto the canonical skeleton (poses) or matched to its joints by name
+//! (positions, keypoints), fitted, and retargeted back.
+
+use std::sync::Arc;
 
 use phasemp_eval::task::{Method, Observation, Prediction, TaskKind};
 use phasemp_eval::EvalError;
-use phasemp_motion::retarget::{from_canonical, to_canonical};
-use phasemp_motion::Motion;
+use phasemp_motion::retarget::{canonical, from_canonical, to_canonical};
+use phasemp_motion::{Motion, Skeleton};
+use phasemp_prior::state::JOINTS;
 
 use crate::control::Control;
+use crate::energy::{Keypoints, Observations};
 use crate::models::Models;
-use crate::tasks::{denoise, inbetween, DenoiseConfig, InbetweenConfig};
+use crate::stage1::Stage1Config;
+use crate::tasks::{denoise, fit_observed, inbetween, stage1_only, DenoiseConfig, InbetweenConfig, ObservedConfig, ObservedTask};
 
 /// PhaseMP with a given prior: `phasemp` (phase) or `nophase` (the ablation).
 pub struct FitMethod {
@@ -17,6 +23,8 @@ pub struct FitMethod {
     models: Models,
     pub inbetween: InbetweenConfig,
     pub denoise: DenoiseConfig,
+    pub positions: ObservedConfig,
+    pub keypoints: ObservedConfig,
 }
 
 impl FitMethod {
@@ -26,6 +34,8 @@ impl FitMethod {
             models,
             inbetween: InbetweenConfig::default(),
             denoise: DenoiseConfig::default(),
+            positions: ObservedConfig::for_task(ObservedTask::Fill),
+            keypoints: ObservedConfig::for_task(ObservedTask::Lift2d),
         }
     }
 }
@@ -36,9 +46,66 @@ fn failed(e: impl std::fmt::Display) -> EvalError {
 
 /// Back onto the window's own skeleton.
 fn back(fitted: &Motion, like: &Motion) -> Result<Motion, EvalError> {
-    let mut m = from_canonical(fitted, like.skeleton.clone()).map_err(failed)?;
-    m.fps = like.fps;
+    onto(fitted, like.skeleton.clone(), like.fps)
+}
+
+fn onto(fitted: &Motion, skeleton: Arc<Skeleton>, fps: f32) -> Result<Motion, EvalError> {
+    let mut m = from_canonical(fitted, skeleton).map_err(failed)?;
+    m.fps = fps;
     Ok(m)
+}
+
+/// For each canonical joint, the index of the window skeleton's joint of the same name.
+fn joint_map(skeleton: &Skeleton) -> Result<Vec<Option<usize>>, EvalError> {
+    let map: Vec<Option<usize>> = canonical::JOINT_NAMES.iter().map(|n| skeleton.index_of(n)).collect();
+    if map[0].is_none() {
+        return Err(EvalError::Invalid("fit: the window's skeleton has no joint named Hips".into()));
+    }
+    Ok(map)
+}
+
+/// The harness's position or keypoint observation as canonical [`Observations`].
+pub fn canonical_observations(observation: &Observation) -> Result<Option<(Observations, Arc<Skeleton>, f32)>, EvalError> {
+    let (skeleton, fps) = match observation {
+        Observation::Positions { skeleton, fps, .. } | Observation::Keypoints { skeleton, fps, .. } => (skeleton.clone(), *fps),
+        _ => return Ok(None),
+    };
+    let map = joint_map(&skeleton)?;
+    let n = skeleton.len();
+    let frames = observation.frames();
+    let mut obs = Observations::empty(frames);
+    match observation {
+        Observation::Positions { positions, visible, .. } => {
+            for t in 0..frames {
+                for (c, j) in map.iter().enumerate() {
+                    if let Some(j) = *j {
+                        if visible[t * n + j] {
+                            obs.positions[t * JOINTS + c] = positions[t * n + j];
+                            obs.weights[t * JOINTS + c] = 1.0;
+                        }
+                    }
+                }
+            }
+        }
+        Observation::Keypoints { points, confidence, camera, .. } => {
+            let mut kp = Keypoints {
+                points: vec![glam::Vec2::ZERO; frames * JOINTS],
+                confidence: vec![0.0; frames * JOINTS],
+                camera: *camera,
+            };
+            for t in 0..frames {
+                for (c, j) in map.iter().enumerate() {
+                    if let Some(j) = *j {
+                        kp.points[t * JOINTS + c] = points[t * n + j];
+                        kp.confidence[t * JOINTS + c] = confidence[t * n + j];
+                    }
+                }
+            }
+            obs.keypoints = Some(kp);
+        }
+        _ => unreachable!("matched above"),
+    }
+    Ok(Some((obs, skeleton, fps)))
 }
 
 impl Method for FitMethod {
@@ -47,10 +114,13 @@ impl Method for FitMethod {
     }
 
     fn supports(&self, task: TaskKind) -> bool {
-        matches!(task, TaskKind::Transition | TaskKind::Keys | TaskKind::Denoise)
+        matches!(
+            task,
+            TaskKind::Transition | TaskKind::Keys | TaskKind::Denoise | TaskKind::Occlusion | TaskKind::Sparse | TaskKind::Video
+        )
     }
 
-    fn predict(&self, task: TaskKind, observation: &Observation) -> Result<Prediction, EvalError> {
+    fn predict(&self, _task: TaskKind, observation: &Observation) -> Result<Prediction, EvalError> {
         match observation {
             Observation::Poses { motion, known } => {
                 let keys: Vec<usize> = known.iter().enumerate().filter(|(_, k)| **k).map(|(i, _)| i).collect();
@@ -70,10 +140,51 @@ impl Method for FitMethod {
                 let out = denoise(&self.models, &source, &self.denoise, &mut Control::none()).map_err(failed)?;
                 Ok(Prediction::from_motion(back(&out.motion, motion)?))
             }
-            _ => Err(EvalError::Unsupported {
-                method: self.name.clone(),
-                task: task.name().to_string(),
-            }),
+            Observation::Positions { .. } | Observation::Keypoints { .. } => {
+                let (obs, skeleton, fps) = canonical_observations(observation)?.expect("positions or keypoints");
+                let config = if obs.keypoints.is_some() { &self.keypoints } else { &self.positions };
+                let out = fit_observed(&self.models, &obs, fps, config, &mut Control::none()).map_err(failed)?;
+                Ok(Prediction::from_motion(onto(&out.motion, skeleton, fps)?))
+            }
         }
+    }
+}
+
+/// Stage 1 alone (`stage1`): alignment to the positions or keypoints plus
+/// smoothness, no prior.
+#[derive(Clone, Debug, Default)]
+pub struct Stage1Method {
+    pub positions: Stage1Config,
+    pub keypoints: Stage1Config,
+}
+
+impl Stage1Method {
+    pub fn new() -> Stage1Method {
+        Stage1Method {
+            positions: ObservedConfig::for_task(ObservedTask::Fill).stage1,
+            keypoints: ObservedConfig::for_task(ObservedTask::Lift2d).stage1,
+        }
+    }
+}
+
+impl Method for Stage1Method {
+    fn name(&self) -> &str {
+        "stage1"
+    }
+
+    fn supports(&self, task: TaskKind) -> bool {
+        matches!(task, TaskKind::Occlusion | TaskKind::Sparse | TaskKind::Video)
+    }
+
+    fn predict(&self, task: TaskKind, observation: &Observation) -> Result<Prediction, EvalError> {
+        let Some((obs, skeleton, fps)) = canonical_observations(observation)? else {
+            return Err(EvalError::Unsupported {
+                method: "stage1".into(),
+                task: task.name().to_string(),
+            });
+        };
+        let config = if obs.keypoints.is_some() { &self.keypoints } else { &self.positions };
+        let motion = stage1_only(&obs, fps, config, &mut Control::none()).map_err(failed)?;
+        Ok(Prediction::from_motion(onto(&motion, skeleton, fps)?))
     }
 }

@@ -5,7 +5,8 @@
 
 use burn::module::Param;
 use burn::prelude::*;
-use glam::Vec3;
+use glam::{Vec2, Vec3};
+use phasemp_eval::camera::Camera;
 use phasemp_fit::kernels::{FrozenPrior, Unroll};
 use phasemp_prior::config::PriorConfig;
 use phasemp_prior::model::Prior;
@@ -181,7 +182,7 @@ fn rollout_gradients_match_finite_differences() {
 /// total energy, through a short rollout with the exact gradient.
 #[test]
 fn energy_gradients_match_finite_differences() {
-    use phasemp_fit::energy::{evaluate, Observations, Weights, ROTATIONS};
+    use phasemp_fit::energy::{evaluate, Keypoints, Observations, Weights, ROTATIONS};
     let mut rng = ChaCha8Rng::seed_from_u64(9);
     let config = small(true);
     let device = phasemp_pae::default_device();
@@ -200,8 +201,13 @@ fn energy_gradients_match_finite_differences() {
         weights: (0..frames * JOINTS).map(|i| if i % 3 == 0 { 0.0 } else { 1.0 }).collect(),
         rotations: random(frames * n, 0.5, &mut rng),
         rotation_weights: (0..frames).map(|t| if t % 2 == 0 { 1.0 } else { 0.0 }).collect(),
+        keypoints: Some(Keypoints {
+            points: (0..frames * JOINTS).map(|_| Vec2::new(rng.random_range(900.0..1020.0), rng.random_range(480.0..600.0))).collect(),
+            confidence: (0..frames * JOINTS).map(|i| if i % 4 == 0 { 0.0 } else { 0.8 }).collect(),
+            camera: Camera::benchmark(),
+        }),
     };
-    let w = Weights { obs: 1.0, rotation: 2.0, prior: 0.5, smooth: 0.3, contact: 0.0, ground: 0.7, phase: 0.4 };
+    let w = Weights { obs: 1.0, rotation: 2.0, prior: 0.5, smooth: 0.3, contact: 0.0, ground: 0.7, phase: 0.4, keypoints: 0.01 };
     let x0 = random(sd, 1.0, &mut rng);
     let z = random(steps * l, 1.0, &mut rng);
     let phase = random(frames * p, 1.0, &mut rng);

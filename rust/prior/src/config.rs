@@ -54,6 +54,12 @@ pub struct PriorConfig {
     /// Frame rate of the states.
     #[config(default = 30.0)]
     pub fps: f32,
+    /// The encoder reads the change `Δ_t = (x_t − x_{t−1} − a) / b` (the
+    /// decoder's target, unit variance) in place of `x_t` — the same
+    /// information, but not buried under the state's own variance. Configs
+    /// written before this option read `x_t` (false).
+    #[config(default = false)]
+    pub encoder_reads_change: bool,
 }
 
 impl PriorConfig {
@@ -89,9 +95,10 @@ impl PriorConfig {
         Ok(())
     }
 
-    /// Numbers that identify the config, stored inside the weights.
-    pub fn signature(&self) -> [f32; 9] {
-        [
+    /// Numbers that identify the config, stored inside the weights: nine,
+    /// and a tenth (1) when the encoder reads the change.
+    pub fn signature(&self) -> Vec<f32> {
+        let mut s = vec![
             self.state_dim as f32,
             self.phase_features as f32,
             self.latent as f32,
@@ -101,7 +108,11 @@ impl PriorConfig {
             self.siren_layers as f32,
             self.siren_omega,
             self.fps,
-        ]
+        ];
+        if self.encoder_reads_change {
+            s.push(1.0);
+        }
+        s
     }
 }
 

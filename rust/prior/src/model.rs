@@ -124,6 +124,9 @@ pub struct Prior {
     /// [`PriorConfig::signature`], stored with the weights and never trained.
     signature: Param<Tensor<1>>,
     phase_features: usize,
+    /// 1 when the encoder reads the normalised change instead of `x_t`
+    /// ([`PriorConfig::encoder_reads_change`]).
+    encoder_reads_change: usize,
 }
 
 /// One decoded step.
@@ -155,6 +158,7 @@ impl PriorConfig {
             signature: Param::from_tensor(Tensor::from_data(TensorData::new(sig.to_vec(), [sig.len()]), device))
                 .set_require_grad(false),
             phase_features: p,
+            encoder_reads_change: usize::from(self.encoder_reads_change),
         }
     }
 
@@ -216,7 +220,7 @@ impl Prior {
         if stored.as_slice() != expected.as_slice() {
             return Err(PriorError::ConfigMismatch(format!(
                 "the weights were made for the config with signature {stored:?}, not {expected:?} \
-                 (state_dim, phase_features, latent, hidden, mlp_layers, groups, siren_layers, omega, fps)"
+                 (state_dim, phase_features, latent, hidden, mlp_layers, groups, siren_layers, omega, fps[, encoder reads the change])"
             )));
         }
         Ok(())
@@ -235,8 +239,22 @@ impl Prior {
     }
 
     /// `q(z_t | x_{t−1}, x_t, P_t)`: (mean, log-variance) `[B, latent]`.
-    pub fn posterior(&self, x_prev: Tensor<2>, x_next: Tensor<2>, phase: &Option<Tensor<2>>) -> (Tensor<2>, Tensor<2>) {
-        self.encoder.forward(self.cond(vec![x_prev, x_next], phase))
+    /// `affine` is the decoder's `(a, b)` (`[1, state_dim]` each): with
+    /// [`PriorConfig::encoder_reads_change`] the encoder reads
+    /// `(x_t − x_{t−1} − a) / b` in place of `x_t`.
+    pub fn posterior(
+        &self,
+        x_prev: Tensor<2>,
+        x_next: Tensor<2>,
+        phase: &Option<Tensor<2>>,
+        affine: (&Tensor<2>, &Tensor<2>),
+    ) -> (Tensor<2>, Tensor<2>) {
+        let second = if self.encoder_reads_change == 1 {
+            (x_next - x_prev.clone() - affine.0.clone()) / affine.1.clone()
+        } else {
+            x_next
+        };
+        self.encoder.forward(self.cond(vec![x_prev, second], phase))
     }
 
     /// Decodes one step: `x_t = x_{t−1} + a + b ⊙ Δ̂` (`a`, `b`: `[1, state_dim]`,
@@ -277,17 +295,18 @@ mod tests {
     #[test]
     fn shapes_with_and_without_phase() {
         let device = Device::flex();
-        for c in [small(), small().with_phase_features(0)] {
+        for c in [small(), small().with_phase_features(0), small().with_encoder_reads_change(true)] {
             let m = c.init_seeded(&device, 1);
             let x = Tensor::<2>::zeros([5, c.state_dim], &device);
             let phase = c.uses_phase().then(|| Tensor::<2>::ones([5, c.phase_features], &device));
+            let a = Tensor::<2>::zeros([1, c.state_dim], &device);
+            let b = a.clone().add_scalar(1.0);
             let (mp, lp) = m.prior_dist(x.clone(), &phase);
-            let (mq, lq) = m.posterior(x.clone(), x.clone(), &phase);
+            let (mq, lq) = m.posterior(x.clone(), x.clone(), &phase, (&a, &b));
             for t in [&mp, &lp, &mq, &lq] {
                 assert_eq!(t.dims(), [5, 6]);
             }
-            let a = Tensor::<2>::zeros([1, c.state_dim], &device);
-            let step = m.decode(x, mq, &phase, &a, &a.clone().add_scalar(1.0));
+            let step = m.decode(x, mq, &phase, &a, &b);
             assert_eq!(step.next.dims(), [5, c.state_dim]);
             assert_eq!(step.contact_logits.dims(), [5, c.contacts]);
         }

@@ -175,7 +175,7 @@ impl PriorModel {
                     mp + lp.mul_scalar(0.5).exp() * self.tensor(&noise[t - 1], b).mul_scalar(*temperature)
                 }
                 Latents::Posterior { targets } => {
-                    let (mq, lq) = self.model.posterior(prev.clone(), self.tensor(&targets[t], b), &p);
+                    let (mq, lq) = self.model.posterior(prev.clone(), self.tensor(&targets[t], b), &p, (&a, &bb));
                     let (mp, lp) = self.model.prior_dist(prev.clone(), &p);
                     kl.push(gaussian_kl(mq.clone(), lq, mp, lp).into_data().try_into_vec().expect("f32 tensor"));
                     mq
@@ -275,7 +275,8 @@ impl PriorModel {
             let flat: Vec<f32> = by_frame[1..].concat();
             self.tensor(&flat, n)
         });
-        Ok(Self::read(self.model.posterior(prev, next, &p).0))
+        let (a, b) = self.stats().delta_affine_tensors(&self.device);
+        Ok(Self::read(self.model.posterior(prev, next, &p, (&a, &b)).0))
     }
 }
 

@@ -167,6 +167,12 @@ mod tests {
             Err(PriorError::ConfigMismatch(m)) => assert!(m.contains("signature"), "{m}"),
             other => panic!("expected ConfigMismatch, got {other:?}"),
         }
+        // The encoder reading the change instead of the state: a config the
+        // weights were not made for.
+        assert!(matches!(
+            load_weights(&c.clone().with_encoder_reads_change(true), &path, &device),
+            Err(PriorError::ConfigMismatch(_))
+        ));
         // Another state layout in the metadata.
         let mut other = meta.clone();
         other.layout = "state v0".into();

@@ -159,7 +159,7 @@ pub fn sequence_loss(
         }
         let target = tensor(&batch.states[t], b, device);
         let phase = (batch.phase_features > 0).then(|| tensor(&batch.phase[t], b, device));
-        let (mq, lq) = model.posterior(prev.clone(), target.clone(), &phase);
+        let (mq, lq) = model.posterior(prev.clone(), target.clone(), &phase, affine);
         let (mp, lp) = model.prior_dist(prev.clone(), &phase);
         let z = match noise {
             Some(n) => {

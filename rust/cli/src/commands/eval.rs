@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use phasemp_eval::baselines;
-use phasemp_fit::method::FitMethod;
+use phasemp_fit::method::{FitMethod, Stage1Method};
 use phasemp_fit::Models;
 use phasemp_prior::embedded::Shipped;
 use phasemp_eval::metrics::PositionStats;
@@ -112,11 +112,13 @@ fn l2p_stats(data: &Path, train: &Path, no_cache: bool) -> Result<Option<Positio
     Ok(Some(stats))
 }
 
-/// The learned methods: the fit with the shipped phase prior and with the no-phase ablation.
-const LEARNED: [&str; 2] = ["phasemp", "nophase"];
+/// The project's fit: stage 1 alone, and the whole fit with the shipped
+/// phase prior and with the no-phase ablation.
+const LEARNED: [&str; 3] = ["stage1", "phasemp", "nophase"];
 
 fn learned(name: &str) -> Result<Option<Box<dyn Method>>> {
     let which = match name {
+        "stage1" => return Ok(Some(Box::new(Stage1Method::new()))),
         "phasemp" => Shipped::Phase,
         "nophase" => Shipped::NoPhase,
         _ => return Ok(None),

@@ -40,6 +40,7 @@ impl Default for DenoiseConfig {
                     contact: 1.0,
                     phase: 0.2,
                     ground: 1.0,
+                    keypoints: 0.0,
                 },
                 state_rate: 0.01,
                 latent_rate: 0.05,

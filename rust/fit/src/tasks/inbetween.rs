@@ -53,6 +53,7 @@ impl Default for InbetweenConfig {
                     contact: 0.1,
                     phase: 0.2,
                     ground: 0.1,
+                    keypoints: 0.0,
                 },
                 state_rate: 0.01,
                 latent_rate: 0.05,

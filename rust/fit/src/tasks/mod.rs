@@ -3,11 +3,14 @@
 //!
 //! * [`inbetween`] — in-betweening from key poses (keys kept exactly).
 //! * [`denoise`] — noisy full poses.
+//! * [`observed`] — 3D positions with a visibility mask (occlusions, gaps,
+//!   sparse trackers) or 2D keypoints and a camera (video).
 
 pub mod denoise;
 pub mod inbetween;
 pub mod keys;
 mod observe;
+pub mod observed;
 
 use phasemp_motion::Motion;
 
@@ -15,6 +18,7 @@ use crate::stage3::ClipReport;
 
 pub use denoise::{denoise, DenoiseConfig};
 pub use inbetween::{inbetween, InbetweenConfig, KeyCurve};
+pub use observed::{check_observations, fit_observed, stage1_only, ObservedConfig, ObservedTask};
 
 /// A task's result: the motion (canonical skeleton) and per-frame diagnostics.
 #[derive(Clone, Debug)]

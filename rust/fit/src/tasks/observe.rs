@@ -29,5 +29,6 @@ pub fn full_poses(motion: &Motion, weight: &[f32]) -> Result<Observations> {
         weights,
         rotations,
         rotation_weights: weight.to_vec(),
+        keypoints: None,
     })
 }

@@ -57,6 +57,10 @@ pub struct Args {
     /// SIREN frequency factor ω₀ of the decoder's sine layers (the seed: 60).
     #[arg(long, default_value_t = defaults().model.siren_omega)]
     pub siren_omega: f32,
+    /// The encoder reads the normalised change x_t − x_{t−1} (the decoder's
+    /// target) in place of x_t.
+    #[arg(long)]
+    pub encoder_reads_change: bool,
     /// A PAE model folder for the phase (default: the embedded PAE).
     #[arg(long)]
     pub pae: Option<PathBuf>,
@@ -84,6 +88,7 @@ impl Args {
         c.seed = self.seed;
         c.model.hidden = self.hidden;
         c.model.siren_omega = self.siren_omega;
+        c.model.encoder_reads_change = self.encoder_reads_change;
         req.no_phase = self.no_phase;
         req.pae = self.pae.clone();
         req.resume = self.resume;

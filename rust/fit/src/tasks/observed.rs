@@ -1,0 +1,157 @@
+//! Fitting a body to what a capture system or a camera saw: 3D joint
+//! positions with a visibility mask (`fill`: occlusions and gaps; `track`:
+//! sparse trackers) or 2D keypoints with confidences and a camera (`lift2d`:
+//! video).
+//!
+//! Stage 1 ([`crate::stage1`]) fits the rest pose, root first, to the
+//! observations with smoothness; stage 2 takes phase and latents from it;
+//! stage 3 fits the prior's rollout to the same observations.
+
+use phasemp_motion::retarget::canonical;
+use phasemp_motion::Motion;
+use phasemp_prior::state::JOINTS;
+
+use super::FitOutput;
+use crate::control::Control;
+use crate::energy::{Observations, Weights};
+use crate::error::{FitError, Result};
+use crate::models::Models;
+use crate::stage1::{self, Stage1Config};
+use crate::stage2::initialise;
+use crate::stage3::{self, Schedule, Stage3Config};
+
+/// Which task: it picks the default weights (seed Table 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ObservedTask {
+    /// 3D positions with occlusions or gaps.
+    Fill,
+    /// Sparse 3D trackers.
+    Track,
+    /// 2D keypoints from a video.
+    Lift2d,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObservedConfig {
+    pub stage1: Stage1Config,
+    pub stage3: Stage3Config,
+}
+
+impl ObservedConfig {
+    /// The seed's Table 2 rows as the start: sparse 3D fitting (λ_obs 1,
+    /// λ_prior 5e-4, λ_reg 0.1, λ_phase 0.1) for `Fill` and `Track`;
+    /// Video2Motion (λ_2d 1e-3, λ_prior 0.05, λ_reg 2, λ_phase 0.4) for `Lift2d`.
+    pub fn for_task(task: ObservedTask) -> ObservedConfig {
+        let (obs, keypoints, prior, reg, phase) = match task {
+            ObservedTask::Fill | ObservedTask::Track => (1.0, 0.0, 5e-4, 0.1, 0.1),
+            ObservedTask::Lift2d => (0.0, 1e-3, 0.05, 2.0, 0.4),
+        };
+        let mut stage1 = Stage1Config::default();
+        if task == ObservedTask::Lift2d {
+            // Pixels: 1 px ≈ 0.8 cm at the benchmark's 8 m; the keypoints are noisier.
+            stage1.keypoint_weight = 0.5;
+            stage1.smooth_weight = 4.0;
+        }
+        ObservedConfig {
+            stage1,
+            stage3: Stage3Config {
+                schedule: Schedule::default(),
+                weights: Weights {
+                    obs,
+                    rotation: 0.0,
+                    prior,
+                    smooth: reg,
+                    contact: reg,
+                    ground: reg,
+                    phase,
+                    keypoints,
+                },
+                state_rate: 0.01,
+                latent_rate: 0.05,
+                phase_rate: 0.02,
+                through_network: 0.0,
+                divergence_factor: 100.0,
+            },
+        }
+    }
+}
+
+/// Checks `obs` (canonical joints): sizes agree, values finite, weights and
+/// confidences in range, something seen, and no observed 3D position behind
+/// the camera of the keypoints (the subject standing behind the camera is
+/// also refused by [`stage1::subject_depths`]).
+pub fn check_observations(obs: &Observations) -> Result<()> {
+    let n = obs.positions.len();
+    if n == 0 || n % JOINTS != 0 || obs.weights.len() != n {
+        return Err(FitError::Input(format!(
+            "observations: {n} positions and {} weights for {JOINTS} joints per frame",
+            obs.weights.len()
+        )));
+    }
+    for (k, (p, w)) in obs.positions.iter().zip(&obs.weights).enumerate() {
+        if !(w.is_finite() && *w >= 0.0) {
+            return Err(FitError::Input(format!("frame {} joint {}: weight {w} (must be ≥ 0)", k / JOINTS, canonical::JOINT_NAMES[k % JOINTS])));
+        }
+        if *w > 0.0 && !p.is_finite() {
+            return Err(FitError::Input(format!("frame {} joint {}: the observed position is NaN or infinite", k / JOINTS, canonical::JOINT_NAMES[k % JOINTS])));
+        }
+    }
+    if let Some(kp) = &obs.keypoints {
+        if kp.points.len() != n || kp.confidence.len() != n {
+            return Err(FitError::Input(format!("keypoints: {} points and {} confidences for {n} joint-frames", kp.points.len(), kp.confidence.len())));
+        }
+        let cam = &kp.camera;
+        if !(cam.focal.is_finite() && cam.focal > 0.0 && cam.position.is_finite() && cam.rotation.is_finite()) {
+            return Err(FitError::Input("the camera needs a positive focal length and a finite position and rotation".into()));
+        }
+        for (k, (p, c)) in kp.points.iter().zip(&kp.confidence).enumerate() {
+            if !(c.is_finite() && (0.0..=1.0).contains(c)) {
+                return Err(FitError::Input(format!("frame {} joint {}: confidence {c} (must be in [0, 1])", k / JOINTS, canonical::JOINT_NAMES[k % JOINTS])));
+            }
+            if *c > 0.0 && !p.is_finite() {
+                return Err(FitError::Input(format!("frame {} joint {}: the keypoint is NaN or infinite", k / JOINTS, canonical::JOINT_NAMES[k % JOINTS])));
+            }
+        }
+    }
+    if let Some(kp) = &obs.keypoints {
+        if let Some(k) = (0..n).find(|&k| obs.weights[k] > 0.0 && kp.camera.depth(obs.positions[k]) <= 0.0) {
+            return Err(FitError::Input(format!(
+                "frame {} joint {}: the observed position is behind the camera; check the camera's position and rotation",
+                k / JOINTS,
+                canonical::JOINT_NAMES[k % JOINTS]
+            )));
+        }
+    }
+    if !stage1::observed_frames(obs).iter().any(|o| *o) {
+        return Err(FitError::Input("nothing is observed: every weight and confidence is 0".into()));
+    }
+    Ok(())
+}
+
+/// Fits a motion to `obs` (canonical joints, `fps` frames per second, which
+/// must be the prior's).
+pub fn fit_observed(models: &Models, obs: &Observations, fps: f32, config: &ObservedConfig, control: &mut Control) -> Result<FitOutput> {
+    check_observations(obs)?;
+    let prior_fps = models.prior.config().fps;
+    if (fps - prior_fps).abs() > 1e-3 {
+        return Err(FitError::Input(format!("the observations run at {fps} fps; the prior works at {prior_fps} fps (resample first)")));
+    }
+    let guess = stage1::initial_guess(obs, fps)?;
+    let (fitted1, _) = stage1::fit(&guess, obs, &config.stage1, control)?;
+    let init = initialise(&models.prior, models.pae.as_ref(), &fitted1)?;
+    let result = stage3::run(&models.net, models.prior.stats(), &init, obs, &config.stage3, control)?;
+    let motion = phasemp_prior::state::decode(&result.states, result.start, canonical::skeleton())?;
+    Ok(FitOutput {
+        motion,
+        contacts: result.contacts,
+        phase: result.phase,
+        clips: result.clips,
+    })
+}
+
+/// Stage 1 alone on `obs`: the `stage1` baseline, no networks needed.
+pub fn stage1_only(obs: &Observations, fps: f32, config: &Stage1Config, control: &mut Control) -> Result<Motion> {
+    check_observations(obs)?;
+    let guess = stage1::initial_guess(obs, fps)?;
+    Ok(stage1::fit(&guess, obs, config, control)?.0)
+}
