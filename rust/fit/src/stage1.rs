@@ -63,7 +63,7 @@ impl Default for Stage1Config {
             body_iterations: 70,
             position_weight: 1.0,
             keypoint_weight: 1.0,
-            smooth_weight: 1.0,
+            smooth_weight: 0.1,
             translation_rate: 0.01,
             rotation_rate: 0.05,
         }

@@ -80,16 +80,21 @@ fn stage1_lifts_keypoints_seen_by_a_camera() {
     let config = ObservedConfig::for_task(ObservedTask::Lift2d).stage1;
     let fitted = stage1_only(&obs, 30.0, &config, &mut Control::none()).unwrap();
     // Root-relative error, as the video benchmark scores it.
-    let got = fitted.global_positions();
-    let mut err = 0.0;
-    for t in 0..motion.frames() {
-        for j in 0..JOINTS {
-            let k = t * JOINTS + j;
-            err += ((got[k] - got[t * JOINTS]) - (truth[k] - truth[t * JOINTS])).length();
+    let root_relative = |m: &Motion| {
+        let got = m.global_positions();
+        let mut err = 0.0;
+        for t in 0..motion.frames() {
+            for j in 0..JOINTS {
+                let k = t * JOINTS + j;
+                err += ((got[k] - got[t * JOINTS]) - (truth[k] - truth[t * JOINTS])).length();
+            }
         }
-    }
-    err /= truth.len() as f32;
-    assert!(err < 0.12, "root-relative error {err} m");
+        err / truth.len() as f32
+    };
+    let guess = phasemp_fit::stage1::initial_guess(&obs, 30.0).unwrap();
+    let (err, before) = (root_relative(&fitted), root_relative(&guess));
+    assert!(err < 0.15 && err < 0.7 * before, "root-relative error {err} m (the rest-pose guess: {before} m)");
+    let got = fitted.global_positions();
     // The reprojection of the fit is close to the keypoints.
     let kp = obs.keypoints.as_ref().unwrap();
     let px: f32 = got.iter().zip(&kp.points).map(|(p, k)| (camera.project(*p).unwrap() - *k).length()).sum::<f32>() / got.len() as f32;
@@ -150,3 +155,4 @@ fn bad_observations_are_typed_errors() {
     obs.keypoints.as_mut().unwrap().points[1] = Vec2::new(f32::NAN, 0.0);
     assert!(input_error(stage1_only(&obs, 30.0, &config, &mut Control::none())).contains("confidence"));
 }
+

@@ -56,10 +56,9 @@ pub struct PriorConfig {
     pub fps: f32,
     /// The encoder reads the change `Δ_t = (x_t − x_{t−1} − a) / b` (the
     /// decoder's target, unit variance) in place of `x_t` — the same
-    /// information, but not buried under the state's own variance. Configs
-    /// written before this option read `x_t` (false).
-    #[config(default = false)]
-    pub encoder_reads_change: bool,
+    /// information, but not buried under the state's own variance. `None`
+    /// (what configs written before this option hold) reads `x_t`.
+    pub encoder_reads_change: Option<bool>,
 }
 
 impl PriorConfig {
@@ -70,6 +69,11 @@ impl PriorConfig {
 
     pub fn uses_phase(&self) -> bool {
         self.phase_features > 0
+    }
+
+    /// [`PriorConfig::encoder_reads_change`], `None` as false.
+    pub fn reads_change(&self) -> bool {
+        self.encoder_reads_change == Some(true)
     }
 
     pub fn validate(&self) -> Result<()> {
@@ -109,7 +113,7 @@ impl PriorConfig {
             self.siren_omega,
             self.fps,
         ];
-        if self.encoder_reads_change {
+        if self.reads_change() {
             s.push(1.0);
         }
         s

@@ -158,7 +158,7 @@ impl PriorConfig {
             signature: Param::from_tensor(Tensor::from_data(TensorData::new(sig.to_vec(), [sig.len()]), device))
                 .set_require_grad(false),
             phase_features: p,
-            encoder_reads_change: usize::from(self.encoder_reads_change),
+            encoder_reads_change: usize::from(self.reads_change()),
         }
     }
 
@@ -295,7 +295,7 @@ mod tests {
     #[test]
     fn shapes_with_and_without_phase() {
         let device = Device::flex();
-        for c in [small(), small().with_phase_features(0), small().with_encoder_reads_change(true)] {
+        for c in [small(), small().with_phase_features(0), small().with_encoder_reads_change(Some(true))] {
             let m = c.init_seeded(&device, 1);
             let x = Tensor::<2>::zeros([5, c.state_dim], &device);
             let phase = c.uses_phase().then(|| Tensor::<2>::ones([5, c.phase_features], &device));

@@ -170,7 +170,7 @@ mod tests {
         // The encoder reading the change instead of the state: a config the
         // weights were not made for.
         assert!(matches!(
-            load_weights(&c.clone().with_encoder_reads_change(true), &path, &device),
+            load_weights(&c.clone().with_encoder_reads_change(Some(true)), &path, &device),
             Err(PriorError::ConfigMismatch(_))
         ));
         // Another state layout in the metadata.

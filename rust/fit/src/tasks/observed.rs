@@ -48,9 +48,8 @@ impl ObservedConfig {
         };
         let mut stage1 = Stage1Config::default();
         if task == ObservedTask::Lift2d {
-            // Pixels: 1 px ≈ 0.8 cm at the benchmark's 8 m; the keypoints are noisier.
-            stage1.keypoint_weight = 0.5;
-            stage1.smooth_weight = 4.0;
+            // Detected keypoints are noisier than 3D capture (1 px ≈ 0.8 cm at 8 m).
+            stage1.smooth_weight = 0.3;
         }
         ObservedConfig {
             stage1,

@@ -88,7 +88,7 @@ impl Args {
         c.seed = self.seed;
         c.model.hidden = self.hidden;
         c.model.siren_omega = self.siren_omega;
-        c.model.encoder_reads_change = self.encoder_reads_change;
+        c.model.encoder_reads_change = self.encoder_reads_change.then_some(true);
         req.no_phase = self.no_phase;
         req.pae = self.pae.clone();
         req.resume = self.resume;
