@@ -30,6 +30,12 @@ enum Command {
     Inbetween(commands::inbetween::Args),
     /// Remove jitter and spikes from mocap.
     Denoise(commands::denoise::Args),
+    /// Fit a body to 3D joint positions with occlusions and gaps (JSON in, BVH out).
+    Fill(commands::observed::Args),
+    /// Fit a body to sparse 3D trackers, e.g. head, hands, feet and hips (JSON in, BVH out).
+    Track(commands::observed::Args),
+    /// Lift 2D keypoints from a video (COCO-17 or canonical, with a camera) to 3D (JSON in, BVH out).
+    Lift2d(commands::observed::Args),
     /// Train a network (`phasemp train pae`).
     Train(commands::train::Args),
 }
@@ -51,6 +57,9 @@ fn main() {
         Command::Phase(a) => commands::phase::run(a),
         Command::Inbetween(a) => commands::inbetween::run(a),
         Command::Denoise(a) => commands::denoise::run(a),
+        Command::Fill(a) => commands::observed::run(a, phasemp_fit::tasks::ObservedTask::Fill),
+        Command::Track(a) => commands::observed::run(a, phasemp_fit::tasks::ObservedTask::Track),
+        Command::Lift2d(a) => commands::observed::run(a, phasemp_fit::tasks::ObservedTask::Lift2d),
         Command::Train(a) => commands::train::run(a),
     };
     if let Err(e) = result {

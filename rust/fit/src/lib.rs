@@ -10,6 +10,7 @@
 //! * [`stage3`] — the clip-by-clip optimisation with the seed's schedule.
 //! * [`tasks`] — one function per task (in-betweening with exact keys, denoising, fitting to 3D positions or 2D keypoints).
 //! * [`method`] — the fit as `phasemp` / `nophase` methods of the benchmark harness.
+//! * [`formats`] — the JSON files of 3D positions and 2D keypoints (COCO-17 too).
 //! * [`models`] — the networks a fit needs; [`control`] — cancel and progress.
 //!
 //! All motions are on the canonical skeleton at the prior's frame rate (30 fps).
@@ -18,6 +19,7 @@ pub mod adam;
 pub mod control;
 pub mod energy;
 pub mod error;
+pub mod formats;
 pub mod kernels;
 pub mod method;
 pub mod models;

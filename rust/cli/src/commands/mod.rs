@@ -8,5 +8,6 @@ pub mod eval;
 pub mod fit_io;
 pub mod inbetween;
 pub mod info;
+pub mod observed;
 pub mod phase;
 pub mod train;
