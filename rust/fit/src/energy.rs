@@ -98,11 +98,13 @@ pub struct Terms {
     pub ground: f64,
     pub phase: f64,
     pub keypoints: f64,
+    /// Collocation's `ρ·Σ |x̂_t − x_t|²` (the prior's prediction against the free state).
+    pub dynamics: f64,
 }
 
 impl Terms {
     pub fn total(&self) -> f64 {
-        self.obs + self.rotation + self.prior + self.smooth + self.contact + self.ground + self.phase + self.keypoints
+        self.obs + self.rotation + self.prior + self.smooth + self.contact + self.ground + self.phase + self.keypoints + self.dynamics
     }
 }
 

@@ -7,7 +7,8 @@
 //! * [`adam`] — the optimiser.
 //! * [`stage1`] — alignment to positions or keypoints plus smoothness, no prior (the `stage1` baseline).
 //! * [`stage2`] — phase (PAE + Eq. 10 smoothing) and latents (encoder) of the stage-1 motion.
-//! * [`stage3`] — the clip-by-clip optimisation with the seed's schedule.
+//! * [`stage3`] — the clip-by-clip optimisation with the seed's schedule;
+//!   [`collocation`] — the same energies with every state free (the default).
 //! * [`tasks`] — one function per task (in-betweening with exact keys, denoising, fitting to 3D positions or 2D keypoints).
 //! * [`method`] — the fit as `phasemp` / `nophase` methods of the benchmark harness.
 //! * [`formats`] — the JSON files of 3D positions and 2D keypoints (COCO-17 too).
@@ -16,6 +17,7 @@
 //! All motions are on the canonical skeleton at the prior's frame rate (30 fps).
 
 pub mod adam;
+pub mod collocation;
 pub mod control;
 pub mod energy;
 pub mod error;

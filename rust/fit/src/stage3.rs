@@ -66,6 +66,18 @@ pub struct Stage3Config {
     pub through_network: f32,
     /// An energy above this many times the clip's starting energy counts as divergence.
     pub divergence_factor: f64,
+    pub formulation: Formulation,
+}
+
+/// How the motion is parameterised.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Formulation {
+    /// The seed's: `x_0` and `z_{1:T}`, every later state from the rollout.
+    Shooting,
+    /// Every state free, with `dynamics·Σ |x̂_t − x_t|²` (normalised state
+    /// units) tying each to the prior's prediction from the frame before
+    /// ([`crate::collocation`]).
+    Collocation { dynamics: f32 },
 }
 
 /// What stage 3 gives back.
@@ -95,14 +107,17 @@ pub struct ClipReport {
 }
 
 /// A scored iterate: total energy, its terms, `x_0`, latents, phase features.
-type Iterate = (f64, Terms, Vec<f32>, Vec<f32>, Vec<f32>);
+pub(crate) type Iterate = (f64, Terms, Vec<f32>, Vec<f32>, Vec<f32>);
 
-fn sigmoid(x: f32) -> f32 {
+pub(crate) fn sigmoid(x: f32) -> f32 {
     1.0 / (1.0 + (-x).exp())
 }
 
 /// Runs stage 3 over the whole motion of `init`; `obs` covers the same frames.
 pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Observations, cfg: &Stage3Config, control: &mut Control) -> Result<Stage3Result> {
+    if let Formulation::Collocation { dynamics } = cfg.formulation {
+        return crate::collocation::run(net, stats, init, obs, cfg, dynamics, control);
+    }
     let (sd, l, p, c) = (net.state_dim(), net.latent(), net.phase_features(), net.contacts());
     let frames = init.states.frames();
     let fps = init.states.fps;

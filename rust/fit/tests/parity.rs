@@ -254,4 +254,45 @@ fn energy_gradients_match_finite_differences() {
         let (ea, eb) = (energy(&x0, &z, &a, &mut scratch, &mut u), energy(&x0, &z, &b, &mut scratch, &mut u));
         check(dp[i], ea, eb, format!("d phase[{i}]"));
     }
+
+    // Collocation: every state free, plus the dynamics term, through the
+    // exact one-step Jacobians.
+    let xs = random(frames * sd, 1.0, &mut rng);
+    let rho = 0.7;
+    let free_energy = |xs: &[f32], z: &[f32], ph: &[f32], g: &mut phasemp_fit::kernels::Gradients, u: &mut Unroll| -> f64 {
+        u.forward_free(&net, &stats, xs, z, ph, start, 30.0);
+        let mut terms = evaluate(u, &net, &stats, &obs, 0, z, ph, &target, &w, g);
+        phasemp_fit::collocation::dynamics_term(u, sd, rho, &mut terms, g);
+        terms.total()
+    };
+    let e0 = free_energy(&xs, &z, &phase, &mut g, &mut u);
+    assert!(e0.is_finite() && e0 > 0.0);
+    let mut dxs = vec![0.0; frames * sd];
+    u.backward_free(&net, &stats, &g, 30.0, 1.0, &mut dxs, &mut dz, &mut dp);
+    let largest = dxs.iter().chain(&dz).chain(&dp).fold(0.0f32, |m, v| m.max(v.abs())) as f64;
+    let check = |analytic: f32, plus: f64, minus: f64, what: String| {
+        let fd = (plus - minus) / (2.0 * h as f64);
+        assert!((fd - analytic as f64).abs() <= 2e-2 * fd.abs() + 1e-4 * largest, "{what}: finite difference {fd} vs kernel {analytic} (largest gradient {largest})");
+    };
+    for i in [1usize, 6, 133, sd + 2, sd + 140, 3 * sd + 4, 3 * sd + 200, steps * sd + 9, steps * sd + 131] {
+        let (mut a, mut b) = (xs.clone(), xs.clone());
+        a[i] += h;
+        b[i] -= h;
+        let (ea, eb) = (free_energy(&a, &z, &phase, &mut scratch, &mut u), free_energy(&b, &z, &phase, &mut scratch, &mut u));
+        check(dxs[i], ea, eb, format!("collocation d x[{i}]"));
+    }
+    for i in [0usize, 2 * l + 7, 4 * l + 5] {
+        let (mut a, mut b) = (z.clone(), z.clone());
+        a[i] += h;
+        b[i] -= h;
+        let (ea, eb) = (free_energy(&xs, &a, &phase, &mut scratch, &mut u), free_energy(&xs, &b, &phase, &mut scratch, &mut u));
+        check(dz[i], ea, eb, format!("collocation d z[{i}]"));
+    }
+    for i in [p + 3, 5 * p + 23] {
+        let (mut a, mut b) = (phase.clone(), phase.clone());
+        a[i] += h;
+        b[i] -= h;
+        let (ea, eb) = (free_energy(&xs, &z, &a, &mut scratch, &mut u), free_energy(&xs, &z, &b, &mut scratch, &mut u));
+        check(dp[i], ea, eb, format!("collocation d phase[{i}]"));
+    }
 }

@@ -53,6 +53,9 @@ pub struct Gradients {
     /// `[(T+1) * phase_features]`, direct gradients with respect to the
     /// normalised phase features (the phase term); the network's are added.
     pub phase: Vec<f32>,
+    /// `[T * state_dim]`, with respect to each step's prediction of frames
+    /// 1…T (collocation's dynamics term; unused by [`Unroll::backward`]).
+    pub predicted: Vec<f32>,
 }
 
 impl Gradients {
@@ -64,6 +67,7 @@ impl Gradients {
         self.log_var.fill(0.0);
         self.z.fill(0.0);
         self.phase.fill(0.0);
+        self.predicted.fill(0.0);
     }
 }
 
@@ -113,6 +117,7 @@ impl Unroll {
             log_var: vec![0.0; t * l],
             z: vec![0.0; t * l],
             phase: vec![0.0; (t + 1) * net.phase_features()],
+            predicted: vec![0.0; t * sd],
         }
     }
 
@@ -139,6 +144,31 @@ impl Unroll {
             net.forward(prev, &z[(t - 1) * l..t * l], &phase[t * p..(t + 1) * p], cache, &mut self.scratch);
             after[..sd].copy_from_slice(&cache.decoder.next);
         }
+        self.integrate(stats, start, fps, sd);
+    }
+
+    /// Free states (collocation): `states` `[(T+1) * state_dim]` (normalised)
+    /// are the motion; each step's decoder predicts frame `t` from the given
+    /// frame `t − 1` ([`Unroll::predicted`]), and the energy scores the
+    /// difference. Shapes of `z` and `phase` as in [`Unroll::forward`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn forward_free(&mut self, net: &FrozenPrior, stats: &NormStats, states: &[f32], z: &[f32], phase: &[f32], start: Placement, fps: f32) {
+        let (sd, l, p) = (net.state_dim(), net.latent(), net.phase_features());
+        self.states.copy_from_slice(states);
+        for t in 1..=self.steps {
+            let prev = &self.states[(t - 1) * sd..t * sd];
+            net.forward(prev, &z[(t - 1) * l..t * l], &phase[t * p..(t + 1) * p], &mut self.caches[t - 1], &mut self.scratch);
+        }
+        self.integrate(stats, start, fps, sd);
+    }
+
+    /// The decoder's prediction of frame `t ≥ 1` (normalised) in the last forward pass.
+    pub fn predicted(&self, t: usize) -> &[f32] {
+        &self.caches[t - 1].decoder.next
+    }
+
+    /// Raw states, headings, ground points and world positions from `self.states`.
+    fn integrate(&mut self, stats: &NormStats, start: Placement, fps: f32, sd: usize) {
         for (i, (r, x)) in self.raw.iter_mut().zip(&self.states).enumerate() {
             let k = i % sd;
             *r = x * stats.state_std[k] + stats.state_mean[k];
@@ -187,6 +217,72 @@ impl Unroll {
     ) {
         let p = net.phase_features();
         let (sd, l, c) = (net.state_dim(), net.latent(), net.contacts());
+        self.states_gradient(stats, g, fps, sd);
+        let d = &mut self.d_states;
+        // Back through time.
+        d_z.copy_from_slice(&g.z);
+        d_phase.copy_from_slice(&g.phase);
+        for t in (1..=self.steps).rev() {
+            let (before, after) = d.split_at_mut(t * sd);
+            let d_next = &after[..sd];
+            let d_prev = &mut before[(t - 1) * sd..];
+            net.backward(
+                &self.caches[t - 1],
+                through_network,
+                d_next,
+                &g.logits[(t - 1) * c..t * c],
+                &g.mean[(t - 1) * l..t * l],
+                &g.log_var[(t - 1) * l..t * l],
+                &mut self.scratch,
+                d_prev,
+                &mut d_z[(t - 1) * l..t * l],
+                &mut d_phase[t * p..(t + 1) * p],
+            );
+        }
+        d_x0.copy_from_slice(&d[..sd]);
+    }
+
+    /// Backpropagates `g` through the last [`Unroll::forward_free`]: writes
+    /// `d_states` `[(T+1) * state_dim]` (the free states) and, as
+    /// [`Unroll::backward`], `d_z` and `d_phase`. `g.predicted` holds the
+    /// energy's gradient with respect to each step's prediction.
+    #[allow(clippy::too_many_arguments)]
+    pub fn backward_free(
+        &mut self,
+        net: &FrozenPrior,
+        stats: &NormStats,
+        g: &Gradients,
+        fps: f32,
+        through_network: f32,
+        d_states: &mut [f32],
+        d_z: &mut [f32],
+        d_phase: &mut [f32],
+    ) {
+        let (sd, l, c, p) = (net.state_dim(), net.latent(), net.contacts(), net.phase_features());
+        self.states_gradient(stats, g, fps, sd);
+        d_z.copy_from_slice(&g.z);
+        d_phase.copy_from_slice(&g.phase);
+        for t in 1..=self.steps {
+            let d_prev = &mut self.d_states[(t - 1) * sd..t * sd];
+            net.backward(
+                &self.caches[t - 1],
+                through_network,
+                &g.predicted[(t - 1) * sd..t * sd],
+                &g.logits[(t - 1) * c..t * c],
+                &g.mean[(t - 1) * l..t * l],
+                &g.log_var[(t - 1) * l..t * l],
+                &mut self.scratch,
+                d_prev,
+                &mut d_z[(t - 1) * l..t * l],
+                &mut d_phase[t * p..(t + 1) * p],
+            );
+        }
+        d_states.copy_from_slice(&self.d_states);
+    }
+
+    /// `self.d_states` ← the gradient of `g.world` (through the heading and
+    /// ground integration) and `g.states` with respect to the normalised states.
+    fn states_gradient(&mut self, stats: &NormStats, g: &Gradients, fps: f32, sd: usize) {
         // World positions → state units, then normalised.
         let d = &mut self.d_states;
         d.fill(0.0);
@@ -221,26 +317,5 @@ impl Unroll {
         for (i, v) in d.iter_mut().enumerate() {
             *v = *v * stats.state_std[i % sd] + g.states[i];
         }
-        // Back through time.
-        d_z.copy_from_slice(&g.z);
-        d_phase.copy_from_slice(&g.phase);
-        for t in (1..=self.steps).rev() {
-            let (before, after) = d.split_at_mut(t * sd);
-            let d_next = &after[..sd];
-            let d_prev = &mut before[(t - 1) * sd..];
-            net.backward(
-                &self.caches[t - 1],
-                through_network,
-                d_next,
-                &g.logits[(t - 1) * c..t * c],
-                &g.mean[(t - 1) * l..t * l],
-                &g.log_var[(t - 1) * l..t * l],
-                &mut self.scratch,
-                d_prev,
-                &mut d_z[(t - 1) * l..t * l],
-                &mut d_phase[t * p..(t + 1) * p],
-            );
-        }
-        d_x0.copy_from_slice(&d[..sd]);
     }
 }

@@ -16,7 +16,7 @@ use crate::energy::Weights;
 use crate::error::{FitError, Result};
 use crate::models::Models;
 use crate::stage2::initialise;
-use crate::stage3::{self, Schedule, Stage3Config};
+use crate::stage3::{self, Formulation, Schedule, Stage3Config};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DenoiseConfig {
@@ -47,6 +47,7 @@ impl Default for DenoiseConfig {
                 phase_rate: 0.02,
                 through_network: 0.0,
                 divergence_factor: 100.0,
+                formulation: Formulation::Collocation { dynamics: 10.0 },
             },
             cutoff_hz: 3.0,
         }

@@ -20,7 +20,7 @@ use crate::energy::Weights;
 use crate::error::{FitError, Result};
 use crate::models::Models;
 use crate::stage2::initialise;
-use crate::stage3::{self, Schedule, Stage3Config};
+use crate::stage3::{self, Formulation, Schedule, Stage3Config};
 
 /// The stage-1 curve through the keys.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -60,6 +60,7 @@ impl Default for InbetweenConfig {
                 phase_rate: 0.02,
                 through_network: 0.0,
                 divergence_factor: 100.0,
+                formulation: Formulation::Collocation { dynamics: 10.0 },
             },
         }
     }

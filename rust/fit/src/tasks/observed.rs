@@ -18,7 +18,7 @@ use crate::error::{FitError, Result};
 use crate::models::Models;
 use crate::stage1::{self, Stage1Config};
 use crate::stage2::initialise;
-use crate::stage3::{self, Schedule, Stage3Config};
+use crate::stage3::{self, Formulation, Schedule, Stage3Config};
 
 /// Which task: it picks the default weights (seed Table 2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -70,6 +70,7 @@ impl ObservedConfig {
                 phase_rate: 0.02,
                 through_network: 0.0,
                 divergence_factor: 100.0,
+                formulation: Formulation::Collocation { dynamics: 10.0 },
             },
         }
     }
