@@ -404,6 +404,14 @@ fn check_prediction(method: &str, gt: &Motion, pred: &Prediction) -> Result<()> 
     Ok(())
 }
 
+/// Whether every joint of every frame of `gt` is at least 10 cm in front of
+/// the `video` task's camera (windows where the subject walks past it are
+/// left out and counted in [`TaskResult::skipped`]).
+pub fn in_front_of_camera(gt: &Motion) -> bool {
+    let camera = Camera::benchmark();
+    gt.global_positions().iter().all(|p| camera.depth(*p) > 0.1)
+}
+
 /// Runs one method on one variant over the protocol's windows.
 pub fn run(protocol: &Protocol, variant: Variant, method: &dyn Method) -> Result<TaskResult> {
     let task = variant.task();
@@ -423,11 +431,16 @@ pub fn run(protocol: &Protocol, variant: Variant, method: &dyn Method) -> Result
     }
     let started = Instant::now();
     let done = AtomicUsize::new(0);
-    let scores: Vec<WindowScore> = wins
+    let scored: Vec<Option<WindowScore>> = wins
         .par_iter()
         .enumerate()
         .map(|(i, &w)| {
             let gt = ground_truth(protocol.clips, w, variant)?;
+            if variant == Variant::Video && !in_front_of_camera(&gt) {
+                // The subject walks past the fixed camera: no 2D view of it exists.
+                done.fetch_add(1, Ordering::Relaxed);
+                return Ok(None);
+            }
             let obs = observe(variant, &gt, protocol.seed, i)?;
             let pred = method.predict(task, &obs)?;
             check_prediction(method.name(), &gt, &pred)?;
@@ -436,9 +449,14 @@ pub fn run(protocol: &Protocol, variant: Variant, method: &dyn Method) -> Result
             if let Some(p) = protocol.progress {
                 p(n, wins.len());
             }
-            Ok(s)
+            Ok(Some(s))
         })
         .collect::<Result<_>>()?;
+    let skipped = scored.iter().filter(|s| s.is_none()).count();
+    let scores: Vec<WindowScore> = scored.into_iter().flatten().collect();
+    if scores.is_empty() {
+        return Err(EvalError::Invalid(format!("every one of the {skipped} windows has a joint behind the camera")));
+    }
     let seconds = started.elapsed().as_secs_f64();
 
     let names = variant.metric_names();
@@ -488,6 +506,7 @@ pub fn run(protocol: &Protocol, variant: Variant, method: &dyn Method) -> Result
         split: protocol.split.clone(),
         method: method.name().to_string(),
         n_windows: scores.len(),
+        skipped,
         metrics,
         seconds,
         dump,

@@ -17,6 +17,9 @@ pub struct TaskResult {
     pub split: String,
     pub method: String,
     pub n_windows: usize,
+    /// Windows left out (`video`: a joint behind the camera).
+    #[serde(default)]
+    pub skipped: usize,
     /// Metric name → value, in the protocol's order. Units are in the names'
     /// documentation (BENCHMARKS.md): millimetres for position errors.
     #[serde(serialize_with = "ordered_map")]
@@ -79,8 +82,9 @@ pub fn print_table(results: &[TaskResult]) {
                 }
             }
         }
+        let skipped = if rows[0].skipped > 0 { format!(", {} left out: a joint behind the camera", rows[0].skipped) } else { String::new() };
         println!(
-            "\n{task} / {variant}  ({} windows, split {})",
+            "\n{task} / {variant}  ({} windows{skipped}, split {})",
             rows[0].n_windows, rows[0].split
         );
         let width = columns.iter().map(|c| c.len().max(9)).collect::<Vec<_>>();
@@ -174,6 +178,7 @@ mod tests {
             split: "val.txt".into(),
             method: "interp".into(),
             n_windows: 3,
+            skipped: 0,
             metrics: vec![("mpjpe".into(), 12.5), ("npss".into(), f64::NAN)],
             seconds: 0.5,
             dump: None,
@@ -204,6 +209,7 @@ mod tests {
             split: "s".into(),
             method: "m".into(),
             n_windows: 1,
+            skipped: 0,
             metrics: vec![],
             seconds: 0.0,
             dump: Some(d),

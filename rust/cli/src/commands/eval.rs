@@ -50,6 +50,32 @@ pub struct Args {
     /// Do not read or write the preprocessed clip cache.
     #[arg(long)]
     pub no_cache: bool,
+    /// Stage 3 of the learned methods: `collocation` (default) or `shooting` (the seed's).
+    #[arg(long, default_value = "collocation")]
+    pub formulation: String,
+    /// Weight of collocation's dynamics term (default: each task's).
+    #[arg(long)]
+    pub dynamics: Option<f32>,
+}
+
+/// How the learned methods' stage 3 is set up (tuning on val.txt).
+#[derive(Clone, Copy)]
+struct FitTuning {
+    shooting: bool,
+    dynamics: Option<f32>,
+}
+
+impl FitTuning {
+    fn apply(&self, m: &mut FitMethod) {
+        use phasemp_fit::stage3::Formulation;
+        for s in [&mut m.inbetween.stage3, &mut m.denoise.stage3, &mut m.positions.stage3, &mut m.keypoints.stage3] {
+            if self.shooting {
+                s.formulation = Formulation::Shooting;
+            } else if let (Some(rho), Formulation::Collocation { dynamics }) = (self.dynamics, &mut s.formulation) {
+                *dynamics = rho;
+            }
+        }
+    }
 }
 
 fn resolve(data: &Path, list: &Path) -> PathBuf {
@@ -116,7 +142,7 @@ fn l2p_stats(data: &Path, train: &Path, no_cache: bool) -> Result<Option<Positio
 /// phase prior and with the no-phase ablation.
 const LEARNED: [&str; 3] = ["stage1", "phasemp", "nophase"];
 
-fn learned(name: &str) -> Result<Option<Box<dyn Method>>> {
+fn learned(name: &str, tuning: FitTuning) -> Result<Option<Box<dyn Method>>> {
     let which = match name {
         "stage1" => return Ok(Some(Box::new(Stage1Method::new()))),
         "phasemp" => Shipped::Phase,
@@ -124,21 +150,23 @@ fn learned(name: &str) -> Result<Option<Box<dyn Method>>> {
         _ => return Ok(None),
     };
     let models = Models::embedded(which).with_context(|| format!("loading the {} prior", which.name()))?;
-    Ok(Some(Box::new(FitMethod::new(name, models))))
+    let mut method = FitMethod::new(name, models);
+    tuning.apply(&mut method);
+    Ok(Some(Box::new(method)))
 }
 
-fn by_name(name: &str) -> Result<Option<Box<dyn Method>>> {
+fn by_name(name: &str, tuning: FitTuning) -> Result<Option<Box<dyn Method>>> {
     Ok(match baselines::by_name(name) {
         Some(m) => Some(m),
-        None => learned(name)?,
+        None => learned(name, tuning)?,
     })
 }
 
-fn methods_for(task: TaskKind, spec: &str) -> Result<Vec<Box<dyn Method>>> {
+fn methods_for(task: TaskKind, spec: &str, tuning: FitTuning) -> Result<Vec<Box<dyn Method>>> {
     if spec == "all" {
         let mut all: Vec<Box<dyn Method>> = baselines::all().into_iter().filter(|m| m.supports(task)).collect();
         for name in LEARNED {
-            if let Some(m) = learned(name)?.filter(|m| m.supports(task)) {
+            if let Some(m) = learned(name, tuning)?.filter(|m| m.supports(task)) {
                 all.push(m);
             }
         }
@@ -146,7 +174,7 @@ fn methods_for(task: TaskKind, spec: &str) -> Result<Vec<Box<dyn Method>>> {
     }
     let mut out = Vec::new();
     for name in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let Some(m) = by_name(name)? else {
+        let Some(m) = by_name(name, tuning)? else {
             let mut known: Vec<String> = baselines::all().iter().map(|m| m.name().to_string()).collect();
             known.extend(LEARNED.iter().map(|s| s.to_string()));
             bail!("unknown method '{name}' (known: {})", known.join(", "));
@@ -191,7 +219,15 @@ pub fn run(a: Args) -> Result<()> {
             Some(v) => vec![Variant::parse(task, v)?],
             None => Variant::all(task),
         };
-        let methods = methods_for(task, &a.method)?;
+        let tuning = FitTuning {
+            shooting: match a.formulation.as_str() {
+                "collocation" => false,
+                "shooting" => true,
+                other => bail!("--formulation {other}: collocation or shooting"),
+            },
+            dynamics: a.dynamics,
+        };
+        let methods = methods_for(task, &a.method, tuning)?;
         if methods.is_empty() {
             eprintln!("note: no method selected runs task '{}'", task.name());
             continue;
