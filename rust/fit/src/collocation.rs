@@ -20,7 +20,7 @@
 //! is no rollout to stabilise). The best iterate is kept; a non-finite or
 //! exploding energy stops the clip there.
 
-use phasemp_prior::state::{Placement, States};
+use phasemp_prior::state::{Placement, States, JOINTS};
 use phasemp_prior::stats::NormStats;
 
 use crate::adam::Adam;
@@ -82,6 +82,7 @@ pub fn run(
     let mut contacts = vec![0.0f32; frames * c];
     let mut out_phase = init.phase.clone();
     let mut reports = Vec::with_capacity(clips);
+    let mut world = vec![glam::Vec3::ZERO; frames * JOINTS];
     let mut start = init.start;
 
     for k in 0..clips {
@@ -144,6 +145,7 @@ pub fn run(
         })?;
         score(&mut u, &mut g, &bx, &bz, &bp);
         out[first * sd..(last + 1) * sd].copy_from_slice(&u.raw);
+        world[first * JOINTS..(last + 1) * JOINTS].copy_from_slice(&u.world);
         normalised[first * sd..(last + 1) * sd].copy_from_slice(&bx);
         out_phase[(first + 1) * p..(last + 1) * p].copy_from_slice(&bp[p..]);
         for t in 1..=steps {
@@ -175,5 +177,6 @@ pub fn run(
         contacts,
         phase: out_phase,
         clips: reports,
+        world,
     })
 }

@@ -7,7 +7,7 @@
 //! the phase term). Adam; the best iterate of the full-clip iterations is
 //! kept, and a non-finite or exploding energy stops the clip there.
 
-use phasemp_prior::state::{Placement, States};
+use phasemp_prior::state::{Placement, States, JOINTS};
 use phasemp_prior::stats::NormStats;
 
 use crate::adam::Adam;
@@ -94,6 +94,10 @@ pub struct Stage3Result {
     pub phase: Vec<f32>,
     /// Per clip: energy terms at the start and at the returned iterate.
     pub clips: Vec<ClipReport>,
+    /// `[frames * JOINTS]` the world joint positions the energies scored
+    /// (from the states' position slices; the rotations of `states` agree
+    /// with them only approximately, see [`crate::tasks::follow_positions`]).
+    pub world: Vec<glam::Vec3>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -136,6 +140,7 @@ pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Ob
     let mut contacts = vec![0.0f32; frames * c];
     let mut out_phase = init.phase.clone();
     let mut reports = Vec::with_capacity(clips);
+    let mut world = vec![glam::Vec3::ZERO; frames * JOINTS];
     let mut x0: Vec<f32> = init.states.frame(0).to_vec();
     stats.normalise_state(&mut x0);
     let mut start = init.start;
@@ -231,6 +236,7 @@ pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Ob
         let (_, best_terms, bx, bz, bp) = best.ok_or_else(|| FitError::Input("the energy was not finite at the first iterate (NaN in the observations or the initialisation?)".into()))?;
         u.forward(net, stats, &bx, &bz, &bp, start, fps);
         out[first * sd..(last + 1) * sd].copy_from_slice(&u.raw);
+        world[first * JOINTS..(last + 1) * JOINTS].copy_from_slice(&u.world);
         out_phase[(first + 1) * p..(last + 1) * p].copy_from_slice(&bp[p..]);
         for t in 1..=steps {
             for (ci, v) in u.logits(t).iter().enumerate() {
@@ -263,5 +269,6 @@ pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Ob
         contacts,
         phase: out_phase,
         clips: reports,
+        world,
     })
 }

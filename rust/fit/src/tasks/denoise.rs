@@ -68,7 +68,8 @@ pub fn denoise(models: &Models, motion: &Motion, config: &DenoiseConfig, control
     let stage1 = butterworth_motion(motion, config.cutoff_hz, 4).map_err(|e| FitError::Input(e.to_string()))?;
     let init = initialise(&models.prior, models.pae.as_ref(), &stage1)?;
     let result = stage3::run(&models.net, models.prior.stats(), &init, &obs, &config.stage3, control)?;
-    let fitted = phasemp_prior::state::decode(&result.states, result.start, motion.skeleton.clone())?;
+    let decoded = phasemp_prior::state::decode(&result.states, result.start, motion.skeleton.clone())?;
+    let fitted = super::follow_positions(&decoded, &result.world, super::FOLLOW_ITERATIONS)?;
     Ok(FitOutput {
         motion: fitted,
         contacts: result.contacts,

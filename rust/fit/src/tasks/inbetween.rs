@@ -94,7 +94,8 @@ pub fn inbetween(models: &Models, motion: &Motion, keys: &[usize], config: &Inbe
     .map_err(|e| FitError::Input(e.to_string()))?;
     let init = initialise(&models.prior, models.pae.as_ref(), &stage1)?;
     let result = stage3::run(&models.net, models.prior.stats(), &init, &obs, &config.stage3, control)?;
-    let mut fitted = phasemp_prior::state::decode(&result.states, result.start, span.skeleton.clone())?;
+    let decoded = phasemp_prior::state::decode(&result.states, result.start, span.skeleton.clone())?;
+    let mut fitted = super::follow_positions(&decoded, &result.world, super::FOLLOW_ITERATIONS)?;
     enforce_keys(&mut fitted, &span, &span_keys)?;
     // Put the span back into the whole motion; outside it, hold the end keys.
     let mut out = motion.clone();

@@ -39,3 +39,28 @@ impl FitOutput {
         self.clips.iter().any(|c| c.diverged)
     }
 }
+
+/// Turns the rotations of `fitted` (decoded from stage 3's states) until its
+/// joints follow `world` (`[frames * JOINTS]`, the positions stage 3's
+/// energies scored): a state carries joint positions and rotations side by
+/// side, the energies act on the positions, and a motion is written from the
+/// rotations, so this inverse-kinematics pass (stage 1's solver, every joint
+/// observed, stage 1's light smoothness) makes the written motion the one that was fitted.
+pub fn follow_positions(fitted: &Motion, world: &[glam::Vec3], iterations: usize) -> crate::Result<Motion> {
+    let frames = fitted.frames();
+    let mut obs = crate::energy::Observations::empty(frames);
+    obs.positions.copy_from_slice(world);
+    obs.weights.fill(1.0);
+    let config = crate::stage1::Stage1Config {
+        root_iterations: 0,
+        body_iterations: iterations,
+        smooth_weight: 0.1,
+        translation_rate: 0.005,
+        rotation_rate: 0.01,
+        ..crate::stage1::Stage1Config::default()
+    };
+    Ok(crate::stage1::fit(fitted, &obs, &config, &mut crate::Control::none())?.0)
+}
+
+/// Inverse-kinematics iterations of [`follow_positions`] after stage 3.
+pub const FOLLOW_ITERATIONS: usize = 40;

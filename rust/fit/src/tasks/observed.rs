@@ -140,7 +140,8 @@ pub fn fit_observed(models: &Models, obs: &Observations, fps: f32, config: &Obse
     let (fitted1, _) = stage1::fit(&guess, obs, &config.stage1, control)?;
     let init = initialise(&models.prior, models.pae.as_ref(), &fitted1)?;
     let result = stage3::run(&models.net, models.prior.stats(), &init, obs, &config.stage3, control)?;
-    let motion = phasemp_prior::state::decode(&result.states, result.start, canonical::skeleton())?;
+    let decoded = phasemp_prior::state::decode(&result.states, result.start, canonical::skeleton())?;
+    let motion = super::follow_positions(&decoded, &result.world, super::FOLLOW_ITERATIONS)?;
     Ok(FitOutput {
         motion,
         contacts: result.contacts,
