@@ -29,7 +29,7 @@ use crate::energy::{evaluate, Observations, Terms};
 use crate::error::{FitError, Result};
 use crate::kernels::{FrozenPrior, Gradients, Unroll};
 use crate::stage2::Initialisation;
-use crate::stage3::{sigmoid, ClipReport, Iterate, Stage3Config, Stage3Result};
+use crate::stage3::{write_contacts, ClipReport, Iterate, Stage3Config, Stage3Result};
 
 /// Adds `ρ·Σ |x̂_t − x_t|²` of the last [`Unroll::forward_free`] to `terms` and its
 /// gradients to `g.states` (free states) and `g.predicted` (predictions).
@@ -148,16 +148,7 @@ pub fn run(
         world[first * JOINTS..(last + 1) * JOINTS].copy_from_slice(&u.world);
         normalised[first * sd..(last + 1) * sd].copy_from_slice(&bx);
         out_phase[(first + 1) * p..(last + 1) * p].copy_from_slice(&bp[p..]);
-        for t in 1..=steps {
-            for (ci, v) in u.logits(t).iter().enumerate() {
-                contacts[(first + t) * c + ci] = sigmoid(*v);
-            }
-        }
-        if k == 0 {
-            for ci in 0..c {
-                contacts[ci] = contacts[c + ci];
-            }
-        }
+        write_contacts(&u, first, steps, c, &mut contacts);
         reports.push(ClipReport {
             first_frame: first,
             frames: steps + 1,

@@ -113,8 +113,23 @@ pub struct ClipReport {
 /// A scored iterate: total energy, its terms, `x_0`, latents, phase features.
 pub(crate) type Iterate = (f64, Terms, Vec<f32>, Vec<f32>, Vec<f32>);
 
-pub(crate) fn sigmoid(x: f32) -> f32 {
+fn sigmoid(x: f32) -> f32 {
     1.0 / (1.0 + (-x).exp())
+}
+
+/// Writes the contact probabilities of a clip's frames `first + 1 … first +
+/// steps` from the last forward pass of `u` into `contacts` (`[frames * c]`);
+/// the motion's frame 0 copies frame 1.
+pub(crate) fn write_contacts(u: &Unroll, first: usize, steps: usize, c: usize, contacts: &mut [f32]) {
+    for t in 1..=steps {
+        for (ci, v) in u.logits(t).iter().enumerate() {
+            contacts[(first + t) * c + ci] = sigmoid(*v);
+        }
+    }
+    if first == 0 {
+        let (head, tail) = contacts.split_at_mut(c);
+        head.copy_from_slice(&tail[..c]);
+    }
 }
 
 /// Runs stage 3 over the whole motion of `init`; `obs` covers the same frames.
@@ -238,16 +253,7 @@ pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Ob
         out[first * sd..(last + 1) * sd].copy_from_slice(&u.raw);
         world[first * JOINTS..(last + 1) * JOINTS].copy_from_slice(&u.world);
         out_phase[(first + 1) * p..(last + 1) * p].copy_from_slice(&bp[p..]);
-        for t in 1..=steps {
-            for (ci, v) in u.logits(t).iter().enumerate() {
-                contacts[(first + t) * c + ci] = sigmoid(*v);
-            }
-        }
-        if k == 0 {
-            for ci in 0..c {
-                contacts[ci] = contacts[c + ci];
-            }
-        }
+        write_contacts(&u, first, steps, c, &mut contacts);
         reports.push(ClipReport {
             first_frame: first,
             frames: steps + 1,
