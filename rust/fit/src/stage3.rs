@@ -69,6 +69,25 @@ pub struct Stage3Config {
     pub formulation: Formulation,
 }
 
+impl Stage3Config {
+    /// The defaults every task shares (the seed's schedule, Adam steps of
+    /// 0.01 / 0.05 / 0.02 for states, latents and phase, residual-path
+    /// gradients, divergence at 100× the starting energy, collocation with
+    /// dynamics weight 10) with a task's energy weights.
+    pub fn with_weights(weights: Weights) -> Stage3Config {
+        Stage3Config {
+            schedule: Schedule::default(),
+            weights,
+            state_rate: 0.01,
+            latent_rate: 0.05,
+            phase_rate: 0.02,
+            through_network: 0.0,
+            divergence_factor: 100.0,
+            formulation: Formulation::Collocation { dynamics: 10.0 },
+        }
+    }
+}
+
 /// How the motion is parameterised.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Formulation {

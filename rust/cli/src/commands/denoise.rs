@@ -16,7 +16,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     let input = fit_io::read(&a.fit)?;
-    let models = fit_io::models(&a.fit)?;
+    let models = a.fit.prior.models()?;
     let cancel = CancelToken::new();
     let mut bar = fit_io::bar("denoising");
     let started = Instant::now();

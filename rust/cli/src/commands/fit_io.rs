@@ -1,4 +1,4 @@
-//! What the fitting subcommands (`inbetween`, `denoise`) share: reading the
+//! What the fitting subcommands (`inbetween`, `denoise`; the prior choice also `fill`, `track`, `lift2d`) share: reading the
 //! input onto the canonical skeleton, choosing the prior, progress, writing
 //! the result back onto the input's own skeleton, and the diagnostics JSON.
 
@@ -23,12 +23,8 @@ pub struct FitArgs {
     /// Output BVH file, on the input's skeleton (the input is never changed).
     #[arg(long, short)]
     pub out: PathBuf,
-    /// Use the prior trained without phase (the ablation).
-    #[arg(long)]
-    pub nophase: bool,
-    /// A prior folder from `phasemp train prior` (OUT/best) instead of the embedded one.
-    #[arg(long)]
-    pub model: Option<PathBuf>,
+    #[command(flatten)]
+    pub prior: PriorArgs,
     /// Write per-frame diagnostics (contacts, per-clip energies) as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -62,11 +58,24 @@ pub fn read(a: &FitArgs) -> Result<Input> {
     Ok(Input { original, canonical, unit })
 }
 
-pub fn models(a: &FitArgs) -> Result<Models> {
-    Ok(match &a.model {
-        Some(dir) => Models::load(dir, None).with_context(|| format!("loading the prior from {}", dir.display()))?,
-        None => Models::embedded(if a.nophase { Shipped::NoPhase } else { Shipped::Phase })?,
-    })
+/// Which prior a fitting subcommand uses.
+#[derive(clap::Args, Debug)]
+pub struct PriorArgs {
+    /// Use the prior trained without phase (the ablation).
+    #[arg(long)]
+    pub nophase: bool,
+    /// A prior folder from `phasemp train prior` (OUT/best) instead of the embedded one.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+}
+
+impl PriorArgs {
+    pub fn models(&self) -> Result<Models> {
+        Ok(match &self.model {
+            Some(dir) => Models::load(dir, None).with_context(|| format!("loading the prior from {}", dir.display()))?,
+            None => Models::embedded(if self.nophase { Shipped::NoPhase } else { Shipped::Phase })?,
+        })
+    }
 }
 
 /// A progress bar over the fit's iterations.
@@ -94,14 +103,15 @@ pub fn write(fitted: &Motion, input: &Input, path: &Path) -> Result<()> {
 pub fn report(out: &FitOutput, json: Option<&Path>, seconds: f64) -> Result<()> {
     for c in &out.clips {
         println!(
-            "  frames {}–{}: energy {:.1} → {:.1} (obs {:.1}, prior {:.2}, smooth {:.1}){}",
+            "  frames {}–{}: energy {:.1} → {:.1} (obs {:.1}, prior {:.2}, smooth {:.1}, dynamics {:.1}){}",
             c.first_frame,
             c.first_frame + c.frames - 1,
             c.initial.total(),
             c.best.total(),
-            c.best.obs + c.best.rotation,
+            c.best.obs + c.best.rotation + c.best.keypoints,
             c.best.prior,
             c.best.smooth,
+            c.best.dynamics,
             if c.diverged { " — diverged, best iterate kept" } else { "" }
         );
     }
@@ -135,5 +145,6 @@ fn terms(t: &phasemp_fit::energy::Terms) -> serde_json::Value {
     serde_json::json!({
         "total": t.total(), "obs": t.obs, "rotation": t.rotation, "prior": t.prior,
         "smooth": t.smooth, "contact": t.contact, "ground": t.ground,
+        "phase": t.phase, "keypoints": t.keypoints, "dynamics": t.dynamics,
     })
 }

@@ -40,7 +40,7 @@ pub fn key_frames(a: &Args, frames: usize) -> Result<Vec<usize>> {
 pub fn run(a: Args) -> Result<()> {
     let input = fit_io::read(&a.fit)?;
     let keys = key_frames(&a, input.canonical.frames())?;
-    let models = fit_io::models(&a.fit)?;
+    let models = a.fit.prior.models()?;
     let cancel = CancelToken::new();
     let mut bar = fit_io::bar("in-betweening");
     let started = Instant::now();

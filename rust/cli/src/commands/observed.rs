@@ -6,13 +6,12 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use phasemp_fit::formats::{read_keypoints, read_positions};
 use phasemp_fit::tasks::{fit_observed, stage1_only, ObservedConfig, ObservedTask};
-use phasemp_fit::{CancelToken, Control, Models};
+use phasemp_fit::{CancelToken, Control};
 use phasemp_motion::bvh::{self, WriteOptions};
 use phasemp_motion::retarget;
-use phasemp_prior::embedded::Shipped;
 
 use super::fit_io;
 use crate::input::read_bvh;
@@ -31,12 +30,8 @@ pub struct Args {
     /// Stop after stage 1 (alignment and smoothness, no prior).
     #[arg(long)]
     pub stage1: bool,
-    /// Use the prior trained without phase (the ablation).
-    #[arg(long)]
-    pub nophase: bool,
-    /// A prior folder from `phasemp train prior` (OUT/best) instead of the embedded one.
-    #[arg(long)]
-    pub model: Option<PathBuf>,
+    #[command(flatten)]
+    pub prior: fit_io::PriorArgs,
     /// Write per-frame diagnostics (contacts, per-clip energies) as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -71,10 +66,7 @@ pub fn run(a: Args, task: ObservedTask) -> Result<()> {
         println!("{} frames, stage 1 only, in {:.2} s", m.frames(), started.elapsed().as_secs_f64());
         m
     } else {
-        let models = match &a.model {
-            Some(dir) => Models::load(dir, None).with_context(|| format!("loading the prior from {}", dir.display()))?,
-            None => Models::embedded(if a.nophase { Shipped::NoPhase } else { Shipped::Phase })?,
-        };
+        let models = a.prior.models()?;
         let out = fit_observed(&models, &obs, fps, &config, &mut control)?;
         println!("{} frames ({} prior)", out.motion.frames(), if models.uses_phase() { "phase" } else { "no-phase" });
         fit_io::report(&out, a.json.as_deref(), started.elapsed().as_secs_f64())?;

@@ -16,7 +16,7 @@ use crate::energy::Weights;
 use crate::error::{FitError, Result};
 use crate::models::Models;
 use crate::stage2::initialise;
-use crate::stage3::{self, Formulation, Schedule, Stage3Config};
+use crate::stage3::{self, Stage3Config};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DenoiseConfig {
@@ -30,25 +30,16 @@ impl Default for DenoiseConfig {
     /// λ_reg 1, λ_phase 0.2) as the start.
     fn default() -> DenoiseConfig {
         DenoiseConfig {
-            stage3: Stage3Config {
-                schedule: Schedule::default(),
-                weights: Weights {
-                    obs: 0.5,
-                    rotation: 5.0,
-                    prior: 1e-3,
-                    smooth: 1.0,
-                    contact: 1.0,
-                    phase: 0.2,
-                    ground: 1.0,
-                    keypoints: 0.0,
-                },
-                state_rate: 0.01,
-                latent_rate: 0.05,
-                phase_rate: 0.02,
-                through_network: 0.0,
-                divergence_factor: 100.0,
-                formulation: Formulation::Collocation { dynamics: 10.0 },
-            },
+            stage3: Stage3Config::with_weights(Weights {
+                obs: 0.5,
+                rotation: 5.0,
+                prior: 1e-3,
+                smooth: 1.0,
+                contact: 1.0,
+                phase: 0.2,
+                ground: 1.0,
+                keypoints: 0.0,
+            }),
             cutoff_hz: 3.0,
         }
     }

@@ -20,7 +20,7 @@ use crate::energy::Weights;
 use crate::error::{FitError, Result};
 use crate::models::Models;
 use crate::stage2::initialise;
-use crate::stage3::{self, Formulation, Schedule, Stage3Config};
+use crate::stage3::{self, Stage3Config};
 
 /// The stage-1 curve through the keys.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -43,25 +43,16 @@ impl Default for InbetweenConfig {
     fn default() -> InbetweenConfig {
         InbetweenConfig {
             stage1: KeyCurve::Interp,
-            stage3: Stage3Config {
-                schedule: Schedule::default(),
-                weights: Weights {
-                    obs: 1.0,
-                    rotation: 10.0,
-                    prior: 1e-3,
-                    smooth: 0.1,
-                    contact: 0.1,
-                    phase: 0.2,
-                    ground: 0.1,
-                    keypoints: 0.0,
-                },
-                state_rate: 0.01,
-                latent_rate: 0.05,
-                phase_rate: 0.02,
-                through_network: 0.0,
-                divergence_factor: 100.0,
-                formulation: Formulation::Collocation { dynamics: 10.0 },
-            },
+            stage3: Stage3Config::with_weights(Weights {
+                obs: 1.0,
+                rotation: 10.0,
+                prior: 1e-3,
+                smooth: 0.1,
+                contact: 0.1,
+                phase: 0.2,
+                ground: 0.1,
+                keypoints: 0.0,
+            }),
         }
     }
 }

@@ -18,7 +18,7 @@ use crate::error::{FitError, Result};
 use crate::models::Models;
 use crate::stage1::{self, Stage1Config};
 use crate::stage2::initialise;
-use crate::stage3::{self, Formulation, Schedule, Stage3Config};
+use crate::stage3::{self, Stage3Config};
 
 /// Which task: it picks the default weights (seed Table 2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -53,25 +53,16 @@ impl ObservedConfig {
         }
         ObservedConfig {
             stage1,
-            stage3: Stage3Config {
-                schedule: Schedule::default(),
-                weights: Weights {
-                    obs,
-                    rotation: 0.0,
-                    prior,
-                    smooth: reg,
-                    contact: reg,
-                    ground: reg,
-                    phase,
-                    keypoints,
-                },
-                state_rate: 0.01,
-                latent_rate: 0.05,
-                phase_rate: 0.02,
-                through_network: 0.0,
-                divergence_factor: 100.0,
-                formulation: Formulation::Collocation { dynamics: 10.0 },
-            },
+            stage3: Stage3Config::with_weights(Weights {
+                obs,
+                rotation: 0.0,
+                prior,
+                smooth: reg,
+                contact: reg,
+                ground: reg,
+                phase,
+                keypoints,
+            }),
         }
     }
 }
