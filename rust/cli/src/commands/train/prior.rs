@@ -153,7 +153,7 @@ mod tests {
 
     #[test]
     fn the_shipped_models_commands_build_their_configs() {
-        // The commands in rust/prior/model/{phase,nophase}/model_card.json.
+        // The default command and its ablation.
         let phase = Cli::parse_from(["x", "--data", "../shared/data/bandai", "--out", "/tmp/prior-train/phase"]);
         let want = defaults();
         assert_eq!(phase.args.request(String::new()).effective_config(), want);
@@ -161,14 +161,22 @@ mod tests {
         let mut no_phase = want.clone();
         no_phase.model.phase_features = 0;
         assert_eq!(ablation.args.request(String::new()).effective_config(), no_phase);
-        // And the configs the cards record, where the models are in the tree.
-        for (dir, config) in [("phase", &want), ("nophase", &no_phase)] {
+        // Each shipped card's recorded command rebuilds the config it records,
+        // and the two shipped models differ only by the phase inputs.
+        let mut configs = Vec::new();
+        for dir in ["phase", "nophase"] {
             let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../prior/model").join(dir).join("model_card.json");
-            if let Ok(text) = std::fs::read_to_string(&path) {
-                let card: serde_json::Value = serde_json::from_str(&text).unwrap();
-                let stored: TrainingConfig = serde_json::from_value(card["config"].clone()).unwrap();
-                assert_eq!(&stored, config, "{}", path.display());
-            }
+            let card: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+            let stored: TrainingConfig = serde_json::from_value(card["config"].clone()).unwrap();
+            let command = card["command"].as_str().unwrap();
+            let words: Vec<&str> = command.split_whitespace().collect();
+            assert_eq!(&words[..3], ["phasemp", "train", "prior"], "{command}");
+            let rebuilt = Cli::parse_from(std::iter::once("x").chain(words[3..].iter().copied()));
+            assert_eq!(rebuilt.args.request(String::new()).effective_config(), stored, "{}", path.display());
+            configs.push(stored);
         }
+        let mut without = configs[0].clone();
+        without.model.phase_features = 0;
+        assert_eq!(without, configs[1]);
     }
 }
