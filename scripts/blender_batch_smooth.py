@@ -28,7 +28,7 @@ def parse(argv: list[str]) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description="Smooth every BVH in a folder with PhaseMP.")
     ap.add_argument("input", type=Path)
     ap.add_argument("output", type=Path)
-    ap.add_argument("--method", default="BUTTERWORTH", choices=["BUTTERWORTH", "SAVGOL"])
+    ap.add_argument("--method", default="BUTTERWORTH", choices=["BUTTERWORTH", "SAVGOL", "PHASEMP_DENOISE"])
     ap.add_argument("--cutoff-hz", type=float, default=3.0)
     ap.add_argument("--order", type=int, default=4)
     ap.add_argument("--window", type=int, default=9)

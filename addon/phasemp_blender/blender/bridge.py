@@ -343,6 +343,14 @@ def write_action(
 def new_action(obj: Any, name: str, frames: np.ndarray, curves: list[tuple[str, str, int, np.ndarray]]) -> Any:
     """A new action on ``obj`` with one key per frame for each ``(bone,
     property, index, values)``; assigned to the object (and a new slot on 4.4+)."""
+    return new_action_paths(
+        obj, name, frames, [(take_mod.data_path(bone, prop), index, values, bone) for bone, prop, index, values in curves]
+    )
+
+
+def new_action_paths(obj: Any, name: str, frames: np.ndarray, curves: list[tuple[str, int, np.ndarray, str]]) -> Any:
+    """A new action on ``obj`` with one key per frame for each ``(data path,
+    index, values, group)``; assigned to the object (and a new slot on 4.4+)."""
     action = bpy.data.actions.new(name)
     slot = None
     if is_slotted(action):
@@ -350,8 +358,8 @@ def new_action(obj: Any, name: str, frames: np.ndarray, curves: list[tuple[str, 
         action.layers.new("Layer").strips.new(type="KEYFRAME").channelbag(slot, ensure=True)
     co = np.empty((len(frames), 2), dtype=np.float32)
     co[:, 0] = frames
-    for bone, prop, index, values in curves:
-        fc = _new_fcurve(action, slot, take_mod.data_path(bone, prop), index, bone)
+    for path, index, values, group in curves:
+        fc = _new_fcurve(action, slot, path, index, group)
         fc.keyframe_points.add(len(frames))
         co[:, 1] = values
         fc.keyframe_points.foreach_set("co", co.ravel())

@@ -15,7 +15,7 @@ import phasemp
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from ..core import bonemap, jobs, tasks
+from ..core import bonemap, jobs, learned, tasks
 from ..core.tasks import TaskError
 from . import bridge
 from .properties import (
@@ -24,6 +24,7 @@ from .properties import (
     cutoff_prop,
     order_prop,
     polyorder_prop,
+    use_phase_prop,
     window_prop,
 )
 
@@ -262,6 +263,7 @@ class PHASEMP_OT_smooth(_ActionTask, bpy.types.Operator):
     order: order_prop()  # type: ignore[valid-type]
     window: window_prop()  # type: ignore[valid-type]
     polyorder: polyorder_prop()  # type: ignore[valid-type]
+    use_phase: use_phase_prop()  # type: ignore[valid-type]
 
     def _method_id(self, context: Any) -> str:
         return str(self._setting(context, "smooth_method"))
@@ -275,9 +277,58 @@ class PHASEMP_OT_inbetween(_ActionTask, bpy.types.Operator):
     task = "INBETWEEN"
 
     inbetween_method: EnumProperty(name="Method", items=INBETWEEN_METHODS)  # type: ignore[valid-type]
+    use_phase: use_phase_prop()  # type: ignore[valid-type]
 
     def _method_id(self, context: Any) -> str:
         return str(self._setting(context, "inbetween_method"))
+
+
+class PHASEMP_OT_extract_phase(_Runner, bpy.types.Operator):
+    """Extract the motion's phase with PhaseMP's periodic autoencoder and key it as curves on a new empty (the armature is not changed)"""
+
+    bl_idname = "phasemp.extract_phase"
+    bl_label = "Extract Phase"
+
+    @classmethod
+    def poll(cls, context: Any) -> bool:
+        return target_armature(context) is not None
+
+    def prepare(self, context: Any) -> tuple[Work, Finish]:
+        obj = target_armature(context)
+        if obj is None:
+            raise TaskError("select an armature (or set one in the PhaseMP panel)")
+        action, slot = bridge.current_action(obj)
+        if action is None:
+            raise TaskError(f"armature '{obj.name}' has no action to read the phase of")
+        lo, hi = frame_range(context, action, slot)
+        take = bridge.read_take(obj, action, slot, lo, hi, scene_fps(context.scene))
+        body = read_body(context, obj, take)
+        name = f"{obj.name}.phase"
+
+        def work(progress: Callable[[float], None], cancel: phasemp.CancelToken) -> Any:
+            progress(0.0)
+            canonical = phasemp.retarget(body.motion, body.bone_map, phasemp.canonical_skeleton())
+            track = phasemp.extract_phase(canonical, model=learned.model())
+            if cancel.cancelled:
+                raise phasemp.Cancelled("cancelled")
+            progress(1.0)
+            return track
+
+        def finish(context: Any, track: Any) -> str:
+            empty = bpy.data.objects.new(name, None)
+            context.scene.collection.objects.link(empty)
+            curves = learned.phase_curves(track)
+            for key in curves:
+                empty[key] = 0.0
+            bridge.new_action_paths(
+                empty, f"{name}.curves", take.frames, [(f'["{key}"]', 0, values, "Phase") for key, values in curves.items()]
+            )
+            return (
+                f"phase of {track.channels} channels over frames {lo}–{hi} keyed on '{empty.name}' "
+                "(select it and open the Graph Editor)"
+            )
+
+        return work, finish
 
 
 class PHASEMP_OT_export_canonical_bvh(_Runner, ExportHelper, bpy.types.Operator):
@@ -416,5 +467,6 @@ classes = (
     PHASEMP_OT_detect_bone_map,
     PHASEMP_OT_smooth,
     PHASEMP_OT_inbetween,
+    PHASEMP_OT_extract_phase,
     PHASEMP_OT_export_canonical_bvh,
 )

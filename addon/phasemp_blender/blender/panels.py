@@ -95,8 +95,11 @@ class PHASEMP_PT_task(_Panel, bpy.types.Panel):
             col.operator("phasemp.smooth", icon="MOD_SMOOTH")
         else:
             col.prop(s, "inbetween_method")
+            for name in tasks.method(s.inbetween_method).settings:
+                col.prop(s, name)
             col.operator("phasemp.inbetween", icon="IPO_BEZIER")
         layout.separator()
+        layout.operator("phasemp.extract_phase", icon="GRAPH")
         layout.operator("phasemp.export_canonical_bvh", icon="EXPORT")
 
 

@@ -56,6 +56,13 @@ def polyorder_prop() -> Any:
     return IntProperty(name="Polynomial order", description="Savitzky–Golay polynomial order (less than the window)", default=3, min=0, max=10)
 
 
+def use_phase_prop() -> Any:
+    return BoolProperty(
+        name="Phase", default=True,
+        description="Condition the learned prior on the motion's phase (off: the ablation trained without phase)",
+    )
+
+
 def _is_armature(self: Any, obj: Any) -> bool:
     return obj.type == "ARMATURE"
 
@@ -85,6 +92,7 @@ class PHASEMP_PG_settings(bpy.types.PropertyGroup):
     order: order_prop()  # type: ignore[valid-type]
     window: window_prop()  # type: ignore[valid-type]
     polyorder: polyorder_prop()  # type: ignore[valid-type]
+    use_phase: use_phase_prop()  # type: ignore[valid-type]
 
 
 classes = (PHASEMP_PG_bone_map_item, PHASEMP_PG_settings)

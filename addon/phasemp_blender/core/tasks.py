@@ -11,13 +11,10 @@ Classical methods work channel by channel (``per_bone=True``): every animated
 bone is processed on its own as a one-joint motion (see
 :func:`.take.process`); no bone map is needed.
 
-Whole-body methods (``per_bone=False``, the learned ones) get the armature's
-motion retargeted onto the canonical skeleton by the armature's bone map and
-return a canonical motion, which is retargeted back (:func:`run_body`). Adding
-one is a row such as::
-
-    Method("PHASEMP", "PhaseMP", "...", "SMOOTH",
-           lambda m, k, s, p, c: phasemp.denoise(m, progress=p, cancel=c), per_bone=False),
+Whole-body methods (``per_bone=False``, the learned ones of
+:mod:`.learned`) get the armature's motion retargeted onto the canonical
+skeleton by the armature's bone map and return a canonical motion, which is
+retargeted back (:func:`run_body`).
 """
 
 from __future__ import annotations
@@ -30,6 +27,7 @@ import numpy as np
 import numpy.typing as npt
 import phasemp
 
+from . import learned
 from . import rig as rig_mod
 from . import take as take_mod
 from .rotations import align_hemisphere, quat_to_euler
@@ -62,12 +60,24 @@ METHODS: tuple[Method, ...] = (
         ("window", "polyorder"),
     ),
     Method(
+        "PHASEMP_DENOISE", "PhaseMP (learned)",
+        "Denoise the whole body through PhaseMP's learned motion prior (needs the bone map)", "SMOOTH",
+        lambda m, k, s, p, c: learned.denoise(m, s["use_phase"], p, c),
+        ("use_phase",), per_bone=False,
+    ),
+    Method(
         "INTERP", "Linear / Slerp", "Location linear, rotation spherical interpolation between keys", "INBETWEEN",
         lambda m, k, s, p, c: phasemp.interp(m, k, progress=p, cancel=c), min_keys=2,
     ),
     Method(
         "BEZIER", "Bézier", "Per-channel Bézier with Blender's auto-clamped handles between keys", "INBETWEEN",
         lambda m, k, s, p, c: phasemp.bezier(m, k, progress=p, cancel=c), min_keys=2,
+    ),
+    Method(
+        "PHASEMP_INBETWEEN", "PhaseMP (learned)",
+        "Fill between the keys through PhaseMP's learned motion prior, keys kept exactly (needs the bone map)", "INBETWEEN",
+        lambda m, k, s, p, c: learned.inbetween(m, k, s["use_phase"], p, c),
+        ("use_phase",), per_bone=False, min_keys=2,
     ),
 )
 

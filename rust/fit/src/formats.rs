@@ -134,6 +134,24 @@ pub const COCO17_TO_CANONICAL: [(&str, &[usize]); 15] = [
     ("Foot_R", &[16]),
 ];
 
+/// One frame of COCO-17 keypoints (`Some((pixel, confidence))` where seen)
+/// onto the canonical joints by [`COCO17_TO_CANONICAL`]: a joint fed by two
+/// keypoints takes their midpoint and the lower confidence, and is seen only
+/// when both are. Joints without a COCO source, or not seen, are left as they are.
+///
+/// `points` and `confidence` are one frame's `[JOINTS]` slots.
+pub fn coco17_to_canonical(frame: &[Option<(Vec2, f32)>], points: &mut [Vec2], confidence: &mut [f32]) {
+    debug_assert_eq!(frame.len(), COCO17.len());
+    for (name, sources) in COCO17_TO_CANONICAL {
+        let j = canonical::index_of(name).expect("canonical joint");
+        let seen: Option<Vec<(Vec2, f32)>> = sources.iter().map(|&s| frame[s]).collect();
+        if let Some(seen) = seen {
+            points[j] = seen.iter().map(|(p, _)| *p).sum::<Vec2>() / seen.len() as f32;
+            confidence[j] = seen.iter().map(|(_, c)| *c).fold(f32::INFINITY, f32::min);
+        }
+    }
+}
+
 fn read_text(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(|e| FitError::Input(format!("reading {}: {e}", path.display())))
 }
@@ -227,16 +245,9 @@ pub fn parse_keypoints(text: &str) -> Result<(Observations, f32)> {
             }
             check_frames(&file.frames, COCO17.len())?;
             for (t, frame) in file.frames.iter().enumerate() {
-                for (name, sources) in COCO17_TO_CANONICAL {
-                    let j = canonical::index_of(name).expect("canonical joint");
-                    let seen: Option<Vec<(Vec2, f32)>> = sources.iter().map(|&s| point(&frame[s])).collect();
-                    if let Some(seen) = seen {
-                        let p = seen.iter().map(|(p, _)| *p).sum::<Vec2>() / seen.len() as f32;
-                        let c = seen.iter().map(|(_, c)| *c).fold(f32::INFINITY, f32::min);
-                        kp.points[t * JOINTS + j] = p;
-                        kp.confidence[t * JOINTS + j] = c;
-                    }
-                }
+                let seen: Vec<Option<(Vec2, f32)>> = frame.iter().map(point).collect();
+                let range = t * JOINTS..(t + 1) * JOINTS;
+                coco17_to_canonical(&seen, &mut kp.points[range.clone()], &mut kp.confidence[range]);
             }
         }
     }

@@ -6,7 +6,7 @@
 //! * rotations: `float32` unit quaternions, last axis `(w, x, y, z)` — Blender's
 //!   order, not glam's `(x, y, z, w)`.
 
-use glam::{Quat, Vec3};
+use glam::{Quat, Vec2, Vec3};
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayLikeDyn};
 use pyo3::prelude::*;
@@ -16,6 +16,15 @@ use crate::errors::{input, Result};
 /// Reads any array-like of numbers as `f32` with the shape `[.., last]`
 /// (`lead` leading axes), returning the leading shape and the flat values.
 fn read_f32(obj: &Bound<'_, PyAny>, name: &str, lead: usize, last: usize) -> Result<(Vec<usize>, Vec<f32>)> {
+    let (shape, flat) = read_f32_any(obj, name, lead, last)?;
+    if let Some(i) = flat.iter().position(|v| !v.is_finite()) {
+        return Err(input(format!("{name}: non-finite value at flat index {i}")));
+    }
+    Ok((shape, flat))
+}
+
+/// [`read_f32`] that lets NaN and infinities through (where they mean "not seen").
+fn read_f32_any(obj: &Bound<'_, PyAny>, name: &str, lead: usize, last: usize) -> Result<(Vec<usize>, Vec<f32>)> {
     let want = shape_text(lead, last);
     let arr = obj
         .extract::<PyArrayLikeDyn<'_, f32, AllowTypeChange>>()
@@ -26,9 +35,6 @@ fn read_f32(obj: &Bound<'_, PyAny>, name: &str, lead: usize, last: usize) -> Res
         return Err(input(format!("{name}: expected shape {want}, got {:?}", shape)));
     }
     let flat: Vec<f32> = view.iter().copied().collect();
-    if let Some(i) = flat.iter().position(|v| !v.is_finite()) {
-        return Err(input(format!("{name}: non-finite value at flat index {i}")));
-    }
     Ok((shape[..lead].to_vec(), flat))
 }
 
@@ -37,6 +43,42 @@ fn shape_text(lead: usize, last: usize) -> String {
         1 => format!("(J, {last})"),
         _ => format!("(F, J, {last})"),
     }
+}
+
+/// `(F, J, 3)` → `(F, J, [F * J] vectors)`; NaN allowed (it marks a joint not seen).
+pub fn vec3s_3d_unseen(obj: &Bound<'_, PyAny>, name: &str) -> Result<(usize, usize, Vec<Vec3>)> {
+    let (lead, flat) = read_f32_any(obj, name, 2, 3)?;
+    Ok((lead[0], lead[1], flat.chunks_exact(3).map(Vec3::from_slice).collect()))
+}
+
+/// `(F, J, 2)` → `(F, J, [F * J] points)`; NaN allowed (it marks a joint not seen).
+pub fn vec2s_3d_unseen(obj: &Bound<'_, PyAny>, name: &str) -> Result<(usize, usize, Vec<Vec2>)> {
+    let (lead, flat) = read_f32_any(obj, name, 2, 2)?;
+    Ok((lead[0], lead[1], flat.chunks_exact(2).map(Vec2::from_slice).collect()))
+}
+
+/// `(F, J)` finite numbers → `[F * J]` values.
+pub fn per_joint(obj: &Bound<'_, PyAny>, name: &str, frames: usize, joints: usize) -> Result<Vec<f32>> {
+    let arr = obj
+        .extract::<PyArrayLikeDyn<'_, f32, AllowTypeChange>>()
+        .map_err(|e| input(format!("{name}: expected a numeric array of shape ({frames}, {joints}): {e}")))?;
+    let view = arr.as_array();
+    if view.shape() != [frames, joints] {
+        return Err(input(format!("{name}: expected shape ({frames}, {joints}), got {:?}", view.shape())));
+    }
+    let flat: Vec<f32> = view.iter().copied().collect();
+    if let Some(i) = flat.iter().position(|v| !v.is_finite()) {
+        return Err(input(format!("{name}: non-finite value at frame {}, joint {}", i / joints, i % joints)));
+    }
+    Ok(flat)
+}
+
+/// `[F * C]` values → `(F, C)` float32.
+pub fn table_to_py<'py>(py: Python<'py>, frames: usize, values: &[f32]) -> Bound<'py, PyArray2<f32>> {
+    let c = if frames == 0 { 0 } else { values.len() / frames };
+    Array2::from_shape_vec((frames, c), values.to_vec())
+        .expect("length is frames * columns")
+        .into_pyarray(py)
 }
 
 /// `(J, 3)` → `[J]` vectors.

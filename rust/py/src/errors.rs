@@ -15,7 +15,10 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use phasemp_eval::EvalError;
+use phasemp_fit::FitError;
 use phasemp_motion::MotionError;
+use phasemp_pae::PaeError;
+use phasemp_prior::error::PriorError;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::{create_exception, PyErr};
@@ -64,8 +67,7 @@ pub enum Error {
     Eval(EvalError),
     /// Bad arguments detected in the binding layer.
     Input(String),
-    /// Reserved for model loading (the learned tasks).
-    #[allow(dead_code)]
+    /// Model weights that could not be loaded or do not fit.
     Model(String),
     Cancelled,
     /// An exception raised by Python code we called (a progress callback).
@@ -87,6 +89,43 @@ impl From<EvalError> for Error {
         match e {
             EvalError::Motion(m) => Error::Motion(m),
             other => Error::Eval(other),
+        }
+    }
+}
+
+impl From<FitError> for Error {
+    fn from(e: FitError) -> Self {
+        match e {
+            FitError::Input(msg) => Error::Input(msg),
+            FitError::Cancelled => Error::Cancelled,
+            FitError::Motion(m) => Error::Motion(m),
+            FitError::Prior(p) => p.into(),
+            FitError::Pae(p) => p.into(),
+        }
+    }
+}
+
+impl From<PriorError> for Error {
+    /// A prior's problems with its input (a skeleton it cannot read, bad
+    /// values) are the caller's; the rest (files, records, configs) the model's.
+    fn from(e: PriorError) -> Self {
+        match e {
+            PriorError::Skeleton(_) | PriorError::Invalid(_) | PriorError::Data(_) => Error::Input(e.to_string()),
+            PriorError::Motion(m) => Error::Motion(m),
+            PriorError::Pae(p) => p.into(),
+            other => Error::Model(other.to_string()),
+        }
+    }
+}
+
+impl From<PaeError> for Error {
+    fn from(e: PaeError) -> Self {
+        match e {
+            PaeError::MotionTooShort { .. } | PaeError::NonFinite { .. } | PaeError::MissingJoint(_) | PaeError::Invalid(_) | PaeError::Data(_) => {
+                Error::Input(e.to_string())
+            }
+            PaeError::Motion(m) => Error::Motion(m),
+            other => Error::Model(other.to_string()),
         }
     }
 }

@@ -7,9 +7,13 @@
 
 mod arrays;
 mod bvh;
+mod camera;
 mod classical;
 mod errors;
+mod fit;
+mod model;
 mod motion;
+mod phase;
 mod progress;
 mod retarget;
 
@@ -23,6 +27,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<motion::PySkeleton>()?;
     m.add_class::<motion::PyMotion>()?;
     m.add_class::<progress::CancelToken>()?;
+    m.add_class::<model::PyModel>()?;
+    m.add_class::<camera::PyCamera>()?;
+    m.add_class::<fit::PyFit>()?;
+    m.add_class::<phase::PyPhaseTrack>()?;
     m.add_function(wrap_pyfunction!(bvh::load_bvh, m)?)?;
     m.add_function(wrap_pyfunction!(bvh::parse_bvh, m)?)?;
     m.add_function(wrap_pyfunction!(bvh::save_bvh, m)?)?;
@@ -42,5 +50,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(classical::bezier, m)?)?;
     m.add_function(wrap_pyfunction!(classical::butterworth, m)?)?;
     m.add_function(wrap_pyfunction!(classical::savgol, m)?)?;
+    m.add_function(wrap_pyfunction!(fit::inbetween, m)?)?;
+    m.add_function(wrap_pyfunction!(fit::denoise, m)?)?;
+    m.add_function(wrap_pyfunction!(fit::fit_positions, m)?)?;
+    m.add_function(wrap_pyfunction!(fit::lift2d, m)?)?;
+    m.add_function(wrap_pyfunction!(phase::extract_phase, m)?)?;
     Ok(())
 }

@@ -85,3 +85,34 @@ impl Progress {
         Ok(out)
     }
 }
+
+impl Progress {
+    /// Runs a fit with a [`phasemp_fit::Control`] wired to this progress: the
+    /// fit's `(done, total)` iterations are reported as a fraction, the
+    /// caller's token (checked at each report) cancels the fit, and an
+    /// exception raised by the callback stops the fit and is what the caller gets.
+    pub fn fit<T>(&self, f: impl FnOnce(&mut phasemp_fit::Control) -> phasemp_fit::Result<T>) -> Result<T> {
+        self.report(0.0)?;
+        let token = phasemp_fit::CancelToken::new();
+        let mut failure: Option<Error> = None;
+        let mut tick = |done: usize, total: usize| {
+            if failure.is_some() {
+                return;
+            }
+            if let Err(e) = self.report(done as f64 / total.max(1) as f64) {
+                failure = Some(e);
+                token.cancel();
+            }
+        };
+        let out = f(&mut phasemp_fit::Control {
+            cancel: Some(&token),
+            progress: Some(&mut tick),
+        });
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        let out = out?;
+        self.report(1.0)?;
+        Ok(out)
+    }
+}

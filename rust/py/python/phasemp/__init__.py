@@ -18,6 +18,13 @@ Conventions
   :class:`Cancelled`. They release the GIL while they work, so they can run in
   a worker thread.
 
+Learned tasks (the motion prior; canonical skeleton at 30 fps, see
+:func:`to_canonical`, :func:`retarget`, :func:`resample`):
+:func:`inbetween` (keys kept exactly), :func:`denoise`, :func:`fit_positions`
+(gaps, occlusions, sparse trackers), :func:`lift2d` (2D keypoints and a
+:class:`Camera`); each returns a :class:`Fit`. :func:`extract_phase` gives the
+PAE's phase. A :class:`Model` picks the prior (default: the embedded one).
+
 Errors: every exception raised here derives from :class:`PhaseMPError`:
 :class:`BvhError`, :class:`BoneMapError`, :class:`ModelError`,
 :class:`InputError`, :class:`Cancelled`.
@@ -26,12 +33,16 @@ Errors: every exception raised here derives from :class:`PhaseMPError`:
 from ._native import (
     BoneMapError,
     BvhError,
-    Cancelled,
+    Camera,
     CancelToken,
+    Cancelled,
+    Fit,
     InputError,
+    Model,
     ModelError,
     Motion,
     PhaseMPError,
+    PhaseTrack,
     Skeleton,
     __version__,
     bezier,
@@ -39,8 +50,13 @@ from ._native import (
     bvh_string,
     canonical_required,
     canonical_skeleton,
+    denoise,
     detect_preset,
+    extract_phase,
+    fit_positions,
+    inbetween,
     interp,
+    lift2d,
     load_bvh,
     parse_bvh,
     preset_bone_map,
@@ -58,12 +74,16 @@ from ._native import (
 __all__ = [
     "BoneMapError",
     "BvhError",
+    "Camera",
     "CancelToken",
     "Cancelled",
+    "Fit",
     "InputError",
+    "Model",
     "ModelError",
     "Motion",
     "PhaseMPError",
+    "PhaseTrack",
     "Skeleton",
     "__version__",
     "bezier",
@@ -71,8 +91,13 @@ __all__ = [
     "bvh_string",
     "canonical_required",
     "canonical_skeleton",
+    "denoise",
     "detect_preset",
+    "extract_phase",
+    "fit_positions",
+    "inbetween",
     "interp",
+    "lift2d",
     "load_bvh",
     "parse_bvh",
     "preset_bone_map",

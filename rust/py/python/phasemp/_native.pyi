@@ -2,7 +2,7 @@
 
 import os
 from collections.abc import Callable, Sequence
-from typing import final
+from typing import Any, final
 
 import numpy as np
 import numpy.typing as npt
@@ -11,12 +11,16 @@ __version__: str
 __all__ = [
     "BoneMapError",
     "BvhError",
+    "Camera",
     "CancelToken",
     "Cancelled",
+    "Fit",
     "InputError",
+    "Model",
     "ModelError",
     "Motion",
     "PhaseMPError",
+    "PhaseTrack",
     "Skeleton",
     "__version__",
     "_panic_for_tests",
@@ -25,8 +29,13 @@ __all__ = [
     "bvh_string",
     "canonical_required",
     "canonical_skeleton",
+    "denoise",
     "detect_preset",
+    "extract_phase",
+    "fit_positions",
+    "inbetween",
     "interp",
+    "lift2d",
     "load_bvh",
     "parse_bvh",
     "preset_bone_map",
@@ -157,3 +166,116 @@ def savgol(
     progress: _Progress | None = None,
     cancel: CancelToken | None = None,
 ) -> Motion: ...
+
+@final
+class Model:
+    """A motion prior with its phase model: ``Model()`` / ``Model("phase")`` the
+    embedded default, ``Model("nophase")`` the ablation, ``Model.load(dir)`` a
+    prior trained by ``phasemp train prior``."""
+    def __new__(cls, name: str = "phase") -> Model: ...
+    @staticmethod
+    def load(directory: str | os.PathLike[str]) -> Model: ...
+    @property
+    def uses_phase(self) -> bool: ...
+    @property
+    def fps(self) -> float: ...
+    @property
+    def phase_features(self) -> int: ...
+
+@final
+class Camera:
+    """A pinhole camera (Y up, looking down −Z); the default is the benchmark's."""
+    def __new__(
+        cls,
+        focal: float = 1000.0,
+        principal: tuple[float, float] = ...,  # (960.0, 540.0)
+        size: tuple[int, int] = ...,  # (1920, 1080)
+        position: tuple[float, float, float] = ...,  # (0.0, 1.2, 8.0)
+        rotation: tuple[float, float, float, float] = ...,  # (w, x, y, z), default (1, 0, 0, 0)
+    ) -> Camera: ...
+    @property
+    def focal(self) -> float: ...
+    @property
+    def principal(self) -> tuple[float, float]: ...
+    @property
+    def size(self) -> tuple[int, int]: ...
+    @property
+    def position(self) -> tuple[float, float, float]: ...
+    @property
+    def rotation(self) -> tuple[float, float, float, float]: ...
+
+@final
+class Fit:
+    """The result of a learned task: the motion and per-frame diagnostics."""
+    @property
+    def motion(self) -> Motion: ...
+    @property
+    def contacts(self) -> npt.NDArray[np.float32]:
+        """``(F, 2)`` toe-contact probabilities (left, right)."""
+    @property
+    def phase(self) -> npt.NDArray[np.float32]:
+        """``(F, P)`` phase features the prior read."""
+    @property
+    def clips(self) -> list[dict[str, Any]]: ...
+    @property
+    def diverged(self) -> bool: ...
+
+@final
+class PhaseTrack:
+    """Per-frame phase of the PAE's channels, each array ``(F, channels)``."""
+    @property
+    def shift(self) -> npt.NDArray[np.float32]: ...
+    @property
+    def frequency(self) -> npt.NDArray[np.float32]: ...
+    @property
+    def amplitude(self) -> npt.NDArray[np.float32]: ...
+    @property
+    def offset(self) -> npt.NDArray[np.float32]: ...
+    @property
+    def channels(self) -> int: ...
+    @property
+    def fps(self) -> float: ...
+    @property
+    def frames(self) -> int: ...
+
+def inbetween(
+    motion: Motion,
+    known: _ArrayLike,
+    *,
+    model: Model | None = None,
+    curve: str = "interp",
+    progress: _Progress | None = None,
+    cancel: CancelToken | None = None,
+) -> Fit: ...
+def denoise(
+    motion: Motion,
+    *,
+    model: Model | None = None,
+    cutoff_hz: float = 3.0,
+    progress: _Progress | None = None,
+    cancel: CancelToken | None = None,
+) -> Fit: ...
+def fit_positions(
+    positions: _ArrayLike,
+    weights: _ArrayLike | None = None,
+    *,
+    task: str = "fill",
+    fps: float = 30.0,
+    model: Model | None = None,
+    stage1_only: bool = False,
+    progress: _Progress | None = None,
+    cancel: CancelToken | None = None,
+) -> Fit: ...
+def lift2d(
+    keypoints: _ArrayLike,
+    confidence: _ArrayLike | None = None,
+    *,
+    camera: Camera | None = None,
+    layout: str = "canonical",
+    fps: float = 30.0,
+    model: Model | None = None,
+    stage1_only: bool = False,
+    progress: _Progress | None = None,
+    cancel: CancelToken | None = None,
+) -> Fit: ...
+def extract_phase(motion: Motion, *, model: Model | None = None) -> PhaseTrack: ...

@@ -1,0 +1,343 @@
+//! The learned tasks (PhaseMP's test-time optimisation through the motion
+//! prior): in-betweening, denoising, fitting 3D positions (gaps, occlusions,
+//! sparse trackers) and lifting 2D keypoints. Each returns a [`PyFit`].
+//!
+//! Motions in and out are on the canonical skeleton (`canonical_skeleton()`;
+//! `to_canonical` / `retarget` get there) at the model's frame rate (30 fps;
+//! `resample` gets there); arrays of joints are in the canonical joint order.
+
+use glam::{Vec2, Vec3};
+use phasemp_fit::energy::{Keypoints, Observations};
+use phasemp_fit::formats::{coco17_to_canonical, COCO17};
+use phasemp_fit::stage3::ClipReport;
+use phasemp_fit::tasks::{self, DenoiseConfig, InbetweenConfig, KeyCurve, ObservedConfig, ObservedTask};
+use phasemp_fit::FitOutput;
+use phasemp_prior::state::JOINTS;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::arrays;
+use crate::camera::PyCamera;
+use crate::errors::{input, run, Result};
+use crate::model::PyModel;
+use crate::motion::PyMotion;
+use crate::progress::{CancelToken, Progress};
+
+/// The result of a learned task: the motion and per-frame diagnostics.
+///
+/// * ``motion``: the fitted :class:`Motion` (canonical skeleton, 30 fps);
+/// * ``contacts``: ``(F, 2)`` float32 predicted toe-contact probabilities
+///   (left, right; ``(F, 0)`` after ``stage1_only``);
+/// * ``phase``: ``(F, P)`` float32 phase features the prior read
+///   (normalised; ``P = 0`` for the no-phase model and after ``stage1_only``);
+/// * ``clips``: per 90-frame clip, a dict of its first frame, frame count, the
+///   energy terms at the start and at the result, and whether it diverged;
+/// * ``diverged``: True when any clip diverged (its best iterate was kept).
+#[pyclass(module = "phasemp._native", name = "Fit", frozen)]
+pub struct PyFit {
+    out: FitOutput,
+}
+
+fn terms_dict<'py>(py: Python<'py>, t: &phasemp_fit::energy::Terms) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (k, v) in [
+        ("observations", t.obs),
+        ("rotations", t.rotation),
+        ("keypoints", t.keypoints),
+        ("prior", t.prior),
+        ("dynamics", t.dynamics),
+        ("smoothness", t.smooth),
+        ("contact", t.contact),
+        ("ground", t.ground),
+        ("phase", t.phase),
+        ("total", t.total()),
+    ] {
+        d.set_item(k, v)?;
+    }
+    Ok(d)
+}
+
+fn clip_dict<'py>(py: Python<'py>, c: &ClipReport) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("first_frame", c.first_frame)?;
+    d.set_item("frames", c.frames)?;
+    d.set_item("initial", terms_dict(py, &c.initial)?)?;
+    d.set_item("final", terms_dict(py, &c.best)?)?;
+    d.set_item("diverged", c.diverged)?;
+    Ok(d)
+}
+
+#[pymethods]
+impl PyFit {
+    #[getter]
+    fn motion(&self) -> PyMotion {
+        PyMotion::wrap(self.out.motion.clone())
+    }
+
+    #[getter]
+    fn contacts<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f32>> {
+        arrays::table_to_py(py, self.out.motion.frames(), &self.out.contacts)
+    }
+
+    #[getter]
+    fn phase<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f32>> {
+        arrays::table_to_py(py, self.out.motion.frames(), &self.out.phase)
+    }
+
+    #[getter]
+    fn clips<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.out.clips.iter().map(|c| clip_dict(py, c)).collect()
+    }
+
+    #[getter]
+    fn diverged(&self) -> bool {
+        self.out.diverged()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Fit({} frames, {} clip(s){})",
+            self.out.motion.frames(),
+            self.out.clips.len(),
+            if self.out.diverged() { ", diverged: best iterate kept" } else { "" }
+        )
+    }
+}
+
+fn curve(name: &str) -> Result<KeyCurve> {
+    match name {
+        "interp" => Ok(KeyCurve::Interp),
+        "bezier" => Ok(KeyCurve::Bezier),
+        other => Err(input(format!("curve '{other}': 'interp' (root LERP, rotation SLERP) or 'bezier'"))),
+    }
+}
+
+/// Fills the frames between the keys of ``motion`` (canonical skeleton,
+/// 30 fps; only the frames where ``known`` is true are read) through the
+/// motion prior; the keys come back exactly, and frames before the first key
+/// or after the last hold it. ``curve``: the stage-1 curve through the keys
+/// (``"interp"`` or ``"bezier"``).
+#[pyfunction]
+#[pyo3(signature = (motion, known, *, model = None, curve = "interp", progress = None, cancel = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn inbetween(
+    py: Python<'_>,
+    motion: &Bound<'_, PyMotion>,
+    known: &Bound<'_, PyAny>,
+    model: Option<PyRef<'_, PyModel>>,
+    curve: &str,
+    progress: Option<Py<PyAny>>,
+    cancel: Option<PyRef<'_, CancelToken>>,
+) -> PyResult<PyFit> {
+    let m = &motion.get().inner;
+    let known = arrays::mask(known, "known", m.frames())?;
+    let keys: Vec<usize> = known.iter().enumerate().filter(|(_, k)| **k).map(|(t, _)| t).collect();
+    let config = InbetweenConfig {
+        stage1: self::curve(curve)?,
+        ..InbetweenConfig::default()
+    };
+    let models = PyModel::models_or_default(py, model.as_deref())?;
+    let p = Progress::new(progress, cancel.as_deref());
+    run(py, || p.fit(|c| tasks::inbetween(&models, m, &keys, &config, c)).map(|out| PyFit { out }))
+}
+
+/// Denoises ``motion`` (canonical skeleton, 30 fps, at least 2 frames)
+/// through the motion prior; ``cutoff_hz``: the low-pass cut-off of the
+/// stage-1 guess.
+#[pyfunction]
+#[pyo3(signature = (motion, *, model = None, cutoff_hz = 3.0, progress = None, cancel = None))]
+pub fn denoise(
+    py: Python<'_>,
+    motion: &Bound<'_, PyMotion>,
+    model: Option<PyRef<'_, PyModel>>,
+    cutoff_hz: f32,
+    progress: Option<Py<PyAny>>,
+    cancel: Option<PyRef<'_, CancelToken>>,
+) -> PyResult<PyFit> {
+    let m = &motion.get().inner;
+    if !(cutoff_hz.is_finite() && cutoff_hz > 0.0 && cutoff_hz < m.fps / 2.0) {
+        return Err(input(format!("cutoff_hz {cutoff_hz}: must be in (0, {}) Hz for a {} fps motion", m.fps / 2.0, m.fps)).into());
+    }
+    let config = DenoiseConfig {
+        cutoff_hz,
+        ..DenoiseConfig::default()
+    };
+    let models = PyModel::models_or_default(py, model.as_deref())?;
+    let p = Progress::new(progress, cancel.as_deref());
+    run(py, || p.fit(|c| tasks::denoise(&models, m, &config, c)).map(|out| PyFit { out }))
+}
+
+fn observed_task(name: &str) -> Result<ObservedTask> {
+    match name {
+        "fill" => Ok(ObservedTask::Fill),
+        "track" => Ok(ObservedTask::Track),
+        other => Err(input(format!("task '{other}': 'fill' (gaps, occlusions) or 'track' (sparse trackers)"))),
+    }
+}
+
+/// The weights of `positions` (`[F * J]`): `weights` (default 1) where the
+/// position is finite, 0 where it is NaN; NaN positions become 0.
+fn seen_weights(positions: &mut [Vec3], weights: Option<Vec<f32>>) -> Result<Vec<f32>> {
+    let mut w = weights.unwrap_or_else(|| vec![1.0; positions.len()]);
+    for (k, (p, w)) in positions.iter_mut().zip(w.iter_mut()).enumerate() {
+        if *w < 0.0 {
+            return Err(input(format!("weights: {w} at frame {}, joint {} (must be ≥ 0)", k / JOINTS, k % JOINTS)));
+        }
+        if !p.is_finite() {
+            *p = Vec3::ZERO;
+            *w = 0.0;
+        }
+    }
+    Ok(w)
+}
+
+fn check_joints(j: usize, name: &str) -> Result<()> {
+    if j != JOINTS {
+        return Err(input(format!("{name}: {j} joints; expected the {JOINTS} canonical joints in the order of canonical_skeleton().names")));
+    }
+    Ok(())
+}
+
+fn check_fps(fps: f32) -> Result<()> {
+    if (fps - 30.0).abs() > 1e-3 {
+        return Err(input(format!("fps {fps}: the prior works at 30 fps; resample the observations first")));
+    }
+    Ok(())
+}
+
+/// Fits a body (canonical skeleton) to 3D joint positions.
+///
+/// ``positions``: ``(F, 21, 3)`` metres, world space (Y up), canonical joint
+/// order; NaN marks a joint not seen. ``weights``: optional ``(F, 21)``
+/// (default 1 where seen; 0 means not seen). ``task``: ``"fill"`` (gaps and
+/// occlusions of an otherwise full capture) or ``"track"`` (a few trackers);
+/// it picks the default weights. ``stage1_only``: alignment and smoothness
+/// without the prior (the ``stage1`` baseline; ``model`` is then unused).
+#[pyfunction]
+#[pyo3(signature = (positions, weights = None, *, task = "fill", fps = 30.0, model = None, stage1_only = false, progress = None, cancel = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn fit_positions(
+    py: Python<'_>,
+    positions: &Bound<'_, PyAny>,
+    weights: Option<&Bound<'_, PyAny>>,
+    task: &str,
+    fps: f32,
+    model: Option<PyRef<'_, PyModel>>,
+    stage1_only: bool,
+    progress: Option<Py<PyAny>>,
+    cancel: Option<PyRef<'_, CancelToken>>,
+) -> PyResult<PyFit> {
+    let (f, j, mut points) = arrays::vec3s_3d_unseen(positions, "positions")?;
+    check_joints(j, "positions")?;
+    check_fps(fps)?;
+    let weights = match weights {
+        Some(w) => Some(arrays::per_joint(w, "weights", f, j)?),
+        None => None,
+    };
+    let weights = seen_weights(&mut points, weights)?;
+    let mut obs = Observations::empty(f);
+    obs.positions = points;
+    obs.weights = weights;
+    let config = ObservedConfig::for_task(observed_task(task)?);
+    fit_observations(py, obs, fps, config, model, stage1_only, progress, cancel)
+}
+
+/// Lifts 2D keypoints seen by ``camera`` to a 3D body (canonical skeleton).
+///
+/// ``keypoints``: ``(F, J, 2)`` pixels (``u`` right, ``v`` down); NaN marks a
+/// joint not seen. ``layout``: ``"canonical"`` (J = 21, canonical order) or
+/// ``"coco17"`` (J = 17, COCO's order, as 2D detectors write it; mapped onto
+/// the canonical joints). ``confidence``: optional ``(F, J)`` in ``[0, 1]``
+/// (default 1 where seen). ``camera``: default the benchmark's
+/// (:class:`Camera`). ``stage1_only``: no prior (the ``stage1`` baseline).
+#[pyfunction]
+#[pyo3(signature = (keypoints, confidence = None, *, camera = None, layout = "canonical", fps = 30.0, model = None, stage1_only = false, progress = None, cancel = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn lift2d(
+    py: Python<'_>,
+    keypoints: &Bound<'_, PyAny>,
+    confidence: Option<&Bound<'_, PyAny>>,
+    camera: Option<PyRef<'_, PyCamera>>,
+    layout: &str,
+    fps: f32,
+    model: Option<PyRef<'_, PyModel>>,
+    stage1_only: bool,
+    progress: Option<Py<PyAny>>,
+    cancel: Option<PyRef<'_, CancelToken>>,
+) -> PyResult<PyFit> {
+    let (f, j, points) = arrays::vec2s_3d_unseen(keypoints, "keypoints")?;
+    let want = match layout {
+        "canonical" => JOINTS,
+        "coco17" => COCO17.len(),
+        other => return Err(input(format!("layout '{other}': 'canonical' (21 joints) or 'coco17' (17 keypoints)")).into()),
+    };
+    if j != want {
+        return Err(input(format!("keypoints: {j} joints per frame; the '{layout}' layout has {want}")).into());
+    }
+    check_fps(fps)?;
+    let conf = match confidence {
+        Some(c) => arrays::per_joint(c, "confidence", f, j)?,
+        None => vec![1.0; f * j],
+    };
+    if let Some(k) = conf.iter().position(|c| !(0.0..=1.0).contains(c)) {
+        return Err(input(format!("confidence: {} at frame {}, joint {} (must be in [0, 1])", conf[k], k / j, k % j)).into());
+    }
+    let seen: Vec<Option<(Vec2, f32)>> = points
+        .iter()
+        .zip(&conf)
+        .map(|(p, c)| (p.is_finite() && *c > 0.0).then_some((*p, *c)))
+        .collect();
+    let mut kp = Keypoints {
+        points: vec![Vec2::ZERO; f * JOINTS],
+        confidence: vec![0.0; f * JOINTS],
+        camera: camera.map_or_else(phasemp_eval::camera::Camera::benchmark, |c| c.inner.clone()),
+    };
+    for t in 0..f {
+        let frame = &seen[t * j..(t + 1) * j];
+        let range = t * JOINTS..(t + 1) * JOINTS;
+        if layout == "coco17" {
+            coco17_to_canonical(frame, &mut kp.points[range.clone()], &mut kp.confidence[range]);
+        } else {
+            for (k, s) in frame.iter().enumerate() {
+                if let Some((p, c)) = s {
+                    kp.points[t * JOINTS + k] = *p;
+                    kp.confidence[t * JOINTS + k] = *c;
+                }
+            }
+        }
+    }
+    let mut obs = Observations::empty(f);
+    obs.keypoints = Some(kp);
+    let config = ObservedConfig::for_task(ObservedTask::Lift2d);
+    fit_observations(py, obs, fps, config, model, stage1_only, progress, cancel)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn fit_observations(
+    py: Python<'_>,
+    obs: Observations,
+    fps: f32,
+    config: ObservedConfig,
+    model: Option<PyRef<'_, PyModel>>,
+    stage1_only: bool,
+    progress: Option<Py<PyAny>>,
+    cancel: Option<PyRef<'_, CancelToken>>,
+) -> PyResult<PyFit> {
+    let p = Progress::new(progress, cancel.as_deref());
+    if stage1_only {
+        return run(py, || {
+            p.fit(|c| {
+                let motion = tasks::stage1_only(&obs, fps, &config.stage1, c)?;
+                Ok(FitOutput {
+                    contacts: vec![],
+                    phase: vec![],
+                    clips: vec![],
+                    motion,
+                })
+            })
+            .map(|out| PyFit { out })
+        });
+    }
+    let models = PyModel::models_or_default(py, model.as_deref())?;
+    run(py, || p.fit(|c| tasks::fit_observed(&models, &obs, fps, &config, c)).map(|out| PyFit { out }))
+}

@@ -1,0 +1,105 @@
+"""The learned methods (PhaseMP's motion prior) in real headless Blender: a
+new action with the keys kept, the original untouched, another frame rate,
+and the phase extracted onto a new empty."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import bpy
+import numpy as np
+import pytest
+
+from conftest import assert_same, fcurves, keep_only_keys, keys, snapshot
+
+LO, HI = 1, 91  # one 90-frame clip of the walk: a few seconds of fitting
+KEY_FRAMES = np.arange(LO, HI + 1, 15)
+
+
+def _bone_curves(action: Any) -> list[Any]:
+    return [fc for fc in fcurves(action) if fc.data_path.endswith((".location", ".rotation_quaternion"))]
+
+
+def _range(lo: int = LO, hi: int = HI) -> None:
+    s = bpy.context.scene.phasemp
+    s.range_mode, s.frame_start, s.frame_end = "CUSTOM", lo, hi
+
+
+def test_registered(extension: Any) -> None:
+    assert hasattr(bpy.ops.phasemp, "extract_phase")
+    props = bpy.context.scene.phasemp.bl_rna.properties
+    assert "PHASEMP_INBETWEEN" in {i.identifier for i in props["inbetween_method"].enum_items}
+    assert "PHASEMP_DENOISE" in {i.identifier for i in props["smooth_method"].enum_items}
+
+
+def test_learned_inbetween_keeps_keys(walk: Any) -> None:
+    original = walk.animation_data.action
+    keep_only_keys(original, KEY_FRAMES)
+    before = snapshot(original)
+    _range()
+    assert bpy.ops.phasemp.inbetween(inbetween_method="PHASEMP_INBETWEEN") == {"FINISHED"}
+    new = walk.animation_data.action
+    assert new != original and new.name.startswith(original.name + ".phasemp")
+    assert_same(snapshot(original), before)
+    curves = _bone_curves(new)
+    assert len(curves) > 40
+    filled = 0
+    for fc in curves:
+        k = keys(fc)
+        np.testing.assert_array_equal(k[:, 0], np.arange(LO, HI + 1))
+        assert np.isfinite(k[:, 1]).all()
+        orig = before[(fc.data_path, fc.array_index)][0].reshape(-1, 2)
+        at = np.searchsorted(k[:, 0], orig[:, 0])
+        assert k[at, 1].tobytes() == orig[:, 1].tobytes(), fc.data_path  # bit for bit
+        # Between the keys: near the straight line between them, not on it.
+        line = np.interp(k[:, 0], orig[:, 0], orig[:, 1])
+        filled += int(np.abs(k[:, 1] - line).max() > 1e-4)
+    assert filled > 10
+
+
+@pytest.mark.parametrize("fps", [30, 24])
+def test_learned_smooth_writes_a_new_action(walk: Any, fps: int) -> None:
+    bpy.context.scene.render.fps, bpy.context.scene.render.fps_base = fps, 1.0
+    original = walk.animation_data.action
+    before = snapshot(original)
+    _range()
+    assert bpy.ops.phasemp.smooth(smooth_method="PHASEMP_DENOISE") == {"FINISHED"}
+    new = walk.animation_data.action
+    assert new != original
+    assert_same(snapshot(original), before)
+    moved = 0
+    for fc in _bone_curves(new):
+        k = keys(fc)
+        inside = (k[:, 0] >= LO) & (k[:, 0] <= HI)
+        np.testing.assert_array_equal(k[inside, 0], np.arange(LO, HI + 1))
+        assert np.isfinite(k[:, 1]).all()
+        orig = before[(fc.data_path, fc.array_index)][0].reshape(-1, 2)
+        o = orig[(orig[:, 0] >= LO) & (orig[:, 0] <= HI), 1]
+        d = np.abs(k[inside, 1] - o)
+        scale = 10.0 if fc.data_path.endswith("location") else 0.5  # cm in the file's units; quaternion units
+        assert d.mean() < scale, fc.data_path
+        moved += int(d.max() > 1e-5)
+    assert moved > 20
+
+
+def test_extract_phase_keys_a_new_empty(walk: Any) -> None:
+    original = walk.animation_data.action
+    before = snapshot(original)
+    _range(1, 150)
+    assert bpy.ops.phasemp.extract_phase() == {"FINISHED"}
+    assert walk.animation_data.action == original
+    assert_same(snapshot(original), before)
+    empty = bpy.data.objects[f"{walk.name}.phase"]
+    assert empty.type == "EMPTY"
+    curves = {fc.data_path: keys(fc) for fc in fcurves(empty.animation_data.action)}
+    assert {f'["phase_{k}"]' for k in range(8)} <= set(curves)
+    wave = curves['["phase_0"]']
+    np.testing.assert_array_equal(wave[:, 0], np.arange(1, 151))
+    assert np.isfinite(wave[:, 1]).all() and np.ptp(wave[:, 1]) > 0
+
+
+def test_extract_phase_of_a_short_range_is_reported(walk: Any) -> None:
+    _range(1, 20)
+    with pytest.raises(RuntimeError, match="frames"):
+        bpy.ops.phasemp.extract_phase()
+    assert f"{walk.name}.phase" not in bpy.data.objects
