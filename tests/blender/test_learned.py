@@ -103,3 +103,65 @@ def test_extract_phase_of_a_short_range_is_reported(walk: Any) -> None:
     with pytest.raises(RuntimeError, match="frames"):
         bpy.ops.phasemp.extract_phase()
     assert f"{walk.name}.phase" not in bpy.data.objects
+
+
+TRACKED = ("Hips", "Head", "Hand_L", "Hand_R", "Foot_L", "Foot_R")
+
+
+def _tracker_empties(walk: Any, named: str = "bone") -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """Keyed empties following six of the walk's bones over LO..HI (named
+    after the mapped bone, or ``"other"``: names no joint fits), and the
+    bones' world head positions."""
+    assert bpy.ops.phasemp.detect_bone_map() == {"FINISHED"}
+    bone_map = {it.target: it.bone for it in walk.data.phasemp_bone_map}
+    scene = bpy.context.scene
+    truth: dict[str, list[np.ndarray]] = {j: [] for j in TRACKED}
+    for f in range(LO, HI + 1):
+        scene.frame_set(f)
+        for j in TRACKED:
+            truth[j].append(np.array(walk.matrix_world @ walk.pose.bones[bone_map[j]].head))
+    empties = {}
+    for k, j in enumerate(TRACKED):
+        e = bpy.data.objects.new(bone_map[j] if named == "bone" else f"tracker.{k}", None)
+        scene.collection.objects.link(e)
+        for f, p in zip(range(LO, HI + 1), truth[j]):
+            e.location = p
+            e.keyframe_insert("location", frame=f)
+        empties[j] = e
+    for o in scene.objects:
+        o.select_set(o in empties.values())
+    scene.phasemp.armature = walk
+    return empties, {j: np.array(v) for j, v in truth.items()}
+
+
+def test_track_fits_the_armature_to_empties(walk: Any) -> None:
+    empties, truth = _tracker_empties(walk)
+    original = walk.animation_data.action
+    before = snapshot(original)
+    bone_map = {it.target: it.bone for it in walk.data.phasemp_bone_map}
+    _range()
+    assert bpy.ops.phasemp.track() == {"FINISHED"}
+    new = walk.animation_data.action
+    assert new != original and new.name.endswith(".phasemp_track")
+    assert_same(snapshot(original), before)
+    assert original.use_fake_user
+    scene = bpy.context.scene
+    err = []
+    for i, f in enumerate(range(LO, HI + 1)):
+        scene.frame_set(f)
+        for j in TRACKED:
+            got = np.array(walk.matrix_world @ walk.pose.bones[bone_map[j]].head)
+            err.append(np.linalg.norm(got - truth[j][i]))
+    assert float(np.mean(err)) < 8.0, np.mean(err)  # the walk's units are centimetres
+
+
+def test_track_reports_unknown_trackers(walk: Any) -> None:
+    _tracker_empties(walk, named="other")
+    original = walk.animation_data.action
+    _range()
+    with pytest.raises(RuntimeError, match=r"no joint for 'tracker\.0'"):
+        bpy.ops.phasemp.track()
+    assert walk.animation_data.action == original
+    bpy.data.objects["tracker.0"].phasemp_joint = "Hips"
+    with pytest.raises(RuntimeError, match=r"no joint for 'tracker\.1'"):
+        bpy.ops.phasemp.track()

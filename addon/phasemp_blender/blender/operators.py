@@ -11,11 +11,15 @@ from collections.abc import Callable
 from typing import Any
 
 import bpy
+import numpy as np
 import phasemp
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..core import bonemap, jobs, learned, tasks
+from ..core import rig as rig_mod
+from ..core.rotations import Z_UP_TO_Y_UP as ROTATE_Y_UP
+from ..core.rotations import quat_to_euler
 from ..core.tasks import TaskError
 from . import bridge
 from .properties import (
@@ -283,6 +287,140 @@ class PHASEMP_OT_inbetween(_ActionTask, bpy.types.Operator):
         return str(self._setting(context, "inbetween_method"))
 
 
+def tracker_joints(context: Any, bone_map: dict[str, str]) -> dict[str, Any]:
+    """``{canonical joint: empty}`` of the selected empties; :class:`TaskError`
+    naming the empties whose joint is unknown or taken twice."""
+    empties = [o for o in context.selected_objects if o.type == "EMPTY"]
+    if not empties:
+        raise TaskError(
+            "select the tracker empties (each named after a canonical joint or a mapped bone, "
+            "or with its joint set in the PhaseMP panel)"
+        )
+    out: dict[str, Any] = {}
+    unknown, twice = [], []
+    for e in empties:
+        explicit = "" if e.phasemp_joint == "AUTO" else e.phasemp_joint
+        j = learned.tracker_joint(e.name, explicit, bone_map)
+        if j is None:
+            unknown.append(e.name)
+        elif j in out:
+            twice.append(f"{out[j].name} and {e.name} both track {j}")
+        else:
+            out[j] = e
+    if unknown or twice:
+        parts = []
+        if unknown:
+            parts.append("no joint for " + ", ".join(f"'{n}'" for n in unknown) + " (set 'Tracks' in the PhaseMP panel)")
+        parts += twice
+        raise TaskError("; ".join(parts))
+    return out
+
+
+def tracker_range(context: Any, trackers: dict[str, Any]) -> tuple[int, int]:
+    """The frames to track: the trackers' key range for "Action", else the scene's or the custom range."""
+    s = context.scene.phasemp
+    if s.range_mode != "ACTION":
+        return frame_range(context, None, None)
+    ranges = []
+    for e in trackers.values():
+        action, slot = bridge.current_action(e)
+        r = bridge.action_key_range(action, slot) if action is not None else None
+        if r is not None:
+            ranges.append(r)
+    if not ranges:
+        raise TaskError("the trackers have no keys: animate them, or set the frame range to Scene or Custom")
+    lo, hi = min(r[0] for r in ranges), max(r[1] for r in ranges)
+    if hi - lo < 1:
+        raise TaskError(f"the frame range {lo}–{hi} holds fewer than two frames")
+    return lo, hi
+
+
+class PHASEMP_OT_track(_Runner, bpy.types.Operator):
+    """Fit the armature's whole body to the selected tracker empties through PhaseMP's motion prior, into a new action"""
+
+    bl_idname = "phasemp.track"
+    bl_label = "Track Trackers"
+
+    use_phase: use_phase_prop()  # type: ignore[valid-type]
+
+    @classmethod
+    def poll(cls, context: Any) -> bool:
+        return target_armature(context) is not None
+
+    def prepare(self, context: Any) -> tuple[Work, Finish]:
+        obj = target_armature(context)
+        if obj is None:
+            raise TaskError("set the armature to drive in the PhaseMP panel")
+        used = checked_bone_map(obj.data)
+        trackers = tracker_joints(context, used)
+        lo, hi = tracker_range(context, trackers)
+        frames = np.arange(lo, hi + 1)
+        rig = bridge.read_rig(obj, 1.0)
+        unit = learned.leg_scale(rig.heads, rig.names, used)
+        canonical = phasemp.canonical_skeleton().names
+        positions = np.full((len(frames), len(canonical), 3), np.nan, dtype=np.float32)
+        scene = context.scene
+        here = scene.frame_current
+        to_armature = np.array(obj.matrix_world.inverted())
+        try:
+            for i, f in enumerate(frames):
+                scene.frame_set(int(f))
+                for j, e in trackers.items():
+                    p = to_armature @ np.append(np.array(e.matrix_world.translation), 1.0)
+                    positions[i, canonical.index(j)] = (ROTATE_Y_UP @ p[:3]) * unit
+        finally:
+            scene.frame_set(here)
+        fps = scene_fps(scene)
+        use_phase = bool(self._setting(context, "use_phase"))
+        skeleton = phasemp.Skeleton(rig.names, rig.parents.tolist(), rig.offsets.astype(np.float32))
+        back_map = {b: j for j, b in used.items()}
+        obj_name = obj.name
+
+        def work(progress: Callable[[float], None], cancel: phasemp.CancelToken) -> Any:
+            body = learned.track(positions, fps, use_phase, progress, cancel)
+            back = phasemp.retarget(body, back_map, skeleton)
+            return rig_mod.motion_to_pose(rig, back.translations, back.rotations, 1.0)
+
+        def finish(context: Any, pose: Any) -> str:
+            obj = bpy.data.objects.get(obj_name)
+            if obj is None:
+                raise TaskError(f"'{obj_name}' was removed while PhaseMP ran")
+            quats, locs = pose
+            root = used[canonical[0]]
+            driven = set(used.values())
+            j = rig.names.index(root)
+            while rig.parents[j] >= 0:
+                j = int(rig.parents[j])
+                driven.add(rig.names[j])
+            curves = []
+            for k, name in enumerate(rig.names):
+                b = int(rig.bone[k])
+                if b < 0 or name not in driven:
+                    continue
+                q = quats[:, b].copy()
+                for t in range(1, len(q)):  # one hemisphere along the clip
+                    if float(q[t] @ q[t - 1]) < 0.0:
+                        q[t] = -q[t]
+                mode = obj.pose.bones[name].rotation_mode
+                if mode == "QUATERNION":
+                    curves += [(name, "rotation_quaternion", i, q[:, i]) for i in range(4)]
+                elif mode in bridge.ROTATION_MODES:
+                    e = quat_to_euler(q, mode)
+                    curves += [(name, "rotation_euler", i, e[:, i]) for i in range(3)]
+                else:
+                    raise TaskError(f"bone '{name}' uses the {mode} rotation mode; set it to Quaternion or an Euler order")
+                if name == root or name not in used.values():
+                    curves += [(name, "location", i, locs[:, b, i]) for i in range(3)]
+            old, _ = bridge.current_action(obj)
+            if old is not None:
+                old.use_fake_user = True
+            new = bridge.new_action(obj, f"{obj.name}.phasemp_track", frames, curves)
+            kept = f"; '{old.name}' is unchanged" if old is not None else ""
+            return f"tracked {len(trackers)} trackers over frames {lo}–{hi}: wrote action '{new.name}'{kept}"
+
+        return work, finish
+
+
 class PHASEMP_OT_extract_phase(_Runner, bpy.types.Operator):
     """Extract the motion's phase with PhaseMP's periodic autoencoder and key it as curves on a new empty (the armature is not changed)"""
 
@@ -468,5 +606,6 @@ classes = (
     PHASEMP_OT_smooth,
     PHASEMP_OT_inbetween,
     PHASEMP_OT_extract_phase,
+    PHASEMP_OT_track,
     PHASEMP_OT_export_canonical_bvh,
 )

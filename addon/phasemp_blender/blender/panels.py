@@ -103,4 +103,30 @@ class PHASEMP_PT_task(_Panel, bpy.types.Panel):
         layout.operator("phasemp.export_canonical_bvh", icon="EXPORT")
 
 
-classes = (PHASEMP_UL_bone_map, PHASEMP_PT_main, PHASEMP_PT_bone_map, PHASEMP_PT_task)
+class PHASEMP_PT_trackers(_Panel, bpy.types.Panel):
+    """Sparse trackers (empties) → the armature's whole body."""
+
+    bl_label = "Trackers"
+    bl_parent_id = "PHASEMP_PT_main"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    @classmethod
+    def poll(cls, context: Any) -> bool:
+        return target_armature(context) is not None
+
+    def draw(self, context: Any) -> None:
+        layout = self.layout
+        empties = [o for o in context.selected_objects if o.type == "EMPTY"]
+        if not empties:
+            layout.label(text="Select the tracker empties", icon="INFO")
+        for e in empties:
+            row = layout.row()
+            row.label(text=e.name, icon="EMPTY_AXIS")
+            row.prop(e, "phasemp_joint", text="")
+        col = layout.column()
+        col.enabled = bool(empties) and not context.window_manager.phasemp_running
+        col.prop(context.scene.phasemp, "use_phase")
+        col.operator("phasemp.track", icon="CON_TRACKTO")
+
+
+classes = (PHASEMP_UL_bone_map, PHASEMP_PT_main, PHASEMP_PT_bone_map, PHASEMP_PT_task, PHASEMP_PT_trackers)

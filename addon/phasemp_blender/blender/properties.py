@@ -63,6 +63,21 @@ def use_phase_prop() -> Any:
     )
 
 
+def _joint_items(self: Any, context: Any) -> list[tuple[str, str, str]]:
+    return _JOINT_ITEMS
+
+
+_JOINT_ITEMS: list[tuple[str, str, str]] = []
+
+
+def _fill_joint_items() -> None:
+    import phasemp
+
+    _JOINT_ITEMS.clear()
+    _JOINT_ITEMS.append(("AUTO", "Auto", "From the empty's name: a canonical joint or a bone of the bone map"))
+    _JOINT_ITEMS.extend((j, j, f"This empty tracks the canonical joint {j}") for j in phasemp.canonical_skeleton().names)
+
+
 def _is_armature(self: Any, obj: Any) -> bool:
     return obj.type == "ARMATURE"
 
@@ -99,6 +114,11 @@ classes = (PHASEMP_PG_bone_map_item, PHASEMP_PG_settings)
 
 
 def register_props() -> None:
+    _fill_joint_items()
+    bpy.types.Object.phasemp_joint = EnumProperty(
+        name="Tracks", items=_joint_items,
+        description="The canonical joint this empty tracks (PhaseMP's Track Trackers)",
+    )
     bpy.types.Scene.phasemp = PointerProperty(type=PHASEMP_PG_settings)
     bpy.types.Armature.phasemp_bone_map = CollectionProperty(type=PHASEMP_PG_bone_map_item)
     bpy.types.Armature.phasemp_bone_map_index = IntProperty(default=0)
@@ -115,6 +135,7 @@ def unregister_props() -> None:
         (bpy.types.Armature, "phasemp_bone_map_index"),
         (bpy.types.Armature, "phasemp_bone_map"),
         (bpy.types.Scene, "phasemp"),
+        (bpy.types.Object, "phasemp_joint"),
     ):
         if hasattr(owner, name):
             delattr(owner, name)

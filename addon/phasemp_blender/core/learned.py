@@ -103,3 +103,71 @@ def phase_curves(track: phasemp.PhaseTrack) -> dict[str, npt.NDArray[np.float32]
     for k in range(track.channels):
         out[f"amplitude_{k}"] = track.amplitude[:, k].astype(np.float32)
     return out
+
+
+# ---------------------------------------------------------------------------
+# Sparse trackers (empties) → whole body
+# ---------------------------------------------------------------------------
+
+
+def tracker_joint(name: str, explicit: str, bone_map: dict[str, str]) -> str | None:
+    """The canonical joint a tracker drives: ``explicit`` when set, else the
+    joint whose name, or whose mapped bone's name, the tracker's name is
+    (case-insensitively; ``Head``, ``mixamorig:Head`` and ``head`` all give
+    ``Head``); None when nothing fits."""
+    canonical = phasemp.canonical_skeleton().names
+    if explicit:
+        return explicit if explicit in canonical else None
+    key = name.lower()
+    for j in canonical:
+        if key == j.lower() or key == bone_map.get(j, "").lower():
+            return j
+    return None
+
+
+def leg_scale(heads: npt.NDArray[np.float64], names: list[str], bone_map: dict[str, str]) -> float:
+    """Metres per armature unit that give the armature's legs the canonical
+    skeleton's length (``heads``: ``(J, 3)`` rest heads in armature units, joint
+    order of ``names``): the trackers are read in these metres, so that a rig in
+    centimetres or of another height fits the prior's body."""
+    canon = phasemp.canonical_skeleton()
+    off = canon.offsets
+    want = sum(float(np.linalg.norm(off[canon.index(j)])) for j in ("LowerLeg_L", "Foot_L", "LowerLeg_R", "Foot_R"))
+    have = 0.0
+    for upper, lower in (("UpperLeg_L", "LowerLeg_L"), ("LowerLeg_L", "Foot_L"), ("UpperLeg_R", "LowerLeg_R"), ("LowerLeg_R", "Foot_R")):
+        a, b = names.index(bone_map[upper]), names.index(bone_map[lower])
+        have += float(np.linalg.norm(heads[b] - heads[a]))
+    if not have > 1e-9:
+        raise ValueError("the armature's mapped leg bones have no length")
+    return want / have
+
+
+def resample_positions(positions: npt.NDArray[np.float32], fps: float) -> npt.NDArray[np.float32]:
+    """``(F, J, 3)`` positions at ``fps`` → the same span at 30 fps, linearly
+    (a sample between a seen and an unseen frame is unseen: NaN)."""
+    if abs(fps - PRIOR_FPS) <= 1e-3:
+        return positions
+    f = positions.shape[0]
+    n = int(np.floor((f - 1) * PRIOR_FPS / fps + 1e-6)) + 1
+    x = np.arange(n) * fps / PRIOR_FPS
+    i = np.minimum(np.floor(x).astype(int), f - 1)
+    j = np.minimum(i + 1, f - 1)
+    w = (x - i)[:, None, None]
+    return ((1.0 - w) * positions[i] + w * positions[j]).astype(np.float32)
+
+
+def track(
+    positions: npt.NDArray[np.float32],
+    fps: float,
+    use_phase: bool,
+    progress: Callable[[float], None] | None,
+    cancel: phasemp.CancelToken | None,
+) -> phasemp.Motion:
+    """A canonical body fitted to tracker positions (``(F, 21, 3)`` metres, Y
+    up, NaN where a joint has no tracker) at ``fps``, returned at ``fps`` with
+    ``F`` frames."""
+    p30 = resample_positions(positions, fps)
+    out = phasemp.fit_positions(p30, task="track", model=model(use_phase), progress=progress, cancel=cancel).motion
+    if abs(fps - PRIOR_FPS) <= 1e-3:
+        return out
+    return _with_frames(phasemp.resample(out, fps), positions.shape[0])
