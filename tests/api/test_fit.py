@@ -173,3 +173,27 @@ def test_extract_phase(walk: phasemp.Motion, model: phasemp.Model) -> None:
     assert ((track.shift >= 0) & (track.shift < 1)).all()
     with pytest.raises(phasemp.InputError, match="frames"):
         phasemp.extract_phase(walk.slice(0, 20))
+
+
+def test_observation_files(tmp_path: object) -> None:
+    from pathlib import Path
+
+    d = Path(str(tmp_path))
+    (d / "p.json").write_text(
+        '{"fps": 30, "unit": 0.01, "joints": ["Hips", "Head"], "frames": [[[0, 95, 0], null], [[1, 95, 0], [0, 160, 5]]]}'
+    )
+    positions, weights, fps = phasemp.load_positions(d / "p.json")
+    hips, head = phasemp.canonical_skeleton().index("Hips"), phasemp.canonical_skeleton().index("Head")
+    assert positions.shape == (2, 21, 3) and weights.shape == (2, 21) and fps == 30.0
+    np.testing.assert_allclose(positions[1, head], [0.0, 1.6, 0.05], atol=1e-6)
+    assert np.isnan(positions[0, head]).all() and weights[0, head] == 0.0 and weights[0, hips] > 0.0
+    coco = [[float(k), 2.0 * k, 0.5] for k in range(17)]
+    (d / "k.json").write_text('{"fps": 30, "layout": "coco17", "frames": [' + str(coco) + "]}")
+    points, confidence, camera, fps = phasemp.load_keypoints(d / "k.json")
+    assert points.shape == (1, 21, 2) and confidence.shape == (1, 21)
+    np.testing.assert_allclose(points[0, hips], [11.5, 23.0])  # the middle of COCO's hips (11, 12)
+    assert camera.focal == 1000.0 and confidence[0, hips] == 0.5
+    assert np.isnan(points[0, phasemp.canonical_skeleton().index("Toes_L")]).all()
+    (d / "bad.json").write_text('{"fps": 30, "layout": "coco17", "frames": [[[1, 2, 1]]]}')
+    with pytest.raises(phasemp.InputError, match="17"):
+        phasemp.load_keypoints(d / "bad.json")

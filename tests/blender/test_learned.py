@@ -165,3 +165,66 @@ def test_track_reports_unknown_trackers(walk: Any) -> None:
     bpy.data.objects["tracker.0"].phasemp_joint = "Hips"
     with pytest.raises(RuntimeError, match=r"no joint for 'tracker\.1'"):
         bpy.ops.phasemp.track()
+
+
+def test_lift2d_from_the_scene_camera(extension: Any, tmp_path: Any) -> None:
+    """Keypoints projected from a canonical walk by the scene camera come back
+    as the armature's motion, seen from the same camera."""
+    import json
+    import math
+
+    import phasemp
+
+    from conftest import WALK
+
+    bpy.ops.wm.read_homefile(use_empty=True)
+    assert bpy.ops.phasemp.import_bvh(filepath=str(WALK), canonical=True) == {"FINISHED"}
+    arm = bpy.context.active_object
+    arm.animation_data.action = None  # lift onto a bare armature
+    scene = bpy.context.scene
+    cam_data = bpy.data.cameras.new("cam")
+    cam_data.lens, cam_data.sensor_width = 50.0, 36.0
+    cam = bpy.data.objects.new("cam", cam_data)
+    scene.collection.objects.link(cam)
+    cam.location, cam.rotation_euler = (0.0, -8.0, 1.2), (math.pi / 2, 0.0, 0.0)
+    scene.camera = cam
+    scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 1920, 1080, 100
+    scene.render.fps, scene.render.fps_base = 30, 1.0
+    bpy.context.view_layer.update()
+
+    walk = phasemp.to_canonical(phasemp.load_bvh(WALK)).slice(0, 90)
+    truth = walk.global_positions()  # PhaseMP world: Y up, metres
+    f = 50.0 / 36.0 * 1920
+    c = truth - np.array([0.0, 1.2, 8.0])
+    uv = np.stack([960 + f * c[..., 0] / -c[..., 2], 540 - f * c[..., 1] / -c[..., 2]], axis=-1)
+    frames = [[[float(u), float(v), 1.0] for u, v in frame] for frame in uv]
+    path = tmp_path / "keypoints.json"
+    path.write_text(json.dumps({"fps": 30, "layout": "canonical", "joints": walk.names, "frames": frames}))
+
+    s = scene.phasemp
+    s.armature, s.keypoints_file, s.keypoint_camera = arm, str(path), "SCENE"
+    assert bpy.ops.phasemp.lift2d() == {"FINISHED"}
+    new = arm.animation_data.action
+    assert new is not None and new.name.endswith(".phasemp_lift2d")
+    z2y = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+    got = np.empty_like(truth)
+    for t in range(walk.frames):
+        scene.frame_set(scene.frame_start + t)
+        for j, name in enumerate(walk.names):
+            got[t, j] = z2y @ np.array(arm.matrix_world @ arm.pose.bones[name].head)
+    rel = lambda p: p - p[:, :1]  # noqa: E731
+    assert np.linalg.norm(rel(got) - rel(truth), axis=-1).mean() < 0.15
+    assert np.linalg.norm(got[:, 0] - truth[:, 0], axis=-1).mean() < 0.6
+
+
+def test_lift2d_without_a_camera_is_reported(walk: Any, tmp_path: Any) -> None:
+    path = tmp_path / "k.json"
+    path.write_text('{"fps": 30, "layout": "coco17", "frames": [[[1, 2, 1]]]}')
+    s = bpy.context.scene.phasemp
+    s.armature, s.keypoints_file, s.keypoint_camera = walk, str(path), "SCENE"
+    bpy.context.scene.camera = None
+    with pytest.raises(RuntimeError, match="no camera"):
+        bpy.ops.phasemp.lift2d()
+    s.keypoint_camera = "FILE"
+    with pytest.raises(RuntimeError, match="17"):
+        bpy.ops.phasemp.lift2d()

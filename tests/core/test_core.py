@@ -185,3 +185,40 @@ def test_bone_layout_heads_are_rest_positions() -> None:
     rest = phasemp.Motion(m.skeleton, m.offsets[None], np.tile([1.0, 0, 0, 0], (1, m.joints, 1)), 30.0)
     np.testing.assert_allclose(heads @ rotations.Z_UP_TO_Y_UP.T, rest.global_positions()[0], atol=1e-5)
     assert (np.linalg.norm(tails - heads, axis=1) > 1e-3).all()  # no zero-length bone
+
+
+def test_blender_camera_in_phasemp_world() -> None:
+    from phasemp_blender.core import camera
+
+    # A Blender camera at (0, -8, 1.2) (Z up) turned 90° about X looks along
+    # +Y: in PhaseMP's world (Y up) it is the benchmark's camera at (0, 1.2, 8)
+    # looking toward -Z.
+    m = np.eye(4)
+    m[:3, :3] = [[1, 0, 0], [0, 0, -1], [0, 1, 0]]
+    m[:3, 3] = [0.0, -8.0, 1.2]
+    cam = camera.camera(m, 50.0, 36.0, 24.0, "AUTO", (0.0, 0.0), (1920, 1080))
+    np.testing.assert_allclose(cam.position, (0.0, 1.2, 8.0), atol=1e-6)
+    np.testing.assert_allclose(cam.rotation, (1.0, 0.0, 0.0, 0.0), atol=1e-6)
+    assert cam.focal == pytest.approx(50.0 / 36.0 * 1920)
+    assert cam.principal == (960.0, 540.0) and cam.size == (1920, 1080)
+    assert camera.focal_pixels(50.0, 36.0, 24.0, "VERTICAL", 1920, 1080) == pytest.approx(50.0 / 24.0 * 1080)
+    # An object's scale does not change the camera's rotation.
+    m[:3, :3] *= 0.01
+    np.testing.assert_allclose(camera.camera(m, 50.0, 36.0, 24.0, "AUTO", (0.0, 0.0), (1920, 1080)).rotation, (1, 0, 0, 0), atol=1e-6)
+
+
+def test_world_to_object_inverts_the_placement() -> None:
+    from phasemp_blender.core import camera
+
+    walk = phasemp.to_canonical(phasemp.load_bvh(BANDAI[1])).slice(0, 20)
+    m = np.eye(4)
+    c, s = np.cos(0.7), np.sin(0.7)
+    m[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]  # about Blender's Z (up)
+    m[:3, 3] = [1.0, 2.0, 0.5]
+    local = camera.world_to_object(walk, m)
+    # Place the local motion back with the object's matrix (in PhaseMP's world).
+    z2y = rotations.Z_UP_TO_Y_UP
+    r = z2y @ m[:3, :3] @ z2y.T
+    t = z2y @ m[:3, 3]
+    back = local.global_positions() @ r.T + t
+    np.testing.assert_allclose(back, walk.global_positions(), atol=1e-4)

@@ -17,6 +17,7 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..core import bonemap, jobs, learned, tasks
+from ..core import camera as camera_mod
 from ..core import rig as rig_mod
 from ..core.rotations import Z_UP_TO_Y_UP as ROTATE_Y_UP
 from ..core.rotations import quat_to_euler
@@ -335,6 +336,48 @@ def tracker_range(context: Any, trackers: dict[str, Any]) -> tuple[int, int]:
     return lo, hi
 
 
+def write_body_action(obj_name: str, rig: Any, used: dict[str, str], frames: Any, pose: Any, suffix: str) -> tuple[Any, Any]:
+    """Writes a whole-body pose (``(quats, locs)`` of
+    :func:`.rig.motion_to_pose`, one row per frame of ``frames``) as a new
+    action ``<armature>.<suffix>`` on the armature: rotations of the mapped
+    bones and of those above the root (in each bone's rotation mode),
+    locations of the root and above. The previous action, if any, keeps a
+    fake user and is not changed. Returns ``(new action, previous action)``."""
+    obj = bpy.data.objects.get(obj_name)
+    if obj is None:
+        raise TaskError(f"'{obj_name}' was removed while PhaseMP ran")
+    quats, locs = pose
+    root = used[phasemp.canonical_skeleton().names[0]]
+    driven = set(used.values())
+    j = rig.names.index(root)
+    while rig.parents[j] >= 0:
+        j = int(rig.parents[j])
+        driven.add(rig.names[j])
+    curves = []
+    for k, name in enumerate(rig.names):
+        b = int(rig.bone[k])
+        if b < 0 or name not in driven:
+            continue
+        q = quats[:, b].copy()
+        for t in range(1, len(q)):  # one hemisphere along the clip
+            if float(q[t] @ q[t - 1]) < 0.0:
+                q[t] = -q[t]
+        mode = obj.pose.bones[name].rotation_mode
+        if mode == "QUATERNION":
+            curves += [(name, "rotation_quaternion", i, q[:, i]) for i in range(4)]
+        elif mode in bridge.ROTATION_MODES:
+            e = quat_to_euler(q, mode)
+            curves += [(name, "rotation_euler", i, e[:, i]) for i in range(3)]
+        else:
+            raise TaskError(f"bone '{name}' uses the {mode} rotation mode; set it to Quaternion or an Euler order")
+        if name == root or name not in used.values():
+            curves += [(name, "location", i, locs[:, b, i]) for i in range(3)]
+    old, _ = bridge.current_action(obj)
+    if old is not None:
+        old.use_fake_user = True
+    return bridge.new_action(obj, f"{obj.name}.{suffix}", frames, curves), old
+
+
 class PHASEMP_OT_track(_Runner, bpy.types.Operator):
     """Fit the armature's whole body to the selected tracker empties through PhaseMP's motion prior, into a new action"""
 
@@ -382,41 +425,76 @@ class PHASEMP_OT_track(_Runner, bpy.types.Operator):
             return rig_mod.motion_to_pose(rig, back.translations, back.rotations, 1.0)
 
         def finish(context: Any, pose: Any) -> str:
-            obj = bpy.data.objects.get(obj_name)
-            if obj is None:
-                raise TaskError(f"'{obj_name}' was removed while PhaseMP ran")
-            quats, locs = pose
-            root = used[canonical[0]]
-            driven = set(used.values())
-            j = rig.names.index(root)
-            while rig.parents[j] >= 0:
-                j = int(rig.parents[j])
-                driven.add(rig.names[j])
-            curves = []
-            for k, name in enumerate(rig.names):
-                b = int(rig.bone[k])
-                if b < 0 or name not in driven:
-                    continue
-                q = quats[:, b].copy()
-                for t in range(1, len(q)):  # one hemisphere along the clip
-                    if float(q[t] @ q[t - 1]) < 0.0:
-                        q[t] = -q[t]
-                mode = obj.pose.bones[name].rotation_mode
-                if mode == "QUATERNION":
-                    curves += [(name, "rotation_quaternion", i, q[:, i]) for i in range(4)]
-                elif mode in bridge.ROTATION_MODES:
-                    e = quat_to_euler(q, mode)
-                    curves += [(name, "rotation_euler", i, e[:, i]) for i in range(3)]
-                else:
-                    raise TaskError(f"bone '{name}' uses the {mode} rotation mode; set it to Quaternion or an Euler order")
-                if name == root or name not in used.values():
-                    curves += [(name, "location", i, locs[:, b, i]) for i in range(3)]
-            old, _ = bridge.current_action(obj)
-            if old is not None:
-                old.use_fake_user = True
-            new = bridge.new_action(obj, f"{obj.name}.phasemp_track", frames, curves)
+            new, old = write_body_action(obj_name, rig, used, frames, pose, "phasemp_track")
             kept = f"; '{old.name}' is unchanged" if old is not None else ""
             return f"tracked {len(trackers)} trackers over frames {lo}–{hi}: wrote action '{new.name}'{kept}"
+
+        return work, finish
+
+
+def scene_camera(context: Any) -> phasemp.Camera:
+    """The scene camera as a :class:`phasemp.Camera` (PhaseMP's world)."""
+    cam = context.scene.camera
+    if cam is None or cam.type != "CAMERA":
+        raise TaskError("the scene has no camera: add one, or use the keypoint file's camera")
+    d = cam.data
+    if d.type != "PERSP":
+        raise TaskError(f"camera '{cam.name}' is {d.type.lower()}; 2D keypoints need a perspective camera")
+    r = context.scene.render
+    pct = r.resolution_percentage / 100.0
+    size = (round(r.resolution_x * pct), round(r.resolution_y * pct))
+    return camera_mod.camera(
+        np.array(cam.matrix_world), d.lens, d.sensor_width, d.sensor_height, d.sensor_fit, (d.shift_x, d.shift_y), size
+    )
+
+
+class PHASEMP_OT_lift2d(_Runner, bpy.types.Operator):
+    """Lift 2D keypoints from a video (a JSON file of the phasemp CLI's format, COCO-17 or canonical) to the armature's 3D motion through PhaseMP's motion prior, into a new action"""
+
+    bl_idname = "phasemp.lift2d"
+    bl_label = "Lift 2D Keypoints"
+
+    filepath: StringProperty(name="Keypoints", subtype="FILE_PATH")  # type: ignore[valid-type]
+    use_phase: use_phase_prop()  # type: ignore[valid-type]
+
+    @classmethod
+    def poll(cls, context: Any) -> bool:
+        return target_armature(context) is not None
+
+    def prepare(self, context: Any) -> tuple[Work, Finish]:
+        obj = target_armature(context)
+        if obj is None:
+            raise TaskError("set the armature to drive in the PhaseMP panel")
+        used = checked_bone_map(obj.data)
+        s = context.scene.phasemp
+        path = bpy.path.abspath(self.filepath or s.keypoints_file)
+        if not path:
+            raise TaskError("choose the 2D keypoint file (JSON) in the PhaseMP panel")
+        cam = scene_camera(context) if s.keypoint_camera == "SCENE" else None
+        rig = bridge.read_rig(obj, 1.0)
+        skeleton = phasemp.Skeleton(rig.names, rig.parents.tolist(), rig.offsets.astype(np.float32))
+        back_map = {b: j for j, b in used.items()}
+        placement = np.array(obj.matrix_world)
+        fps = scene_fps(context.scene)
+        start = s.frame_start if s.range_mode == "CUSTOM" else context.scene.frame_start
+        use_phase = bool(self._setting(context, "use_phase"))
+        obj_name = obj.name
+        frames_out: list[Any] = []
+
+        def work(progress: Callable[[float], None], cancel: phasemp.CancelToken) -> Any:
+            points, confidence, file_camera, file_fps = phasemp.load_keypoints(path)
+            body = learned.lift(points, confidence, cam or file_camera, file_fps, fps, use_phase, progress, cancel)
+            local = camera_mod.world_to_object(body, placement)
+            back = phasemp.retarget(local, back_map, skeleton)
+            frames_out.append(np.arange(start, start + back.frames))
+            return rig_mod.motion_to_pose(rig, back.translations, back.rotations, 1.0)
+
+        def finish(context: Any, pose: Any) -> str:
+            frames = frames_out[0]
+            new, old = write_body_action(obj_name, rig, used, frames, pose, "phasemp_lift2d")
+            kept = f"; '{old.name}' is unchanged" if old is not None else ""
+            which = "the scene camera" if cam is not None else "the file's camera"
+            return f"lifted {len(frames)} frames seen by {which} onto frames {frames[0]}–{frames[-1]}: wrote action '{new.name}'{kept}"
 
         return work, finish
 
@@ -607,5 +685,6 @@ classes = (
     PHASEMP_OT_inbetween,
     PHASEMP_OT_extract_phase,
     PHASEMP_OT_track,
+    PHASEMP_OT_lift2d,
     PHASEMP_OT_export_canonical_bvh,
 )

@@ -129,4 +129,28 @@ class PHASEMP_PT_trackers(_Panel, bpy.types.Panel):
         col.operator("phasemp.track", icon="CON_TRACKTO")
 
 
-classes = (PHASEMP_UL_bone_map, PHASEMP_PT_main, PHASEMP_PT_bone_map, PHASEMP_PT_task, PHASEMP_PT_trackers)
+class PHASEMP_PT_video(_Panel, bpy.types.Panel):
+    """2D keypoints from a video → the armature's 3D motion."""
+
+    bl_label = "Video (2D Keypoints)"
+    bl_parent_id = "PHASEMP_PT_main"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    @classmethod
+    def poll(cls, context: Any) -> bool:
+        return target_armature(context) is not None
+
+    def draw(self, context: Any) -> None:
+        layout = self.layout
+        s = context.scene.phasemp
+        layout.prop(s, "keypoints_file")
+        layout.prop(s, "keypoint_camera")
+        if s.keypoint_camera == "SCENE" and context.scene.camera is None:
+            layout.label(text="The scene has no camera", icon="ERROR")
+        col = layout.column()
+        col.enabled = bool(s.keypoints_file) and not context.window_manager.phasemp_running
+        col.prop(s, "use_phase")
+        col.operator("phasemp.lift2d", icon="CAMERA_DATA")
+
+
+classes = (PHASEMP_UL_bone_map, PHASEMP_PT_main, PHASEMP_PT_bone_map, PHASEMP_PT_task, PHASEMP_PT_trackers, PHASEMP_PT_video)

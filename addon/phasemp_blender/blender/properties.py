@@ -108,6 +108,17 @@ class PHASEMP_PG_settings(bpy.types.PropertyGroup):
     window: window_prop()  # type: ignore[valid-type]
     polyorder: polyorder_prop()  # type: ignore[valid-type]
     use_phase: use_phase_prop()  # type: ignore[valid-type]
+    keypoints_file: StringProperty(  # type: ignore[valid-type]
+        name="Keypoints", subtype="FILE_PATH",
+        description="2D keypoints of a video as JSON (the phasemp CLI's format; COCO-17 or canonical joints)",
+    )
+    keypoint_camera: EnumProperty(  # type: ignore[valid-type]
+        name="Camera", default="SCENE",
+        items=[
+            ("SCENE", "Scene camera", "The scene's active camera saw the keypoints"),
+            ("FILE", "File", "The camera stored in the keypoint file (the benchmark's when it has none)"),
+        ],
+    )
 
 
 classes = (PHASEMP_PG_bone_map_item, PHASEMP_PG_settings)

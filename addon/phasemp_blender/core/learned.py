@@ -143,8 +143,9 @@ def leg_scale(heads: npt.NDArray[np.float64], names: list[str], bone_map: dict[s
 
 
 def resample_positions(positions: npt.NDArray[np.float32], fps: float) -> npt.NDArray[np.float32]:
-    """``(F, J, 3)`` positions at ``fps`` → the same span at 30 fps, linearly
-    (a sample between a seen and an unseen frame is unseen: NaN)."""
+    """``(F, ...)`` per-frame values (positions, keypoints, confidences) at
+    ``fps`` → the same span at 30 fps, linearly (a sample between a seen and
+    an unseen frame is unseen: NaN)."""
     if abs(fps - PRIOR_FPS) <= 1e-3:
         return positions
     f = positions.shape[0]
@@ -152,7 +153,7 @@ def resample_positions(positions: npt.NDArray[np.float32], fps: float) -> npt.ND
     x = np.arange(n) * fps / PRIOR_FPS
     i = np.minimum(np.floor(x).astype(int), f - 1)
     j = np.minimum(i + 1, f - 1)
-    w = (x - i)[:, None, None]
+    w = (x - i).reshape((n,) + (1,) * (positions.ndim - 1))
     return ((1.0 - w) * positions[i] + w * positions[j]).astype(np.float32)
 
 
@@ -171,3 +172,25 @@ def track(
     if abs(fps - PRIOR_FPS) <= 1e-3:
         return out
     return _with_frames(phasemp.resample(out, fps), positions.shape[0])
+
+
+def lift(
+    keypoints: npt.NDArray[np.float32],
+    confidence: npt.NDArray[np.float32],
+    camera: phasemp.Camera,
+    fps: float,
+    out_fps: float,
+    use_phase: bool,
+    progress: Callable[[float], None] | None,
+    cancel: phasemp.CancelToken | None,
+) -> phasemp.Motion:
+    """A canonical body (PhaseMP world) lifted from ``(F, 21, 2)`` keypoints
+    and ``(F, 21)`` confidences at ``fps`` seen by ``camera``, returned at
+    ``out_fps`` over the same span."""
+    k30 = resample_positions(keypoints, fps)
+    c30 = np.nan_to_num(resample_positions(confidence.astype(np.float32), fps), nan=0.0)
+    out = phasemp.lift2d(k30, c30, camera=camera, model=model(use_phase), progress=progress, cancel=cancel).motion
+    if abs(out_fps - PRIOR_FPS) <= 1e-3:
+        return out
+    span = int(np.floor((keypoints.shape[0] - 1) * out_fps / fps + 1e-6)) + 1
+    return _with_frames(phasemp.resample(out, out_fps), span)

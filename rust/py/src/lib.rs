@@ -13,6 +13,7 @@ mod errors;
 mod fit;
 mod model;
 mod motion;
+mod observations;
 mod phase;
 mod progress;
 mod retarget;
@@ -55,5 +56,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit::fit_positions, m)?)?;
     m.add_function(wrap_pyfunction!(fit::lift2d, m)?)?;
     m.add_function(wrap_pyfunction!(phase::extract_phase, m)?)?;
+    m.add_function(wrap_pyfunction!(observations::load_positions, m)?)?;
+    m.add_function(wrap_pyfunction!(observations::load_keypoints, m)?)?;
     Ok(())
 }

@@ -37,6 +37,8 @@ __all__ = [
     "interp",
     "lift2d",
     "load_bvh",
+    "load_keypoints",
+    "load_positions",
     "parse_bvh",
     "preset_bone_map",
     "preset_scale",
@@ -279,3 +281,9 @@ def lift2d(
     cancel: CancelToken | None = None,
 ) -> Fit: ...
 def extract_phase(motion: Motion, *, model: Model | None = None) -> PhaseTrack: ...
+def load_positions(
+    path: str | os.PathLike[str],
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32], float]: ...
+def load_keypoints(
+    path: str | os.PathLike[str],
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32], Camera, float]: ...
