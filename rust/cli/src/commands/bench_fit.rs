@@ -9,7 +9,10 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use burn::prelude::*;
+use phasemp_eval::camera::Camera;
+use phasemp_fit::energy::{Keypoints, Observations};
 use phasemp_fit::kernels::Unroll;
+use phasemp_fit::tasks::{fit_observed, ObservedConfig, ObservedTask};
 use phasemp_fit::{denoise, inbetween, Control, DenoiseConfig, InbetweenConfig, Models};
 use phasemp_motion::Motion;
 use phasemp_prior::embedded::Shipped;
@@ -69,6 +72,16 @@ pub fn run(clip: PathBuf, runs: usize, long_frames: usize) -> Result<()> {
     let dcfg = DenoiseConfig::default();
     let s = time(runs, || Ok(denoise(&models, &window, &dcfg, &mut Control::none())?))?;
     println!("denoising, 91 frames: {s:.3} s");
+    for (task, name) in [
+        (ObservedTask::Fill, "filling the occluded lower body"),
+        (ObservedTask::Track, "fitting 6 sparse trackers"),
+        (ObservedTask::Lift2d, "lifting 2D keypoints"),
+    ] {
+        let obs = observations(&window, task);
+        let cfg = ObservedConfig::for_task(task);
+        let s = time(runs, || Ok(fit_observed(&models, &obs, 30.0, &cfg, &mut Control::none())?))?;
+        println!("{name}, 91 frames: {s:.3} s");
+    }
 
     // One stage-3 iteration (rollout forward + backward) of 90 frames.
     let net = &models.net;
@@ -105,6 +118,34 @@ pub fn run(clip: PathBuf, runs: usize, long_frames: usize) -> Result<()> {
         println!("peak memory: {m:.0} MiB");
     }
     Ok(())
+}
+
+/// What each observed task sees of `window` (canonical, 30 fps): every joint
+/// but the legs (fill, BENCHMARKS.md's lower-body occlusion), Hips, Head,
+/// hands and feet (track), or every joint through the benchmark camera (lift2d).
+fn observations(window: &Motion, task: ObservedTask) -> Observations {
+    let world = window.global_positions();
+    let names: Vec<&str> = window.skeleton.names().collect();
+    let n = names.len();
+    let mut obs = Observations::empty(window.frames());
+    let seen = |j: usize| match task {
+        ObservedTask::Fill => !["UpperLeg", "LowerLeg", "Foot", "Toes"].iter().any(|p| names[j].starts_with(p)),
+        ObservedTask::Track => ["Hips", "Head", "Hand_L", "Hand_R", "Foot_L", "Foot_R"].contains(&names[j]),
+        ObservedTask::Lift2d => false,
+    };
+    for (k, p) in world.iter().enumerate() {
+        if seen(k % n) {
+            obs.positions[k] = *p;
+            obs.weights[k] = 1.0;
+        }
+    }
+    if task == ObservedTask::Lift2d {
+        let camera = Camera::benchmark();
+        let points: Vec<glam::Vec2> = world.iter().map(|p| camera.project(*p).unwrap_or(glam::Vec2::NAN)).collect();
+        let confidence = points.iter().map(|p| if p.is_finite() { 1.0 } else { 0.0 }).collect();
+        obs.keypoints = Some(Keypoints { points: points.iter().map(|p| if p.is_finite() { *p } else { glam::Vec2::ZERO }).collect(), confidence, camera });
+    }
+    obs
 }
 
 /// The rollout of `steps` frames and its backward pass with burn's autodiff

@@ -56,6 +56,9 @@ pub struct Args {
     /// Weight of collocation's dynamics term (default: each task's).
     #[arg(long)]
     pub dynamics: Option<f32>,
+    /// Multiplies each task's λ_prior (the latents under the prior) by this factor.
+    #[arg(long)]
+    pub prior_scale: Option<f32>,
 }
 
 /// How the learned methods' stage 3 is set up (tuning on val.txt).
@@ -63,12 +66,16 @@ pub struct Args {
 struct FitTuning {
     shooting: bool,
     dynamics: Option<f32>,
+    prior_scale: Option<f32>,
 }
 
 impl FitTuning {
     fn apply(&self, m: &mut FitMethod) {
         use phasemp_fit::stage3::Formulation;
         for s in [&mut m.inbetween.stage3, &mut m.denoise.stage3, &mut m.positions.stage3, &mut m.keypoints.stage3] {
+            if let Some(k) = self.prior_scale {
+                s.weights.prior *= k;
+            }
             if self.shooting {
                 s.formulation = Formulation::Shooting;
             } else if let (Some(rho), Formulation::Collocation { dynamics }) = (self.dynamics, &mut s.formulation) {
@@ -226,6 +233,7 @@ pub fn run(a: Args) -> Result<()> {
                 other => bail!("--formulation {other}: collocation or shooting"),
             },
             dynamics: a.dynamics,
+            prior_scale: a.prior_scale,
         };
         let methods = methods_for(task, &a.method, tuning)?;
         if methods.is_empty() {
