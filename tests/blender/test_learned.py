@@ -140,7 +140,7 @@ def test_track_fits_the_armature_to_empties(walk: Any) -> None:
     before = snapshot(original)
     bone_map = {it.target: it.bone for it in walk.data.phasemp_bone_map}
     _range()
-    assert bpy.ops.phasemp.track() == {"FINISHED"}
+    assert bpy.ops.phasemp.track(tracker_task="TRACK") == {"FINISHED"}
     new = walk.animation_data.action
     assert new != original and new.name.endswith(".phasemp_track")
     assert_same(snapshot(original), before)
@@ -228,3 +228,20 @@ def test_lift2d_without_a_camera_is_reported(walk: Any, tmp_path: Any) -> None:
     s.keypoint_camera = "FILE"
     with pytest.raises(RuntimeError, match="17"):
         bpy.ops.phasemp.lift2d()
+
+
+@pytest.mark.parametrize("mode", ["FILL"])
+def test_track_with_marker_weights_follows_the_markers(walk: Any, mode: str) -> None:
+    """The "markers with gaps" setting (the fill task's weights) on the same empties."""
+    _, truth = _tracker_empties(walk)
+    bone_map = {it.target: it.bone for it in walk.data.phasemp_bone_map}
+    _range()
+    assert bpy.ops.phasemp.track(tracker_task=mode) == {"FINISHED"}
+    assert walk.animation_data.action.name.endswith(".phasemp_track")
+    scene = bpy.context.scene
+    err = []
+    for i, f in enumerate(range(LO, HI + 1)):
+        scene.frame_set(f)
+        for j in TRACKED:
+            err.append(np.linalg.norm(np.array(walk.matrix_world @ walk.pose.bones[bone_map[j]].head) - truth[j][i]))
+    assert float(np.mean(err)) < 8.0, np.mean(err)

@@ -29,6 +29,7 @@ from .properties import (
     cutoff_prop,
     order_prop,
     polyorder_prop,
+    tracker_task_prop,
     use_phase_prop,
     window_prop,
 )
@@ -385,6 +386,7 @@ class PHASEMP_OT_track(_Runner, bpy.types.Operator):
     bl_label = "Track Trackers"
 
     use_phase: use_phase_prop()  # type: ignore[valid-type]
+    tracker_task: tracker_task_prop()  # type: ignore[valid-type]
 
     @classmethod
     def poll(cls, context: Any) -> bool:
@@ -415,12 +417,13 @@ class PHASEMP_OT_track(_Runner, bpy.types.Operator):
             scene.frame_set(here)
         fps = scene_fps(scene)
         use_phase = bool(self._setting(context, "use_phase"))
+        tracker_task = str(self._setting(context, "tracker_task")).lower()
         skeleton = phasemp.Skeleton(rig.names, rig.parents.tolist(), rig.offsets.astype(np.float32))
         back_map = {b: j for j, b in used.items()}
         obj_name = obj.name
 
         def work(progress: Callable[[float], None], cancel: phasemp.CancelToken) -> Any:
-            body = learned.track(positions, fps, use_phase, progress, cancel)
+            body = learned.track(positions, fps, use_phase, tracker_task, progress, cancel)
             back = phasemp.retarget(body, back_map, skeleton)
             return rig_mod.motion_to_pose(rig, back.translations, back.rotations, 1.0)
 

@@ -125,6 +125,7 @@ class PHASEMP_PT_trackers(_Panel, bpy.types.Panel):
             row.prop(e, "phasemp_joint", text="")
         col = layout.column()
         col.enabled = bool(empties) and not context.window_manager.phasemp_running
+        col.prop(context.scene.phasemp, "tracker_task")
         col.prop(context.scene.phasemp, "use_phase")
         col.operator("phasemp.track", icon="CON_TRACKTO")
 

@@ -63,6 +63,17 @@ def use_phase_prop() -> Any:
     )
 
 
+def tracker_task_prop() -> Any:
+    return EnumProperty(
+        name="Trackers", default="TRACK",
+        items=[
+            ("TRACK", "Sparse", "A few trackers (head, hands, feet…): the prior fills in the rest of the body"),
+            ("FILL", "Markers with gaps", "Markers on most joints, some occluded or missing for a while"),
+        ],
+        description="What the empties are; it picks the fit's weights",
+    )
+
+
 def _joint_items(self: Any, context: Any) -> list[tuple[str, str, str]]:
     return _JOINT_ITEMS
 
@@ -108,6 +119,7 @@ class PHASEMP_PG_settings(bpy.types.PropertyGroup):
     window: window_prop()  # type: ignore[valid-type]
     polyorder: polyorder_prop()  # type: ignore[valid-type]
     use_phase: use_phase_prop()  # type: ignore[valid-type]
+    tracker_task: tracker_task_prop()  # type: ignore[valid-type]
     keypoints_file: StringProperty(  # type: ignore[valid-type]
         name="Keypoints", subtype="FILE_PATH",
         description="2D keypoints of a video as JSON (the phasemp CLI's format; COCO-17 or canonical joints)",

@@ -161,14 +161,17 @@ def track(
     positions: npt.NDArray[np.float32],
     fps: float,
     use_phase: bool,
+    task: str,
     progress: Callable[[float], None] | None,
     cancel: phasemp.CancelToken | None,
 ) -> phasemp.Motion:
     """A canonical body fitted to tracker positions (``(F, 21, 3)`` metres, Y
-    up, NaN where a joint has no tracker) at ``fps``, returned at ``fps`` with
-    ``F`` frames."""
+    up, NaN where a joint has no tracker or its tracker is not seen) at
+    ``fps``, returned at ``fps`` with ``F`` frames. ``task``: ``"track"`` (a
+    few trackers) or ``"fill"`` (markers on most joints, with gaps and
+    occlusions); it picks the fit's weights."""
     p30 = resample_positions(positions, fps)
-    out = phasemp.fit_positions(p30, task="track", model=model(use_phase), progress=progress, cancel=cancel).motion
+    out = phasemp.fit_positions(p30, task=task, model=model(use_phase), progress=progress, cancel=cancel).motion
     if abs(fps - PRIOR_FPS) <= 1e-3:
         return out
     return _with_frames(phasemp.resample(out, fps), positions.shape[0])
