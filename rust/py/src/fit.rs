@@ -32,7 +32,8 @@ use crate::progress::{CancelToken, Progress};
 ///   (normalised; ``P = 0`` for the no-phase model and after ``stage1_only``);
 /// * ``clips``: per 90-frame clip, a dict of its first frame, frame count, the
 ///   energy terms at the start and at the result, and whether it diverged;
-/// * ``diverged``: True when any clip diverged (its best iterate was kept).
+/// * ``diverged``: True when any clip diverged (its best iterate was kept;
+///   the task also raised a ``RuntimeWarning``).
 #[pyclass(module = "phasemp._native", name = "Fit", frozen)]
 pub struct PyFit {
     out: FitOutput,
@@ -104,6 +105,26 @@ impl PyFit {
     }
 }
 
+/// `out` as a [`PyFit`]; a fit that diverged in some clip (its best iterate
+/// kept) also raises a `RuntimeWarning` naming the clips.
+fn finished(py: Python<'_>, out: FitOutput) -> PyResult<PyFit> {
+    if out.diverged() {
+        let clips: Vec<String> = out
+            .clips
+            .iter()
+            .filter(|c| c.diverged)
+            .map(|c| format!("frames {}–{}", c.first_frame, c.first_frame + c.frames - 1))
+            .collect();
+        let msg = std::ffi::CString::new(format!(
+            "phasemp: the optimisation diverged in {}; the best iterate was kept (Fit.diverged)",
+            clips.join(", ")
+        ))
+        .expect("no NUL in the message");
+        PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyRuntimeWarning>(), &msg, 1)?;
+    }
+    Ok(PyFit { out })
+}
+
 fn curve(name: &str) -> Result<KeyCurve> {
     match name {
         "interp" => Ok(KeyCurve::Interp),
@@ -138,7 +159,8 @@ pub fn inbetween(
     };
     let models = PyModel::models_or_default(py, model.as_deref())?;
     let p = Progress::new(progress, cancel.as_deref());
-    run(py, || p.fit(|c| tasks::inbetween(&models, m, &keys, &config, c)).map(|out| PyFit { out }))
+    let out = run(py, || p.fit(|c| tasks::inbetween(&models, m, &keys, &config, c)))?;
+    finished(py, out)
 }
 
 /// Denoises ``motion`` (canonical skeleton, 30 fps, at least 2 frames)
@@ -164,7 +186,8 @@ pub fn denoise(
     };
     let models = PyModel::models_or_default(py, model.as_deref())?;
     let p = Progress::new(progress, cancel.as_deref());
-    run(py, || p.fit(|c| tasks::denoise(&models, m, &config, c)).map(|out| PyFit { out }))
+    let out = run(py, || p.fit(|c| tasks::denoise(&models, m, &config, c)))?;
+    finished(py, out)
 }
 
 fn observed_task(name: &str) -> Result<ObservedTask> {
@@ -339,5 +362,6 @@ fn fit_observations(
         });
     }
     let models = PyModel::models_or_default(py, model.as_deref())?;
-    run(py, || p.fit(|c| tasks::fit_observed(&models, &obs, fps, &config, c)).map(|out| PyFit { out }))
+    let out = run(py, || p.fit(|c| tasks::fit_observed(&models, &obs, fps, &config, c)))?;
+    finished(py, out)
 }
