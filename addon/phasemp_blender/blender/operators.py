@@ -379,7 +379,37 @@ def write_body_action(obj_name: str, rig: Any, used: dict[str, str], frames: Any
     return bridge.new_action(obj, f"{obj.name}.{suffix}", frames, curves), old
 
 
-class PHASEMP_OT_track(_Runner, bpy.types.Operator):
+class BodyTarget:
+    """The armature a whole-body fit drives (read on the main thread): its
+    name, bone map ``{canonical joint: bone}`` and rest pose."""
+
+    def __init__(self, context: Any) -> None:
+        obj = target_armature(context)
+        if obj is None:
+            raise TaskError("set the armature to drive in the PhaseMP panel")
+        self.name = obj.name
+        self.bone_map = checked_bone_map(obj.data)
+        self.rig = bridge.read_rig(obj, 1.0)
+        self.skeleton = phasemp.Skeleton(self.rig.names, self.rig.parents.tolist(), self.rig.offsets.astype(np.float32))
+
+    def pose(self, canonical: phasemp.Motion) -> Any:
+        """A canonical motion (the armature's frame) → ``(quats, locs)`` of its bones (no bpy)."""
+        back = phasemp.retarget(canonical, {b: j for j, b in self.bone_map.items()}, self.skeleton)
+        return rig_mod.motion_to_pose(self.rig, back.translations, back.rotations, 1.0)
+
+    def write(self, frames: Any, pose: Any, suffix: str) -> tuple[Any, Any]:
+        return write_body_action(self.name, self.rig, self.bone_map, frames, pose, suffix)
+
+
+class _BodyFit(_Runner):
+    """An operator that fits the target armature's whole body (track, lift2d)."""
+
+    @classmethod
+    def poll(cls, context: Any) -> bool:
+        return target_armature(context) is not None
+
+
+class PHASEMP_OT_track(_BodyFit, bpy.types.Operator):
     """Fit the armature's whole body to the selected tracker empties through PhaseMP's motion prior, into a new action"""
 
     bl_idname = "phasemp.track"
@@ -388,20 +418,13 @@ class PHASEMP_OT_track(_Runner, bpy.types.Operator):
     use_phase: use_phase_prop()  # type: ignore[valid-type]
     tracker_task: tracker_task_prop()  # type: ignore[valid-type]
 
-    @classmethod
-    def poll(cls, context: Any) -> bool:
-        return target_armature(context) is not None
-
     def prepare(self, context: Any) -> tuple[Work, Finish]:
-        obj = target_armature(context)
-        if obj is None:
-            raise TaskError("set the armature to drive in the PhaseMP panel")
-        used = checked_bone_map(obj.data)
-        trackers = tracker_joints(context, used)
+        target = BodyTarget(context)
+        obj = bpy.data.objects[target.name]
+        trackers = tracker_joints(context, target.bone_map)
         lo, hi = tracker_range(context, trackers)
         frames = np.arange(lo, hi + 1)
-        rig = bridge.read_rig(obj, 1.0)
-        unit = learned.leg_scale(rig.heads, rig.names, used)
+        unit = learned.leg_scale(target.rig.heads, target.rig.names, target.bone_map)
         canonical = phasemp.canonical_skeleton().names
         positions = np.full((len(frames), len(canonical), 3), np.nan, dtype=np.float32)
         scene = context.scene
@@ -418,17 +441,12 @@ class PHASEMP_OT_track(_Runner, bpy.types.Operator):
         fps = scene_fps(scene)
         use_phase = bool(self._setting(context, "use_phase"))
         tracker_task = str(self._setting(context, "tracker_task")).lower()
-        skeleton = phasemp.Skeleton(rig.names, rig.parents.tolist(), rig.offsets.astype(np.float32))
-        back_map = {b: j for j, b in used.items()}
-        obj_name = obj.name
 
         def work(progress: Callable[[float], None], cancel: phasemp.CancelToken) -> Any:
-            body = learned.track(positions, fps, use_phase, tracker_task, progress, cancel)
-            back = phasemp.retarget(body, back_map, skeleton)
-            return rig_mod.motion_to_pose(rig, back.translations, back.rotations, 1.0)
+            return target.pose(learned.track(positions, fps, use_phase, tracker_task, progress, cancel))
 
         def finish(context: Any, pose: Any) -> str:
-            new, old = write_body_action(obj_name, rig, used, frames, pose, "phasemp_track")
+            new, old = target.write(frames, pose, "phasemp_track")
             kept = f"; '{old.name}' is unchanged" if old is not None else ""
             return f"tracked {len(trackers)} trackers over frames {lo}–{hi}: wrote action '{new.name}'{kept}"
 
@@ -451,7 +469,7 @@ def scene_camera(context: Any) -> phasemp.Camera:
     )
 
 
-class PHASEMP_OT_lift2d(_Runner, bpy.types.Operator):
+class PHASEMP_OT_lift2d(_BodyFit, bpy.types.Operator):
     """Lift 2D keypoints from a video (a JSON file of the phasemp CLI's format, COCO-17 or canonical) to the armature's 3D motion through PhaseMP's motion prior, into a new action"""
 
     bl_idname = "phasemp.lift2d"
@@ -460,41 +478,28 @@ class PHASEMP_OT_lift2d(_Runner, bpy.types.Operator):
     filepath: StringProperty(name="Keypoints", subtype="FILE_PATH")  # type: ignore[valid-type]
     use_phase: use_phase_prop()  # type: ignore[valid-type]
 
-    @classmethod
-    def poll(cls, context: Any) -> bool:
-        return target_armature(context) is not None
-
     def prepare(self, context: Any) -> tuple[Work, Finish]:
-        obj = target_armature(context)
-        if obj is None:
-            raise TaskError("set the armature to drive in the PhaseMP panel")
-        used = checked_bone_map(obj.data)
+        target = BodyTarget(context)
         s = context.scene.phasemp
         path = bpy.path.abspath(self.filepath or s.keypoints_file)
         if not path:
             raise TaskError("choose the 2D keypoint file (JSON) in the PhaseMP panel")
         cam = scene_camera(context) if s.keypoint_camera == "SCENE" else None
-        rig = bridge.read_rig(obj, 1.0)
-        skeleton = phasemp.Skeleton(rig.names, rig.parents.tolist(), rig.offsets.astype(np.float32))
-        back_map = {b: j for j, b in used.items()}
-        placement = np.array(obj.matrix_world)
+        placement = np.array(bpy.data.objects[target.name].matrix_world)
         fps = scene_fps(context.scene)
         start = s.frame_start if s.range_mode == "CUSTOM" else context.scene.frame_start
         use_phase = bool(self._setting(context, "use_phase"))
-        obj_name = obj.name
         frames_out: list[Any] = []
 
         def work(progress: Callable[[float], None], cancel: phasemp.CancelToken) -> Any:
             points, confidence, file_camera, file_fps = phasemp.load_keypoints(path)
             body = learned.lift(points, confidence, cam or file_camera, file_fps, fps, use_phase, progress, cancel)
-            local = camera_mod.world_to_object(body, placement)
-            back = phasemp.retarget(local, back_map, skeleton)
-            frames_out.append(np.arange(start, start + back.frames))
-            return rig_mod.motion_to_pose(rig, back.translations, back.rotations, 1.0)
+            frames_out.append(np.arange(start, start + body.frames))
+            return target.pose(camera_mod.world_to_object(body, placement))
 
         def finish(context: Any, pose: Any) -> str:
             frames = frames_out[0]
-            new, old = write_body_action(obj_name, rig, used, frames, pose, "phasemp_lift2d")
+            new, old = target.write(frames, pose, "phasemp_lift2d")
             kept = f"; '{old.name}' is unchanged" if old is not None else ""
             which = "the scene camera" if cam is not None else "the file's camera"
             return f"lifted {len(frames)} frames seen by {which} onto frames {frames[0]}–{frames[-1]}: wrote action '{new.name}'{kept}"
