@@ -101,6 +101,20 @@ def checked_bone_map(arm: Any) -> dict[str, str]:
     return {j: b for j, b in mapping.items() if b}
 
 
+def read_armature_take(context: Any, purpose: str) -> tuple[Any, Any, Any, int, int, Any]:
+    """The target armature, its action and slot, the frame range and the take
+    read over it (main thread); :class:`TaskError` naming what is missing
+    (``purpose`` ends the no-action message, e.g. "to work on")."""
+    obj = target_armature(context)
+    if obj is None:
+        raise TaskError("select an armature (or set one in the PhaseMP panel)")
+    action, slot = bridge.current_action(obj)
+    if action is None:
+        raise TaskError(f"armature '{obj.name}' has no action {purpose}")
+    lo, hi = frame_range(context, action, slot)
+    return obj, action, slot, lo, hi, bridge.read_take(obj, action, slot, lo, hi, scene_fps(context.scene))
+
+
 def read_body(context: Any, obj: Any, take: Any) -> tasks.Body:
     """The whole-body input of a learned method (main thread)."""
     used = checked_bone_map(obj.data)
@@ -226,15 +240,8 @@ class _ActionTask(_Runner):
         raise NotImplementedError
 
     def prepare(self, context: Any) -> tuple[Work, Finish]:
-        obj = target_armature(context)
-        if obj is None:
-            raise TaskError("select an armature (or set one in the PhaseMP panel)")
-        action, slot = bridge.current_action(obj)
-        if action is None:
-            raise TaskError(f"armature '{obj.name}' has no action to work on")
+        obj, action, slot, lo, hi, take = read_armature_take(context, "to work on")
         method = tasks.method(self._method_id(context))
-        lo, hi = frame_range(context, action, slot)
-        take = bridge.read_take(obj, action, slot, lo, hi, scene_fps(context.scene))
         settings = {n: self._setting(context, n) for n in method.settings}
         body = None if method.per_bone else read_body(context, obj, take)
         obj_name, action_name = obj.name, action.name
@@ -518,14 +525,7 @@ class PHASEMP_OT_extract_phase(_Runner, bpy.types.Operator):
         return target_armature(context) is not None
 
     def prepare(self, context: Any) -> tuple[Work, Finish]:
-        obj = target_armature(context)
-        if obj is None:
-            raise TaskError("select an armature (or set one in the PhaseMP panel)")
-        action, slot = bridge.current_action(obj)
-        if action is None:
-            raise TaskError(f"armature '{obj.name}' has no action to read the phase of")
-        lo, hi = frame_range(context, action, slot)
-        take = bridge.read_take(obj, action, slot, lo, hi, scene_fps(context.scene))
+        obj, _, _, lo, hi, take = read_armature_take(context, "to read the phase of")
         body = read_body(context, obj, take)
         name = f"{obj.name}.phase"
 
