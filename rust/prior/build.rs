@@ -11,7 +11,10 @@ fn main() {
             println!("cargo::rerun-if-changed=model/{name}/{file}");
         }
         let dir = Path::new("model").join(name);
-        if dir.join("prior.bpk").is_file() && dir.join("prior.json").is_file() && dir.join("model_card.json").is_file() {
+        if dir.join("prior.bpk").is_file()
+            && dir.join("prior.json").is_file()
+            && dir.join("model_card.json").is_file()
+        {
             println!("cargo::rustc-cfg=prior_{name}");
         }
     }

@@ -95,7 +95,10 @@ mod tests {
         assert_eq!(a.training_config(), TrainingConfig::new(PaeConfig::new()));
         assert_eq!(a.data, std::path::Path::new("../shared/data/bandai"));
         assert_eq!((a.resume, a.max_epochs, a.limit_clips), (false, None, None));
-        assert_eq!((a.train_group, a.val_group), (phasemp_pae::Group::All, phasemp_pae::Group::All));
+        assert_eq!(
+            (a.train_group, a.val_group),
+            (phasemp_pae::Group::All, phasemp_pae::Group::All)
+        );
     }
 
     #[test]
@@ -117,16 +120,48 @@ mod tests {
     #[test]
     fn train_pae_options_reach_the_config() {
         let a = train_pae(&[
-            "--epochs", "3", "--windows", "100", "--batch", "10", "--lr", "1e-3", "--seed", "7", "--val-stride", "5",
-            "--resume", "--max-epochs", "1", "--limit-clips", "4", "--train-group", "A", "--val-group", "half-odd",
+            "--epochs",
+            "3",
+            "--windows",
+            "100",
+            "--batch",
+            "10",
+            "--lr",
+            "1e-3",
+            "--seed",
+            "7",
+            "--val-stride",
+            "5",
+            "--resume",
+            "--max-epochs",
+            "1",
+            "--limit-clips",
+            "4",
+            "--train-group",
+            "A",
+            "--val-group",
+            "half-odd",
         ]);
         let c = a.training_config();
         assert_eq!(
-            (c.epochs, c.windows_per_epoch, c.batch_size, c.learning_rate, c.seed, c.val_stride),
+            (
+                c.epochs,
+                c.windows_per_epoch,
+                c.batch_size,
+                c.learning_rate,
+                c.seed,
+                c.val_stride
+            ),
             (3, 100, 10, 1e-3, 7, 5)
         );
-        assert_eq!((a.resume, a.max_epochs, a.limit_clips), (true, Some(1), Some(4)));
-        assert_eq!((a.train_group, a.val_group), (phasemp_pae::Group::A, phasemp_pae::Group::HalfOdd));
+        assert_eq!(
+            (a.resume, a.max_epochs, a.limit_clips),
+            (true, Some(1), Some(4))
+        );
+        assert_eq!(
+            (a.train_group, a.val_group),
+            (phasemp_pae::Group::A, phasemp_pae::Group::HalfOdd)
+        );
         let bad = Cli::try_parse_from(["phasemp", "train", "pae", "--train-group", "C"]);
         let msg = bad.err().unwrap().to_string();
         assert!(msg.contains("unknown group 'C'"), "{msg}");

@@ -248,7 +248,9 @@ pub fn gap_frames(frames: usize, gap: usize) -> Result<Vec<bool>> {
 /// inside the gap, visible elsewhere.
 pub fn gap_visible(joints: usize, frames: usize, gap: usize) -> Result<Vec<bool>> {
     let r = gap_range(frames, gap)?;
-    Ok((0..frames * joints).map(|i| !r.contains(&(i / joints))).collect())
+    Ok((0..frames * joints)
+        .map(|i| !r.contains(&(i / joints)))
+        .collect())
 }
 
 /// Visibility `[frames * joints]` of the `sparse` task: the [`SPARSE_TRACKERS`]
@@ -260,7 +262,9 @@ pub fn sparse_visible(skeleton: &Skeleton, frames: usize) -> Result<Vec<bool>> {
 
 /// A joint behind (or in the plane of) the camera: it cannot be projected.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("frame {frame}, joint {joint}: the point is {depth} m in front of the camera (must be > 0)")]
+#[error(
+    "frame {frame}, joint {joint}: the point is {depth} m in front of the camera (must be > 0)"
+)]
 pub struct BehindCamera {
     pub frame: usize,
     pub joint: usize,
@@ -317,7 +321,10 @@ pub fn keypoints<R: Rng + ?Sized>(
             points.push(Vec2::ZERO);
             confidence.push(0.0);
         } else {
-            points.push(Vec2::new((p.x as f64 + du) as f32, (p.y as f64 + dv) as f32));
+            points.push(Vec2::new(
+                (p.x as f64 + du) as f32,
+                (p.y as f64 + dv) as f32,
+            ));
             confidence.push(1.0);
         }
     }

@@ -95,14 +95,17 @@ impl Variant {
 
     pub fn parse(task: TaskKind, name: &str) -> Result<Variant> {
         let all = Variant::all(task);
-        all.iter().copied().find(|v| v.name() == name).ok_or_else(|| {
-            let names: Vec<String> = all.iter().map(|v| v.name()).collect();
-            EvalError::Invalid(format!(
-                "task '{}' has no variant '{name}' (variants: {})",
-                task.name(),
-                names.join(", ")
-            ))
-        })
+        all.iter()
+            .copied()
+            .find(|v| v.name() == name)
+            .ok_or_else(|| {
+                let names: Vec<String> = all.iter().map(|v| v.name()).collect();
+                EvalError::Invalid(format!(
+                    "task '{}' has no variant '{name}' (variants: {})",
+                    task.name(),
+                    names.join(", ")
+                ))
+            })
     }
 
     /// Window length and step, frames.
@@ -207,7 +210,12 @@ pub fn ground_truth(clips: &[Clip], w: WindowRef, variant: Variant) -> Result<Mo
 
 /// The observation a method gets for a window. `window_index` selects the
 /// window's random stream.
-pub fn observe(variant: Variant, gt: &Motion, seed: u64, window_index: usize) -> Result<Observation> {
+pub fn observe(
+    variant: Variant,
+    gt: &Motion,
+    seed: u64,
+    window_index: usize,
+) -> Result<Observation> {
     let mut rng = corruption::window_rng(seed, window_index);
     let skeleton = gt.skeleton.clone();
     let joints = gt.joints();
@@ -235,7 +243,11 @@ pub fn observe(variant: Variant, gt: &Motion, seed: u64, window_index: usize) ->
                 Variant::Gap { frames: g } => corruption::gap_visible(joints, frames, g)?,
                 _ => unreachable!(),
             };
-            let noisy = corruption::position_noise(&positions(), corruption::OCCLUSION_POSITION_STD, &mut rng);
+            let noisy = corruption::position_noise(
+                &positions(),
+                corruption::OCCLUSION_POSITION_STD,
+                &mut rng,
+            );
             Observation::Positions {
                 skeleton,
                 fps: gt.fps,
@@ -374,9 +386,9 @@ fn score(
         ],
     };
     let dump = keep_dump.then(|| {
-        let pq = pred_q
-            .clone()
-            .unwrap_or_else(|| vec![Quat::from_xyzw(f32::NAN, f32::NAN, f32::NAN, f32::NAN); gt_q.len()]);
+        let pq = pred_q.clone().unwrap_or_else(|| {
+            vec![Quat::from_xyzw(f32::NAN, f32::NAN, f32::NAN, f32::NAN); gt_q.len()]
+        });
         (gt_p.clone(), gt_q.clone(), pp.clone(), pq)
     });
     Ok(WindowScore {
@@ -455,7 +467,9 @@ pub fn run(protocol: &Protocol, variant: Variant, method: &dyn Method) -> Result
     let skipped = scored.iter().filter(|s| s.is_none()).count();
     let scores: Vec<WindowScore> = scored.into_iter().flatten().collect();
     if scores.is_empty() {
-        return Err(EvalError::Invalid(format!("every one of the {skipped} windows has a joint behind the camera")));
+        return Err(EvalError::Invalid(format!(
+            "every one of the {skipped} windows has a joint behind the camera"
+        )));
     }
     let seconds = started.elapsed().as_secs_f64();
 
@@ -519,7 +533,9 @@ pub fn l2p_stats(clips: &[Clip]) -> Result<PositionStats> {
     let (frames, step, reference) = L2P_STATS_WINDOW;
     let wins = cut_windows(clips, frames, step, None);
     if wins.is_empty() {
-        return Err(EvalError::Invalid("no 50-frame window for the L2P statistics".into()));
+        return Err(EvalError::Invalid(
+            "no 50-frame window for the L2P statistics".into(),
+        ));
     }
     let joints = clips[0].motion.joints();
     let parts: Vec<metrics::PositionStatsBuilder> = wins

@@ -82,7 +82,11 @@ pub fn print_table(results: &[TaskResult]) {
                 }
             }
         }
-        let skipped = if rows[0].skipped > 0 { format!(", {} left out: a joint behind the camera", rows[0].skipped) } else { String::new() };
+        let skipped = if rows[0].skipped > 0 {
+            format!(", {} left out: a joint behind the camera", rows[0].skipped)
+        } else {
+            String::new()
+        };
         println!(
             "\n{task} / {variant}  ({} windows{skipped}, split {})",
             rows[0].n_windows, rows[0].split
@@ -139,10 +143,26 @@ pub fn write_dump(dir: &Path, result: &TaskResult) -> Result<()> {
     let shape4 = [d.windows as u64, d.frames as u64, d.joints as u64, 4];
     let pos = |v: &[Vec3]| v.iter().flat_map(|p| p.to_array()).collect::<Vec<f32>>();
     let rot = |v: &[Quat]| v.iter().flat_map(|q| q.to_array()).collect::<Vec<f32>>();
-    write_npy(&dir.join(format!("{stem}_gt_positions.npy")), &shape3, &pos(&d.gt_positions))?;
-    write_npy(&dir.join(format!("{stem}_pred_positions.npy")), &shape3, &pos(&d.pred_positions))?;
-    write_npy(&dir.join(format!("{stem}_gt_rotations.npy")), &shape4, &rot(&d.gt_rotations))?;
-    write_npy(&dir.join(format!("{stem}_pred_rotations.npy")), &shape4, &rot(&d.pred_rotations))?;
+    write_npy(
+        &dir.join(format!("{stem}_gt_positions.npy")),
+        &shape3,
+        &pos(&d.gt_positions),
+    )?;
+    write_npy(
+        &dir.join(format!("{stem}_pred_positions.npy")),
+        &shape3,
+        &pos(&d.pred_positions),
+    )?;
+    write_npy(
+        &dir.join(format!("{stem}_gt_rotations.npy")),
+        &shape4,
+        &rot(&d.gt_rotations),
+    )?;
+    write_npy(
+        &dir.join(format!("{stem}_pred_rotations.npy")),
+        &shape4,
+        &rot(&d.pred_rotations),
+    )?;
     Ok(())
 }
 
@@ -154,7 +174,8 @@ fn write_npy(path: &Path, shape: &[u64], data: &[f32]) -> Result<()> {
         .writer(BufWriter::new(file))
         .begin_nd()
         .map_err(|e| output_error(path, e))?;
-    w.extend(data.iter().copied()).map_err(|e| output_error(path, e))?;
+    w.extend(data.iter().copied())
+        .map_err(|e| output_error(path, e))?;
     w.finish().map_err(|e| output_error(path, e))?;
     Ok(())
 }

@@ -89,8 +89,14 @@ impl Observation {
     pub fn frames(&self) -> usize {
         match self {
             Observation::Poses { motion, .. } | Observation::Noisy { motion } => motion.frames(),
-            Observation::Positions { positions, skeleton, .. } => positions.len() / skeleton.len(),
-            Observation::Keypoints { points, skeleton, .. } => points.len() / skeleton.len(),
+            Observation::Positions {
+                positions,
+                skeleton,
+                ..
+            } => positions.len() / skeleton.len(),
+            Observation::Keypoints {
+                points, skeleton, ..
+            } => points.len() / skeleton.len(),
         }
     }
 }

@@ -41,9 +41,8 @@ pub fn try_heading(positions: &[Vec3], skeleton: &Skeleton) -> Result<f32> {
     }
     joint_index(skeleton, "UpperLeg_L")?;
     joint_index(skeleton, "UpperLeg_R")?;
-    try_heading_from_positions(positions, skeleton).ok_or_else(|| {
-        EvalError::Invalid("heading: the left-to-right vector is vertical".into())
-    })
+    try_heading_from_positions(positions, skeleton)
+        .ok_or_else(|| EvalError::Invalid("heading: the left-to-right vector is vertical".into()))
 }
 
 /// [`try_heading`] for the evaluation skeleton.

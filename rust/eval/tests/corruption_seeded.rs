@@ -176,7 +176,10 @@ fn jitter_statistics() {
     assert!((rms - 4.0).abs() < 0.06, "rms {rms}");
     // |N(0, σ)| has mean σ·sqrt(2/π) ≈ 3.19°.
     let mean = angles.iter().sum::<f64>() / angles.len() as f64;
-    assert!((mean - 4.0 * (2.0 / std::f64::consts::PI).sqrt()).abs() < 0.06, "mean {mean}");
+    assert!(
+        (mean - 4.0 * (2.0 / std::f64::consts::PI).sqrt()).abs() < 0.06,
+        "mean {mean}"
+    );
     let axis_mean = out
         .rotations
         .iter()
@@ -184,10 +187,16 @@ fn jitter_statistics() {
         .fold(Vec3::ZERO, |a, b| a + b)
         / out.rotations.len() as f32;
     assert!(axis_mean.length() < 0.03, "{axis_mean}");
-    let d: Vec<Vec3> = (0..frames).map(|f| out.translation(f, 0) - m.translation(f, 0)).collect();
+    let d: Vec<Vec3> = (0..frames)
+        .map(|f| out.translation(f, 0) - m.translation(f, 0))
+        .collect();
     for axis in 0..3 {
         let var = d.iter().map(|v| (v[axis] as f64).powi(2)).sum::<f64>() / frames as f64;
-        assert!((var.sqrt() - 0.01).abs() < 0.0006, "axis {axis}: {}", var.sqrt());
+        assert!(
+            (var.sqrt() - 0.01).abs() < 0.0006,
+            "axis {axis}: {}",
+            var.sqrt()
+        );
     }
 }
 
@@ -201,10 +210,18 @@ fn spike_rate_and_shape() {
     let pairs = (frames * 21) as f64;
     let onsets = s.onsets.iter().filter(|o| **o).count() as f64;
     // Binomial(63 000, 0.01): mean 630, sd ≈ 25.
-    assert!((onsets / pairs - 0.01).abs() < 0.0013, "onset rate {}", onsets / pairs);
+    assert!(
+        (onsets / pairs - 0.01).abs() < 0.0013,
+        "onset rate {}",
+        onsets / pairs
+    );
     let affected = s.affected.iter().filter(|a| **a > 0).count() as f64;
     // Mean spike length 2 frames → ≈ 2% affected (slightly less for overlaps).
-    assert!((affected / onsets - 2.0).abs() < 0.12, "{}", affected / onsets);
+    assert!(
+        (affected / onsets - 2.0).abs() < 0.12,
+        "{}",
+        affected / onsets
+    );
     let mut lens = [0usize; 4];
     for i in 0..s.onsets.len() {
         let (f, j) = (i / 21, i % 21);
@@ -239,7 +256,11 @@ fn keypoints_drop_rate_and_noise() {
     let sk = Arc::new(eval_skeleton());
     let frames = 1000;
     let m = some_motion(&sk, frames);
-    let p: Vec<Vec3> = m.global_positions().iter().map(|q| Vec3::new(q.x * 0.1, q.y, q.z)).collect();
+    let p: Vec<Vec3> = m
+        .global_positions()
+        .iter()
+        .map(|q| Vec3::new(q.x * 0.1, q.y, q.z))
+        .collect();
     let cam = Camera::benchmark();
     let k = keypoints(&p, 21, &cam, &mut window_rng(0, 2)).unwrap();
     assert_eq!(k.points.len(), frames * 21);
@@ -275,7 +296,12 @@ fn keypoints_behind_camera_is_an_error() {
 fn position_noise_statistics() {
     let p = vec![Vec3::new(1.0, 2.0, 3.0); 20_000];
     let q = position_noise(&p, 0.01, &mut window_rng(4, 0));
-    let var = p.iter().zip(&q).map(|(a, b)| (*b - *a).length_squared() as f64).sum::<f64>() / (3.0 * p.len() as f64);
+    let var = p
+        .iter()
+        .zip(&q)
+        .map(|(a, b)| (*b - *a).length_squared() as f64)
+        .sum::<f64>()
+        / (3.0 * p.len() as f64);
     assert!((var.sqrt() - 0.01).abs() < 0.0002, "{}", var.sqrt());
 }
 
@@ -286,7 +312,10 @@ fn occlusion_and_tracker_masks() {
     let lb = lowerbody_visible(&sk, 120).unwrap();
     assert_eq!(lb.len(), 120 * n);
     for f in [0, 60, 119] {
-        let hidden: Vec<&str> = (0..n).filter(|j| !lb[f * n + j]).map(|j| sk.joints[j].name.as_str()).collect();
+        let hidden: Vec<&str> = (0..n)
+            .filter(|j| !lb[f * n + j])
+            .map(|j| sk.joints[j].name.as_str())
+            .collect();
         assert_eq!(hidden.len(), 8);
         for name in LEG_JOINTS {
             assert!(hidden.contains(&name));
@@ -303,7 +332,10 @@ fn occlusion_and_tracker_masks() {
         let inside = (52..67).contains(&f);
         assert!((0..n).all(|j| g[f * n + j] != inside), "frame {f}");
     }
-    assert_eq!(gap_frames(120, 15).unwrap().iter().filter(|b| **b).count(), 15);
+    assert_eq!(
+        gap_frames(120, 15).unwrap().iter().filter(|b| **b).count(),
+        15
+    );
     let sp = sparse_visible(&sk, 90).unwrap();
     assert_eq!(sp.iter().filter(|b| **b).count(), 90 * 6);
     for name in SPARSE_TRACKERS {

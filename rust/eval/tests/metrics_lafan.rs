@@ -70,9 +70,17 @@ fn l2q_hand_computed_and_sign_invariant() {
     assert!(close(l.value().unwrap(), expect, 1e-5), "{l:?}");
     // Flipping any sign, predicted or ground truth, changes nothing.
     let flipped = vec![-pred[0], pred[1]];
-    assert!(close(l2q(&flipped, &gt, 2, None).unwrap().value().unwrap(), expect, 1e-5));
+    assert!(close(
+        l2q(&flipped, &gt, 2, None).unwrap().value().unwrap(),
+        expect,
+        1e-5
+    ));
     let gt_flipped = vec![-gt[0], gt[1]];
-    assert!(close(l2q(&pred, &gt_flipped, 2, None).unwrap().value().unwrap(), expect, 1e-5));
+    assert!(close(
+        l2q(&pred, &gt_flipped, 2, None).unwrap().value().unwrap(),
+        expect,
+        1e-5
+    ));
 }
 
 /// A smooth random global-rotation sequence `[frames * joints]`.
@@ -113,12 +121,22 @@ fn npss_ignores_quaternion_signs() {
     let pred = smooth_quats(&mut rng, 30, 4, 0.3);
     let base = npss(&pred, &gt, 4, None).unwrap().unwrap();
     let flip = |q: &[Quat], rng: &mut rand_chacha::ChaCha8Rng| -> Vec<Quat> {
-        q.iter().map(|q| if rng.random::<bool>() { -*q } else { *q }).collect()
+        q.iter()
+            .map(|q| if rng.random::<bool>() { -*q } else { *q })
+            .collect()
     };
     let pred_f = flip(&pred, &mut rng);
     let gt_f = flip(&gt, &mut rng);
-    assert!(close(npss(&pred_f, &gt, 4, None).unwrap().unwrap(), base, 1e-9));
-    assert!(close(npss(&pred_f, &gt_f, 4, None).unwrap().unwrap(), base, 1e-9));
+    assert!(close(
+        npss(&pred_f, &gt, 4, None).unwrap().unwrap(),
+        base,
+        1e-9
+    ));
+    assert!(close(
+        npss(&pred_f, &gt_f, 4, None).unwrap().unwrap(),
+        base,
+        1e-9
+    ));
 }
 
 /// Reference NPSS for one joint and T = 4, written out by hand: the real part of
@@ -126,7 +144,12 @@ fn npss_ignores_quaternion_signs() {
 /// Re X2 = x0 − x1 + x2 − x3.
 fn npss_reference_t4(pred: [[f64; 4]; 4], gt: [[f64; 4]; 4]) -> f64 {
     let spectrum = |x: [f64; 4]| {
-        let re = [x[0] + x[1] + x[2] + x[3], x[0] - x[2], x[0] - x[1] + x[2] - x[3], x[0] - x[2]];
+        let re = [
+            x[0] + x[1] + x[2] + x[3],
+            x[0] - x[2],
+            x[0] - x[1] + x[2] - x[3],
+            x[0] - x[2],
+        ];
         re.map(|r| r * r)
     };
     let (mut num, mut den) = (0.0, 0.0);
@@ -195,7 +218,10 @@ fn npss_batch_is_power_weighted_over_all_windows() {
         merged.merge(p);
     }
     assert!(close(merged.value().unwrap(), all.value().unwrap(), 1e-12));
-    let weighted: f64 = parts.iter().map(|p| p.value().unwrap() * p.power).sum::<f64>()
+    let weighted: f64 = parts
+        .iter()
+        .map(|p| p.value().unwrap() * p.power)
+        .sum::<f64>()
         / parts.iter().map(|p| p.power).sum::<f64>();
     assert!(close(all.value().unwrap(), weighted, 1e-12));
 }

@@ -79,7 +79,11 @@ fn mpjpe_hand_computed_with_mask() {
     // Frame × joint masks compose.
     let m = frame_joint_mask(&[false, true], &[true, true]);
     assert_eq!(m, vec![false, false, true, true]);
-    assert!(close(mpjpe(&pred, &gt, 2, Some(&m)).unwrap().value().unwrap(), 0.5, 1e-4));
+    assert!(close(
+        mpjpe(&pred, &gt, 2, Some(&m)).unwrap().value().unwrap(),
+        0.5,
+        1e-4
+    ));
     // Shape errors are errors, not panics.
     assert!(mpjpe(&pred[..3], &gt, 2, None).is_err());
     assert!(mpjpe(&pred, &gt, 2, Some(&mask[..2])).is_err());
@@ -102,14 +106,28 @@ fn root_error_and_root_relative_mpjpe() {
     let sk = Arc::new(eval_skeleton());
     let gt = motion_with_root(&sk, &[Vec3::new(0.0, 0.95, 0.0), Vec3::new(0.0, 0.95, 0.1)]);
     // Prediction: the same pose shifted by 3 cm in x then 4 cm in y.
-    let pred = motion_with_root(&sk, &[Vec3::new(0.03, 0.95, 0.0), Vec3::new(0.0, 0.99, 0.1)]);
+    let pred = motion_with_root(
+        &sk,
+        &[Vec3::new(0.03, 0.95, 0.0), Vec3::new(0.0, 0.99, 0.1)],
+    );
     let (gp, pp) = (gt.global_positions(), pred.global_positions());
     let r = root_error(&pp, &gp, &sk, None).unwrap();
     assert_eq!(r.count, 2);
     assert!(close(r.value().unwrap(), 35.0, 1e-3), "{r:?}");
-    assert!(close(root_error(&pp, &gp, &sk, Some(&[false, true])).unwrap().value().unwrap(), 40.0, 1e-3));
+    assert!(close(
+        root_error(&pp, &gp, &sk, Some(&[false, true]))
+            .unwrap()
+            .value()
+            .unwrap(),
+        40.0,
+        1e-3
+    ));
     // A rigid shift: absolute MPJPE is the shift, root-relative MPJPE is zero.
-    assert!(close(mpjpe(&pp, &gp, 21, None).unwrap().value().unwrap(), 35.0, 1e-3));
+    assert!(close(
+        mpjpe(&pp, &gp, 21, None).unwrap().value().unwrap(),
+        35.0,
+        1e-3
+    ));
     let rel = mpjpe_root_relative(&pp, &gp, &sk, None).unwrap();
     assert_eq!(rel.count, 42);
     assert!(rel.value().unwrap() < 1e-3);
@@ -134,7 +152,10 @@ fn pa_mpjpe_similarity_copy_is_zero() {
         m.global_positions()
     };
     let r = Quat::from_euler(glam::EulerRot::YXZ, 0.7, -0.4, 1.9);
-    let pred: Vec<Vec3> = gt.iter().map(|p| r * (*p * 1.7) + Vec3::new(0.5, -2.0, 3.0)).collect();
+    let pred: Vec<Vec3> = gt
+        .iter()
+        .map(|p| r * (*p * 1.7) + Vec3::new(0.5, -2.0, 3.0))
+        .collect();
     let pa = pa_mpjpe(&pred, &gt, 21, None).unwrap();
     assert_eq!(pa.count, 42);
     assert!(pa.value().unwrap() < 1e-2, "{pa:?}");
@@ -153,17 +174,28 @@ fn pa_mpjpe_known_perturbation() {
     let gt = [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
     let stretch = |p: Vec3| Vec3::new(p.x * (1.0 + a as f32), p.y * (1.0 - a as f32), p.z);
     let s = 3.0 / (3.0 + 2.0 * a * a);
-    let expect_m = ((s * (1.0 + a) - 1.0).abs() + (s * (1.0 - a) - 1.0).abs() + (s - 1.0).abs()) / 3.0;
+    let expect_m =
+        ((s * (1.0 + a) - 1.0).abs() + (s * (1.0 - a) - 1.0).abs() + (s - 1.0).abs()) / 3.0;
     let expect = expect_m * 1000.0; // ≈ 68.43 mm
     let pred: Vec<Vec3> = gt.iter().map(|p| stretch(*p)).collect();
     let pa = pa_mpjpe(&pred, &gt, 6, None).unwrap();
-    assert!(close(pa.value().unwrap(), expect, 1e-2), "{pa:?} vs {expect}");
+    assert!(
+        close(pa.value().unwrap(), expect, 1e-2),
+        "{pa:?} vs {expect}"
+    );
     let sim = similarity_procrustes(&pred, &gt);
     assert!(close(sim.scale, s, 1e-6));
     // Moving the prediction by any similarity changes nothing.
     let r = Quat::from_euler(glam::EulerRot::XYZ, -0.3, 2.2, 0.9);
-    let moved: Vec<Vec3> = pred.iter().map(|p| r * (*p * 0.4) + Vec3::new(1.0, 2.0, -3.0)).collect();
-    assert!(close(pa_mpjpe(&moved, &gt, 6, None).unwrap().value().unwrap(), expect, 1e-2));
+    let moved: Vec<Vec3> = pred
+        .iter()
+        .map(|p| r * (*p * 0.4) + Vec3::new(1.0, 2.0, -3.0))
+        .collect();
+    assert!(close(
+        pa_mpjpe(&moved, &gt, 6, None).unwrap().value().unwrap(),
+        expect,
+        1e-2
+    ));
 }
 
 #[test]
@@ -186,7 +218,9 @@ fn pa_mpjpe_never_reflects() {
 fn accel_error_hand_computed() {
     // One joint, 4 frames, both moving at 1 cm/frame in x; the prediction has a
     // 1 mm bump at frame 1: a_pred − a_gt = −2 mm at t = 1, +1 mm at t = 2.
-    let gt: Vec<Vec3> = (0..4).map(|t| Vec3::new(0.01 * t as f32, 1.0, 0.0)).collect();
+    let gt: Vec<Vec3> = (0..4)
+        .map(|t| Vec3::new(0.01 * t as f32, 1.0, 0.0))
+        .collect();
     let mut pred = gt.clone();
     pred[1].x += 0.001;
     let a = accel_error(&pred, &gt, 1).unwrap();

@@ -64,7 +64,8 @@ fn walk_twisting(sk: &Arc<Skeleton>, yaw: f32, start: Vec3, frames: usize, twist
     let knee = sk.index_of("LowerLeg_L").unwrap();
     let spine = sk.index_of("Spine").unwrap();
     for f in 0..frames {
-        m.translations[f * n] = start + fwd * (0.05 * f as f32) + Vec3::Y * (0.01 * (f as f32).sin());
+        m.translations[f * n] =
+            start + fwd * (0.05 * f as f32) + Vec3::Y * (0.01 * (f as f32).sin());
         m.rotations[f * n] = Quat::from_rotation_y(yaw) * Quat::from_rotation_x(0.05);
         m.rotations[f * n + knee] = Quat::from_rotation_x(0.3 * (0.4 * f as f32).sin());
         m.rotations[f * n + spine] = Quat::from_rotation_y(twist * (0.4 * f as f32).sin());

@@ -43,8 +43,15 @@ fn walk_directions(m: &Motion, frames: usize) -> Vec<(f32, f32)> {
 fn check(name: &str, forward: bool) {
     let Some(m) = load(name) else { return };
     let dirs = walk_directions(&m, 30);
-    let moving: Vec<f32> = dirs.iter().filter(|(_, len)| *len > 0.3).map(|(a, _)| *a).collect();
-    assert!(moving.len() >= 2, "{name}: too few moving windows: {dirs:?}");
+    let moving: Vec<f32> = dirs
+        .iter()
+        .filter(|(_, len)| *len > 0.3)
+        .map(|(a, _)| *a)
+        .collect();
+    assert!(
+        moving.len() >= 2,
+        "{name}: too few moving windows: {dirs:?}"
+    );
     let target = if forward { 0.0 } else { std::f32::consts::PI };
     let off = |a: f32| {
         let d = (a - target).rem_euclid(std::f32::consts::TAU);
@@ -52,7 +59,10 @@ fn check(name: &str, forward: bool) {
     };
     let mean_off = moving.iter().map(|a| off(*a)).sum::<f32>() / moving.len() as f32;
     let max_off = moving.iter().map(|a| off(*a)).fold(0.0f32, f32::max);
-    println!("{name}: {} windows, mean {mean_off:.1}°, max {max_off:.1}° off", moving.len());
+    println!(
+        "{name}: {} windows, mean {mean_off:.1}°, max {max_off:.1}° off",
+        moving.len()
+    );
     assert!(mean_off < 15.0 && max_off < 35.0, "{name}: {dirs:?}");
 }
 

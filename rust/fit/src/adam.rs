@@ -66,7 +66,10 @@ mod tests {
             let g: Vec<f32> = x.iter().zip(&target).map(|(a, b)| 2.0 * (a - b)).collect();
             adam.step(&mut x, &g, Some(&free));
         }
-        assert!((x[0] - 3.0).abs() < 1e-2 && (x[1] + 2.0).abs() < 1e-2, "{x:?}");
+        assert!(
+            (x[0] - 3.0).abs() < 1e-2 && (x[1] + 2.0).abs() < 1e-2,
+            "{x:?}"
+        );
         assert_eq!(x[2], 0.0);
     }
 }

@@ -56,14 +56,24 @@ pub fn run(
     rho: f32,
     control: &mut Control,
 ) -> Result<Stage3Result> {
-    let (sd, l, p, c) = (net.state_dim(), net.latent(), net.phase_features(), net.contacts());
+    let (sd, l, p, c) = (
+        net.state_dim(),
+        net.latent(),
+        net.phase_features(),
+        net.contacts(),
+    );
     let frames = init.states.frames();
     let fps = init.states.fps;
     if obs.frames() != frames {
-        return Err(FitError::Input(format!("observations cover {} frames, the motion has {frames}", obs.frames())));
+        return Err(FitError::Input(format!(
+            "observations cover {} frames, the motion has {frames}",
+            obs.frames()
+        )));
     }
     if !(rho.is_finite() && rho >= 0.0) {
-        return Err(FitError::Input(format!("the dynamics weight must be ≥ 0, not {rho}")));
+        return Err(FitError::Input(format!(
+            "the dynamics weight must be ≥ 0, not {rho}"
+        )));
     }
     let s = cfg.schedule;
     if s.clip_frames == 0 {
@@ -98,7 +108,11 @@ pub fn run(
         let mut phase = target.to_vec();
         // Frame 0 of the clip moves only in the first clip.
         let free: Vec<bool> = (0..x.len()).map(|i| k == 0 || i >= sd).collect();
-        let (mut dx, mut dz, mut dp) = (vec![0.0f32; x.len()], vec![0.0f32; z.len()], vec![0.0f32; phase.len()]);
+        let (mut dx, mut dz, mut dp) = (
+            vec![0.0f32; x.len()],
+            vec![0.0f32; z.len()],
+            vec![0.0f32; phase.len()],
+        );
         let mut adam_x = Adam::new(x.len(), cfg.state_rate);
         let mut adam_z = Adam::new(z.len(), cfg.latent_rate);
         let mut adam_p = Adam::new(phase.len(), cfg.phase_rate);
@@ -123,7 +137,9 @@ pub fn run(
                 initial = terms;
                 reference = total;
             }
-            if !total.is_finite() || (reference.is_finite() && total > cfg.divergence_factor * reference.max(1e-6)) {
+            if !total.is_finite()
+                || (reference.is_finite() && total > cfg.divergence_factor * reference.max(1e-6))
+            {
                 diverged = it > 0 || !total.is_finite();
                 break;
             }
@@ -133,7 +149,16 @@ pub fn run(
             if it == iterations {
                 break;
             }
-            u.backward_free(net, stats, &g, fps, cfg.through_network, &mut dx, &mut dz, &mut dp);
+            u.backward_free(
+                net,
+                stats,
+                &g,
+                fps,
+                cfg.through_network,
+                &mut dx,
+                &mut dz,
+                &mut dp,
+            );
             adam_x.step(&mut x, &dx, Some(&free));
             adam_z.step(&mut z, &dz, None);
             if cfg.phase_rate > 0.0 {

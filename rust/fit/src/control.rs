@@ -34,7 +34,10 @@ pub struct Control<'a> {
 impl<'a> Control<'a> {
     /// No cancelling, no progress.
     pub fn none() -> Control<'static> {
-        Control { cancel: None, progress: None }
+        Control {
+            cancel: None,
+            progress: None,
+        }
     }
 
     pub(crate) fn tick(&mut self, done: usize, total: usize) -> Result<()> {

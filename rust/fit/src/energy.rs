@@ -18,7 +18,9 @@
 use glam::{Vec2, Vec3};
 use phasemp_eval::camera::Camera;
 use phasemp_motion::retarget::canonical;
-use phasemp_prior::state::{CONTACT_JOINTS, JOINTS, LOCAL_ROTATIONS, PLANTED_TOE_HEIGHT, ROOT_ROTATION};
+use phasemp_prior::state::{
+    CONTACT_JOINTS, JOINTS, LOCAL_ROTATIONS, PLANTED_TOE_HEIGHT, ROOT_ROTATION,
+};
 use phasemp_prior::stats::NormStats;
 
 use crate::kernels::{FrozenPrior, Gradients, Unroll};
@@ -104,7 +106,15 @@ pub struct Terms {
 
 impl Terms {
     pub fn total(&self) -> f64 {
-        self.obs + self.rotation + self.prior + self.smooth + self.contact + self.ground + self.phase + self.keypoints + self.dynamics
+        self.obs
+            + self.rotation
+            + self.prior
+            + self.smooth
+            + self.contact
+            + self.ground
+            + self.phase
+            + self.keypoints
+            + self.dynamics
     }
 }
 
@@ -154,7 +164,9 @@ pub fn evaluate(
                 let k = o * JOINTS + j;
                 let c = kp.confidence[k];
                 if c > 0.0 {
-                    if let Some((r, gp)) = reprojection(&kp.camera, u.world[t * JOINTS + j], kp.points[k]) {
+                    if let Some((r, gp)) =
+                        reprojection(&kp.camera, u.world[t * JOINTS + j], kp.points[k])
+                    {
                         terms.keypoints += (w.keypoints * c * r.length_squared()) as f64;
                         g.world[t * JOINTS + j] += gp * (w.keypoints * c);
                     }

@@ -140,7 +140,11 @@ pub const COCO17_TO_CANONICAL: [(&str, &[usize]); 15] = [
 /// when both are. Joints without a COCO source, or not seen, are left as they are.
 ///
 /// `points` and `confidence` are one frame's `[JOINTS]` slots.
-pub fn coco17_to_canonical(frame: &[Option<(Vec2, f32)>], points: &mut [Vec2], confidence: &mut [f32]) {
+pub fn coco17_to_canonical(
+    frame: &[Option<(Vec2, f32)>],
+    points: &mut [Vec2],
+    confidence: &mut [f32],
+) {
     debug_assert_eq!(frame.len(), COCO17.len());
     for (name, sources) in COCO17_TO_CANONICAL {
         let j = canonical::index_of(name).expect("canonical joint");
@@ -153,7 +157,8 @@ pub fn coco17_to_canonical(frame: &[Option<(Vec2, f32)>], points: &mut [Vec2], c
 }
 
 fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| FitError::Input(format!("reading {}: {e}", path.display())))
+    std::fs::read_to_string(path)
+        .map_err(|e| FitError::Input(format!("reading {}: {e}", path.display())))
 }
 
 fn joint_indices(names: &[String]) -> Result<Vec<usize>> {
@@ -161,7 +166,10 @@ fn joint_indices(names: &[String]) -> Result<Vec<usize>> {
         .iter()
         .map(|n| {
             canonical::index_of(n).ok_or_else(|| {
-                FitError::Input(format!("unknown joint '{n}' (the joints are: {})", canonical::JOINT_NAMES.join(", ")))
+                FitError::Input(format!(
+                    "unknown joint '{n}' (the joints are: {})",
+                    canonical::JOINT_NAMES.join(", ")
+                ))
             })
         })
         .collect()
@@ -178,18 +186,29 @@ fn check_frames<T>(frames: &[Vec<T>], per_frame: usize) -> Result<()> {
     if frames.is_empty() {
         return Err(FitError::Input("the file has no frames".into()));
     }
-    if let Some((t, f)) = frames.iter().enumerate().find(|(_, f)| f.len() != per_frame) {
-        return Err(FitError::Input(format!("frame {t} has {} entries, expected {per_frame} (one per joint)", f.len())));
+    if let Some((t, f)) = frames
+        .iter()
+        .enumerate()
+        .find(|(_, f)| f.len() != per_frame)
+    {
+        return Err(FitError::Input(format!(
+            "frame {t} has {} entries, expected {per_frame} (one per joint)",
+            f.len()
+        )));
     }
     Ok(())
 }
 
 /// Parses a 3D positions file (see the module docs): (observations, fps).
 pub fn parse_positions(text: &str) -> Result<(Observations, f32)> {
-    let file: PositionsFile = serde_json::from_str(text).map_err(|e| FitError::Input(format!("positions JSON: {e}")))?;
+    let file: PositionsFile =
+        serde_json::from_str(text).map_err(|e| FitError::Input(format!("positions JSON: {e}")))?;
     check_fps(file.fps)?;
     if !(file.unit.is_finite() && file.unit > 0.0) {
-        return Err(FitError::Input(format!("unit must be positive metres per file unit, not {}", file.unit)));
+        return Err(FitError::Input(format!(
+            "unit must be positive metres per file unit, not {}",
+            file.unit
+        )));
     }
     let joints = joint_indices(&file.joints)?;
     check_frames(&file.frames, joints.len())?;
@@ -207,7 +226,8 @@ pub fn parse_positions(text: &str) -> Result<(Observations, f32)> {
 
 /// Parses a 2D keypoints file (see the module docs): (observations, fps).
 pub fn parse_keypoints(text: &str) -> Result<(Observations, f32)> {
-    let file: KeypointsFile = serde_json::from_str(text).map_err(|e| FitError::Input(format!("keypoints JSON: {e}")))?;
+    let file: KeypointsFile =
+        serde_json::from_str(text).map_err(|e| FitError::Input(format!("keypoints JSON: {e}")))?;
     check_fps(file.fps)?;
     let frames = file.frames.len();
     let camera = match &file.camera {
@@ -241,13 +261,19 @@ pub fn parse_keypoints(text: &str) -> Result<(Observations, f32)> {
         }
         Layout::Coco17 => {
             if !file.joints.is_empty() {
-                return Err(FitError::Input("a coco17 file lists no joints: its keypoints are in COCO's order".into()));
+                return Err(FitError::Input(
+                    "a coco17 file lists no joints: its keypoints are in COCO's order".into(),
+                ));
             }
             check_frames(&file.frames, COCO17.len())?;
             for (t, frame) in file.frames.iter().enumerate() {
                 let seen: Vec<Option<(Vec2, f32)>> = frame.iter().map(point).collect();
                 let range = t * JOINTS..(t + 1) * JOINTS;
-                coco17_to_canonical(&seen, &mut kp.points[range.clone()], &mut kp.confidence[range]);
+                coco17_to_canonical(
+                    &seen,
+                    &mut kp.points[range.clone()],
+                    &mut kp.confidence[range],
+                );
             }
         }
     }
@@ -286,10 +312,22 @@ mod tests {
         assert_eq!(obs.weights[JOINTS + head], 1.0);
         assert!((obs.positions[JOINTS + head] - Vec3::new(0.0, 1.6, 0.05)).length() < 1e-6);
         for (bad, says) in [
-            (r#"{"fps": 30, "joints": ["Pelvis"], "frames": [[[0,0,0]]]}"#, "unknown joint 'Pelvis'"),
-            (r#"{"fps": 30, "joints": ["Hips"], "frames": [[[0,0,0], [1,1,1]]]}"#, "frame 0 has 2 entries"),
-            (r#"{"fps": 0, "joints": ["Hips"], "frames": [[[0,0,0]]]}"#, "fps must be positive"),
-            (r#"{"fps": 30, "joints": ["Hips"], "frames": []}"#, "no frames"),
+            (
+                r#"{"fps": 30, "joints": ["Pelvis"], "frames": [[[0,0,0]]]}"#,
+                "unknown joint 'Pelvis'",
+            ),
+            (
+                r#"{"fps": 30, "joints": ["Hips"], "frames": [[[0,0,0], [1,1,1]]]}"#,
+                "frame 0 has 2 entries",
+            ),
+            (
+                r#"{"fps": 0, "joints": ["Hips"], "frames": [[[0,0,0]]]}"#,
+                "fps must be positive",
+            ),
+            (
+                r#"{"fps": 30, "joints": ["Hips"], "frames": []}"#,
+                "no frames",
+            ),
         ] {
             match parse_positions(bad) {
                 Err(FitError::Input(m)) => assert!(m.contains(says), "{m}"),
@@ -300,21 +338,32 @@ mod tests {
 
     #[test]
     fn coco17_keypoints_map_onto_the_canonical_joints() {
-        let mut frame: Vec<String> = (0..17).map(|i| format!("[{}, {}, 0.9]", 100 + i, 200 + i)).collect();
+        let mut frame: Vec<String> = (0..17)
+            .map(|i| format!("[{}, {}, 0.9]", 100 + i, 200 + i))
+            .collect();
         frame[12] = "[300, 400, 0.5]".into();
         frame[4] = "null".into();
-        let text = format!(r#"{{"fps": 30, "layout": "coco17", "frames": [[{}]]}}"#, frame.join(", "));
+        let text = format!(
+            r#"{{"fps": 30, "layout": "coco17", "frames": [[{}]]}}"#,
+            frame.join(", ")
+        );
         let (obs, _) = parse_keypoints(&text).unwrap();
         let kp = obs.keypoints.unwrap();
         assert_eq!(kp.camera, Camera::benchmark());
         let at = |n: &str| canonical::index_of(n).unwrap();
         // Hips: the middle of left hip (11) and right hip (12), the lower confidence.
-        assert_eq!(kp.points[at("Hips")], Vec2::new((111.0 + 300.0) / 2.0, (211.0 + 400.0) / 2.0));
+        assert_eq!(
+            kp.points[at("Hips")],
+            Vec2::new((111.0 + 300.0) / 2.0, (211.0 + 400.0) / 2.0)
+        );
         assert_eq!(kp.confidence[at("Hips")], 0.5);
         assert_eq!(kp.points[at("Hand_L")], Vec2::new(109.0, 209.0));
         // Head needs both ears; the right one is missing.
         assert_eq!(kp.confidence[at("Head")], 0.0);
         assert_eq!(kp.confidence[at("Spine")], 0.0);
-        assert!(matches!(parse_keypoints(r#"{"fps": 30, "layout": "coco17", "frames": [[null]]}"#), Err(FitError::Input(_))));
+        assert!(matches!(
+            parse_keypoints(r#"{"fps": 30, "layout": "coco17", "frames": [[null]]}"#),
+            Err(FitError::Input(_))
+        ));
     }
 }

@@ -15,7 +15,10 @@ use crate::control::Control;
 use crate::energy::{Keypoints, Observations};
 use crate::models::Models;
 use crate::stage1::Stage1Config;
-use crate::tasks::{denoise, fit_observed, inbetween, stage1_only, DenoiseConfig, InbetweenConfig, ObservedConfig, ObservedTask};
+use crate::tasks::{
+    denoise, fit_observed, inbetween, stage1_only, DenoiseConfig, InbetweenConfig, ObservedConfig,
+    ObservedTask,
+};
 
 /// PhaseMP with a given prior: `phasemp` (phase) or `nophase` (the ablation).
 pub struct FitMethod {
@@ -57,17 +60,25 @@ fn onto(fitted: &Motion, skeleton: Arc<Skeleton>, fps: f32) -> Result<Motion, Ev
 
 /// For each canonical joint, the index of the window skeleton's joint of the same name.
 fn joint_map(skeleton: &Skeleton) -> Result<Vec<Option<usize>>, EvalError> {
-    let map: Vec<Option<usize>> = canonical::JOINT_NAMES.iter().map(|n| skeleton.index_of(n)).collect();
+    let map: Vec<Option<usize>> = canonical::JOINT_NAMES
+        .iter()
+        .map(|n| skeleton.index_of(n))
+        .collect();
     if map[0].is_none() {
-        return Err(EvalError::Invalid("fit: the window's skeleton has no joint named Hips".into()));
+        return Err(EvalError::Invalid(
+            "fit: the window's skeleton has no joint named Hips".into(),
+        ));
     }
     Ok(map)
 }
 
 /// The harness's position or keypoint observation as canonical [`Observations`].
-pub fn canonical_observations(observation: &Observation) -> Result<Option<(Observations, Arc<Skeleton>, f32)>, EvalError> {
+pub fn canonical_observations(
+    observation: &Observation,
+) -> Result<Option<(Observations, Arc<Skeleton>, f32)>, EvalError> {
     let (skeleton, fps) = match observation {
-        Observation::Positions { skeleton, fps, .. } | Observation::Keypoints { skeleton, fps, .. } => (skeleton.clone(), *fps),
+        Observation::Positions { skeleton, fps, .. }
+        | Observation::Keypoints { skeleton, fps, .. } => (skeleton.clone(), *fps),
         _ => return Ok(None),
     };
     let map = joint_map(&skeleton)?;
@@ -75,7 +86,9 @@ pub fn canonical_observations(observation: &Observation) -> Result<Option<(Obser
     let frames = observation.frames();
     let mut obs = Observations::empty(frames);
     match observation {
-        Observation::Positions { positions, visible, .. } => {
+        Observation::Positions {
+            positions, visible, ..
+        } => {
             for t in 0..frames {
                 for (c, j) in map.iter().enumerate() {
                     if let Some(j) = *j {
@@ -87,7 +100,12 @@ pub fn canonical_observations(observation: &Observation) -> Result<Option<(Obser
                 }
             }
         }
-        Observation::Keypoints { points, confidence, camera, .. } => {
+        Observation::Keypoints {
+            points,
+            confidence,
+            camera,
+            ..
+        } => {
             let mut kp = Keypoints {
                 points: vec![glam::Vec2::ZERO; frames * JOINTS],
                 confidence: vec![0.0; frames * JOINTS],
@@ -116,34 +134,60 @@ impl Method for FitMethod {
     fn supports(&self, task: TaskKind) -> bool {
         matches!(
             task,
-            TaskKind::Transition | TaskKind::Keys | TaskKind::Denoise | TaskKind::Occlusion | TaskKind::Sparse | TaskKind::Video
+            TaskKind::Transition
+                | TaskKind::Keys
+                | TaskKind::Denoise
+                | TaskKind::Occlusion
+                | TaskKind::Sparse
+                | TaskKind::Video
         )
     }
 
     fn predict(&self, _task: TaskKind, observation: &Observation) -> Result<Prediction, EvalError> {
         match observation {
             Observation::Poses { motion, known } => {
-                let keys: Vec<usize> = known.iter().enumerate().filter(|(_, k)| **k).map(|(i, _)| i).collect();
+                let keys: Vec<usize> = known
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, k)| **k)
+                    .map(|(i, _)| i)
+                    .collect();
                 let source = to_canonical(motion).map_err(failed)?;
-                let out = inbetween(&self.models, &source, &keys, &self.inbetween, &mut Control::none()).map_err(failed)?;
+                let out = inbetween(
+                    &self.models,
+                    &source,
+                    &keys,
+                    &self.inbetween,
+                    &mut Control::none(),
+                )
+                .map_err(failed)?;
                 let mut m = back(&out.motion, motion)?;
                 // Known frames come back bit for bit on the window's own skeleton too.
                 let n = m.joints();
                 for &k in &keys {
-                    m.translations[k * n..(k + 1) * n].copy_from_slice(&motion.translations[k * n..(k + 1) * n]);
-                    m.rotations[k * n..(k + 1) * n].copy_from_slice(&motion.rotations[k * n..(k + 1) * n]);
+                    m.translations[k * n..(k + 1) * n]
+                        .copy_from_slice(&motion.translations[k * n..(k + 1) * n]);
+                    m.rotations[k * n..(k + 1) * n]
+                        .copy_from_slice(&motion.rotations[k * n..(k + 1) * n]);
                 }
                 Ok(Prediction::from_motion(m))
             }
             Observation::Noisy { motion } => {
                 let source = to_canonical(motion).map_err(failed)?;
-                let out = denoise(&self.models, &source, &self.denoise, &mut Control::none()).map_err(failed)?;
+                let out = denoise(&self.models, &source, &self.denoise, &mut Control::none())
+                    .map_err(failed)?;
                 Ok(Prediction::from_motion(back(&out.motion, motion)?))
             }
             Observation::Positions { .. } | Observation::Keypoints { .. } => {
-                let (obs, skeleton, fps) = canonical_observations(observation)?.expect("positions or keypoints");
-                let config = if obs.keypoints.is_some() { &self.keypoints } else { &self.positions };
-                let out = fit_observed(&self.models, &obs, fps, config, &mut Control::none()).map_err(failed)?;
+                let (obs, skeleton, fps) =
+                    canonical_observations(observation)?.expect("positions or keypoints");
+                let config = if obs.keypoints.is_some() {
+                    &self.keypoints
+                } else {
+                    &self.positions
+                };
+                let out = fit_observed(&self.models, &obs, fps, config, &mut Control::none())
+                    .map_err(failed)?;
                 Ok(Prediction::from_motion(onto(&out.motion, skeleton, fps)?))
             }
         }
@@ -173,7 +217,10 @@ impl Method for Stage1Method {
     }
 
     fn supports(&self, task: TaskKind) -> bool {
-        matches!(task, TaskKind::Occlusion | TaskKind::Sparse | TaskKind::Video)
+        matches!(
+            task,
+            TaskKind::Occlusion | TaskKind::Sparse | TaskKind::Video
+        )
     }
 
     fn predict(&self, task: TaskKind, observation: &Observation) -> Result<Prediction, EvalError> {
@@ -183,7 +230,11 @@ impl Method for Stage1Method {
                 task: task.name().to_string(),
             });
         };
-        let config = if obs.keypoints.is_some() { &self.keypoints } else { &self.positions };
+        let config = if obs.keypoints.is_some() {
+            &self.keypoints
+        } else {
+            &self.positions
+        };
         let motion = stage1_only(&obs, fps, config, &mut Control::none()).map_err(failed)?;
         Ok(Prediction::from_motion(onto(&motion, skeleton, fps)?))
     }

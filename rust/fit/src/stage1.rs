@@ -92,14 +92,22 @@ pub fn observed_frames(obs: &Observations) -> Vec<bool> {
         .map(|t| {
             let range = t * JOINTS..(t + 1) * JOINTS;
             obs.weights[range.clone()].iter().any(|w| *w > 0.0)
-                || obs.keypoints.as_ref().is_some_and(|k| k.confidence[range].iter().any(|c| *c > 0.0))
+                || obs
+                    .keypoints
+                    .as_ref()
+                    .is_some_and(|k| k.confidence[range].iter().any(|c| *c > 0.0))
         })
         .collect()
 }
 
 /// Fits `init` (canonical skeleton, `obs.frames()` frames) to `obs`. The
 /// result keeps `init`'s skeleton, frame rate and bone offsets.
-pub fn fit(init: &Motion, obs: &Observations, config: &Stage1Config, control: &mut Control) -> Result<(Motion, Stage1Terms)> {
+pub fn fit(
+    init: &Motion,
+    obs: &Observations,
+    config: &Stage1Config,
+    control: &mut Control,
+) -> Result<(Motion, Stage1Terms)> {
     let frames = init.frames();
     if obs.frames() != frames || init.joints() != JOINTS {
         return Err(FitError::Input(format!(
@@ -110,7 +118,9 @@ pub fn fit(init: &Motion, obs: &Observations, config: &Stage1Config, control: &m
     }
     let observed = observed_frames(obs);
     if !observed.iter().any(|o| *o) {
-        return Err(FitError::Input("nothing is observed: no position has a weight and no keypoint a confidence".into()));
+        return Err(FitError::Input(
+            "nothing is observed: no position has a weight and no keypoint a confidence".into(),
+        ));
     }
     let mut motion = fill_unobserved(init, &observed)?;
     let mut solver = Solver::new(&motion, config);
@@ -192,7 +202,8 @@ impl Solver {
                     }
                     Some(p) => {
                         self.globals[base + j] = self.globals[base + p] * local;
-                        self.world[base + j] = self.world[base + p] + self.globals[base + p] * self.offsets[j];
+                        self.world[base + j] =
+                            self.world[base + p] + self.globals[base + p] * self.offsets[j];
                     }
                 }
             }
@@ -239,13 +250,24 @@ impl Solver {
         terms
     }
 
-    fn energy(&mut self, motion: &Motion, obs: &Observations, config: &Stage1Config) -> Stage1Terms {
+    fn energy(
+        &mut self,
+        motion: &Motion,
+        obs: &Observations,
+        config: &Stage1Config,
+    ) -> Stage1Terms {
         self.forward(motion);
         self.gradients(obs, config)
     }
 
     /// One Adam step; rotations only when `body` (the root's always).
-    fn step(&mut self, motion: &mut Motion, obs: &Observations, config: &Stage1Config, body: bool) -> Stage1Terms {
+    fn step(
+        &mut self,
+        motion: &mut Motion,
+        obs: &Observations,
+        config: &Stage1Config,
+        body: bool,
+    ) -> Stage1Terms {
         let terms = self.energy(motion, obs, config);
         let frames = motion.frames();
         let mut root = vec![0.0f32; frames * 3];
@@ -272,7 +294,9 @@ impl Solver {
             root[t * 3..t * 3 + 3].copy_from_slice(&sum[0].to_array());
         }
         // Root position.
-        let mut position: Vec<f32> = (0..frames).flat_map(|t| motion.translations[t * JOINTS].to_array()).collect();
+        let mut position: Vec<f32> = (0..frames)
+            .flat_map(|t| motion.translations[t * JOINTS].to_array())
+            .collect();
         self.adam_translation.step(&mut position, &root, None);
         for t in 0..frames {
             motion.translations[t * JOINTS] = Vec3::from_slice(&position[t * 3..t * 3 + 3]);
@@ -282,7 +306,8 @@ impl Solver {
             *f = body || (i / 3) % JOINTS == 0;
         }
         self.step.fill(0.0);
-        self.adam_rotation.step(&mut self.step, &self.grad, Some(&self.free));
+        self.adam_rotation
+            .step(&mut self.step, &self.grad, Some(&self.free));
         for (k, q) in motion.rotations.iter_mut().enumerate() {
             let v = Vec3::from_slice(&self.step[k * 3..k * 3 + 3]);
             if v != Vec3::ZERO {
@@ -334,7 +359,9 @@ pub fn initial_guess(obs: &Observations, fps: f32) -> Result<Motion> {
         }
         let range = t * JOINTS..(t + 1) * JOINTS;
         let root = match (&obs.keypoints, &depths) {
-            (Some(kp), Some(depths)) if obs.weights[range.clone()].iter().all(|w| *w == 0.0) => back_project(kp, t, depths[t]),
+            (Some(kp), Some(depths)) if obs.weights[range.clone()].iter().all(|w| *w == 0.0) => {
+                back_project(kp, t, depths[t])
+            }
             _ => {
                 let w = &obs.weights[range.clone()];
                 let p = &obs.positions[range.clone()];
@@ -394,17 +421,27 @@ pub fn initial_guess(obs: &Observations, fps: f32) -> Result<Motion> {
 /// (the camera looks away from the ground the subject stands on).
 pub fn subject_depths(kp: &Keypoints, rest: &[Vec3]) -> Result<Vec<f32>> {
     let frames = kp.points.len() / JOINTS;
-    let feet = ["Foot_L", "Foot_R"].map(|n| canonical::index_of(n).expect("canonical skeleton has feet"));
+    let feet =
+        ["Foot_L", "Foot_R"].map(|n| canonical::index_of(n).expect("canonical skeleton has feet"));
     let cam = &kp.camera;
     let mut per_frame: Vec<Option<f32>> = vec![None; frames];
     let mut feet_seen = false;
     for (t, depth) in per_frame.iter_mut().enumerate() {
         // The lower foot in the image is the one on the ground.
-        let lowest = feet.iter().map(|&j| t * JOINTS + j).filter(|&k| kp.confidence[k] > 0.0).max_by(|&a, &b| kp.points[a].y.total_cmp(&kp.points[b].y));
+        let lowest = feet
+            .iter()
+            .map(|&j| t * JOINTS + j)
+            .filter(|&k| kp.confidence[k] > 0.0)
+            .max_by(|&a, &b| kp.points[a].y.total_cmp(&kp.points[b].y));
         let Some(k) = lowest else { continue };
         feet_seen = true;
         let pix = kp.points[k];
-        let dir = cam.rotation * Vec3::new((pix.x - cam.principal.x) / cam.focal, -(pix.y - cam.principal.y) / cam.focal, -1.0);
+        let dir = cam.rotation
+            * Vec3::new(
+                (pix.x - cam.principal.x) / cam.focal,
+                -(pix.y - cam.principal.y) / cam.focal,
+                -1.0,
+            );
         let height = canonical::ANKLE_HEIGHT - cam.position.y;
         if dir.y.abs() > 1e-6 {
             let s = height / dir.y;
@@ -461,14 +498,23 @@ fn back_project(kp: &Keypoints, t: usize, depth: f32) -> Option<Vec3> {
     let pix = if kp.confidence[t * JOINTS] > 0.0 {
         kp.points[t * JOINTS]
     } else {
-        let seen: Vec<Vec2> = kp.points[range.clone()].iter().zip(&kp.confidence[range]).filter(|(_, c)| **c > 0.0).map(|(p, _)| *p).collect();
+        let seen: Vec<Vec2> = kp.points[range.clone()]
+            .iter()
+            .zip(&kp.confidence[range])
+            .filter(|(_, c)| **c > 0.0)
+            .map(|(p, _)| *p)
+            .collect();
         if seen.is_empty() {
             return None;
         }
         seen.iter().copied().sum::<Vec2>() / seen.len() as f32
     };
     let cam = &kp.camera;
-    let local = Vec3::new((pix.x - cam.principal.x) * depth / cam.focal, -(pix.y - cam.principal.y) * depth / cam.focal, -depth);
+    let local = Vec3::new(
+        (pix.x - cam.principal.x) * depth / cam.focal,
+        -(pix.y - cam.principal.y) * depth / cam.focal,
+        -depth,
+    );
     Some(cam.position + cam.rotation * local)
 }
 
@@ -487,7 +533,11 @@ mod tests {
             let mut d = Vec3::ZERO;
             d[axis] = 1e-3;
             let fd = (e(p + d) - e(p - d)) / 2e-3;
-            assert!((fd - g[axis] as f64).abs() < 1e-2 * fd.abs().max(1.0), "axis {axis}: {fd} vs {}", g[axis]);
+            assert!(
+                (fd - g[axis] as f64).abs() < 1e-2 * fd.abs().max(1.0),
+                "axis {axis}: {fd} vs {}",
+                g[axis]
+            );
         }
         assert!(reprojection(&cam, Vec3::new(0.0, 1.2, 9.0), k).is_none());
     }

@@ -26,14 +26,22 @@ pub struct Initialisation {
 
 /// Runs stage 2 on `motion` (canonical skeleton, the prior's frame rate).
 /// `pae` is needed when the prior reads phase.
-pub fn initialise(prior: &PriorModel, pae: Option<&PhaseModel>, motion: &Motion) -> Result<Initialisation> {
+pub fn initialise(
+    prior: &PriorModel,
+    pae: Option<&PhaseModel>,
+    motion: &Motion,
+) -> Result<Initialisation> {
     let (states, start) = encode(motion)?;
     let frames = states.frames();
     let (track, phase) = if prior.config().uses_phase() {
-        let pae = pae.ok_or(crate::error::FitError::Input("a phase-conditioned prior needs the PAE".into()))?;
+        let pae = pae.ok_or(crate::error::FitError::Input(
+            "a phase-conditioned prior needs the PAE".into(),
+        ))?;
         let mut track = phase_of(pae, motion)?;
         smooth_phase(&mut track, SMOOTH_PASSES, SMOOTH_BLEND);
-        let raw: Vec<f32> = (0..frames).flat_map(|t| track.network_features(t)).collect();
+        let raw: Vec<f32> = (0..frames)
+            .flat_map(|t| track.network_features(t))
+            .collect();
         (Some(track), raw)
     } else {
         (None, Vec::new())
@@ -70,7 +78,8 @@ fn phase_of(pae: &PhaseModel, motion: &Motion) -> Result<PhaseTrack> {
     let mut long = Motion::rest(motion.skeleton.clone(), motion.fps, min);
     for t in 0..min {
         let s = t.saturating_sub(before).min(frames - 1);
-        long.translations[t * n..(t + 1) * n].copy_from_slice(&motion.translations[s * n..(s + 1) * n]);
+        long.translations[t * n..(t + 1) * n]
+            .copy_from_slice(&motion.translations[s * n..(s + 1) * n]);
         long.rotations[t * n..(t + 1) * n].copy_from_slice(&motion.rotations[s * n..(s + 1) * n]);
     }
     Ok(pae.extract_phase(&long)?.slice(before, before + frames))

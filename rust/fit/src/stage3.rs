@@ -139,7 +139,13 @@ fn sigmoid(x: f32) -> f32 {
 /// Writes the contact probabilities of a clip's frames `first + 1 … first +
 /// steps` from the last forward pass of `u` into `contacts` (`[frames * c]`);
 /// the motion's frame 0 copies frame 1.
-pub(crate) fn write_contacts(u: &Unroll, first: usize, steps: usize, c: usize, contacts: &mut [f32]) {
+pub(crate) fn write_contacts(
+    u: &Unroll,
+    first: usize,
+    steps: usize,
+    c: usize,
+    contacts: &mut [f32],
+) {
     for t in 1..=steps {
         for (ci, v) in u.logits(t).iter().enumerate() {
             contacts[(first + t) * c + ci] = sigmoid(*v);
@@ -152,19 +158,36 @@ pub(crate) fn write_contacts(u: &Unroll, first: usize, steps: usize, c: usize, c
 }
 
 /// Runs stage 3 over the whole motion of `init`; `obs` covers the same frames.
-pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Observations, cfg: &Stage3Config, control: &mut Control) -> Result<Stage3Result> {
+pub fn run(
+    net: &FrozenPrior,
+    stats: &NormStats,
+    init: &Initialisation,
+    obs: &Observations,
+    cfg: &Stage3Config,
+    control: &mut Control,
+) -> Result<Stage3Result> {
     if let Formulation::Collocation { dynamics } = cfg.formulation {
         return crate::collocation::run(net, stats, init, obs, cfg, dynamics, control);
     }
-    let (sd, l, p, c) = (net.state_dim(), net.latent(), net.phase_features(), net.contacts());
+    let (sd, l, p, c) = (
+        net.state_dim(),
+        net.latent(),
+        net.phase_features(),
+        net.contacts(),
+    );
     let frames = init.states.frames();
     let fps = init.states.fps;
     if obs.frames() != frames {
-        return Err(FitError::Input(format!("observations cover {} frames, the motion has {frames}", obs.frames())));
+        return Err(FitError::Input(format!(
+            "observations cover {} frames, the motion has {frames}",
+            obs.frames()
+        )));
     }
     let s = cfg.schedule;
     if s.clip_frames == 0 || s.warm_frames == 0 {
-        return Err(FitError::Input("clip_frames and warm_frames must be ≥ 1".into()));
+        return Err(FitError::Input(
+            "clip_frames and warm_frames must be ≥ 1".into(),
+        ));
     }
     let clips = (frames - 1).div_ceil(s.clip_frames).max(1);
     let total_iterations = clips * s.iterations_per_clip();
@@ -205,11 +228,31 @@ pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Ob
             done += 1;
             let wp = (warm + 1) * p;
             u.forward(net, stats, &x0, &z[..warm * l], &phase[..wp], start, fps);
-            let terms = evaluate(&u, net, stats, obs, first, &z[..warm * l], &phase[..wp], &target[..wp], &cfg.weights, &mut g);
+            let terms = evaluate(
+                &u,
+                net,
+                stats,
+                obs,
+                first,
+                &z[..warm * l],
+                &phase[..wp],
+                &target[..wp],
+                &cfg.weights,
+                &mut g,
+            );
             if !terms.total().is_finite() {
                 break;
             }
-            u.backward(net, stats, &g, fps, cfg.through_network, &mut dx, &mut dz[..warm * l], &mut dp[..wp]);
+            u.backward(
+                net,
+                stats,
+                &g,
+                fps,
+                cfg.through_network,
+                &mut dx,
+                &mut dz[..warm * l],
+                &mut dp[..wp],
+            );
             if free_x0 {
                 adam_x.step(&mut x0, &dx, None);
             }
@@ -233,13 +276,26 @@ pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Ob
             control.tick(done, total_iterations)?;
             done += 1;
             u.forward(net, stats, &x0, &z, &phase, start, fps);
-            let terms = evaluate(&u, net, stats, obs, first, &z, &phase, target, &cfg.weights, &mut g);
+            let terms = evaluate(
+                &u,
+                net,
+                stats,
+                obs,
+                first,
+                &z,
+                &phase,
+                target,
+                &cfg.weights,
+                &mut g,
+            );
             let total = terms.total();
             if it == 0 {
                 initial = terms;
                 reference = total;
             }
-            if !total.is_finite() || (reference.is_finite() && total > cfg.divergence_factor * reference.max(1e-6)) {
+            if !total.is_finite()
+                || (reference.is_finite() && total > cfg.divergence_factor * reference.max(1e-6))
+            {
                 diverged = true;
                 break;
             }
@@ -250,7 +306,16 @@ pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Ob
                 adam_z.reset();
                 adam_p.reset();
             }
-            u.backward(net, stats, &g, fps, cfg.through_network, &mut dx, &mut dz, &mut dp);
+            u.backward(
+                net,
+                stats,
+                &g,
+                fps,
+                cfg.through_network,
+                &mut dx,
+                &mut dz,
+                &mut dp,
+            );
             if free_x0 && it >= s.latent_iterations {
                 adam_x.step(&mut x0, &dx, None);
             }
@@ -262,7 +327,18 @@ pub fn run(net: &FrozenPrior, stats: &NormStats, init: &Initialisation, obs: &Ob
         // The last iterate, if it was never scored, gets one more evaluation.
         if !diverged {
             u.forward(net, stats, &x0, &z, &phase, start, fps);
-            let terms = evaluate(&u, net, stats, obs, first, &z, &phase, target, &cfg.weights, &mut g);
+            let terms = evaluate(
+                &u,
+                net,
+                stats,
+                obs,
+                first,
+                &z,
+                &phase,
+                target,
+                &cfg.weights,
+                &mut g,
+            );
             if terms.total().is_finite() && best.as_ref().is_none_or(|b| terms.total() < b.0) {
                 best = Some((terms.total(), terms, x0.clone(), z.clone(), phase.clone()));
             }

@@ -17,7 +17,8 @@ use phasemp_prior::embedded::Shipped;
 use phasemp_prior::state::JOINTS;
 
 fn sample(frames: usize) -> Motion {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../samples/bandai/dataset-1_walk_proud_001.bvh.gz");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../samples/bandai/dataset-1_walk_proud_001.bvh.gz");
     let raw = bvh::read_file(&path, &ReadOptions { scale: 0.01 }).unwrap();
     to_canonical(&raw).unwrap().slice(30, 30 + frames).unwrap()
 }
@@ -53,7 +54,16 @@ fn stage1_fits_seen_positions_and_fills_a_gap_from_its_neighbours() {
     let obs = positions_seen(&motion, |t, _| !gap.contains(&t));
     let mut ticks = 0;
     let mut progress = |_: usize, _: usize| ticks += 1;
-    let fitted = stage1_only(&obs, 30.0, &Stage1Config::default(), &mut Control { cancel: None, progress: Some(&mut progress) }).unwrap();
+    let fitted = stage1_only(
+        &obs,
+        30.0,
+        &Stage1Config::default(),
+        &mut Control {
+            cancel: None,
+            progress: Some(&mut progress),
+        },
+    )
+    .unwrap();
     assert_eq!(fitted.frames(), 60);
     assert!(ticks >= 100);
     let seen = error_where(&fitted, &motion, |t, _| !gap.contains(&t));
@@ -61,7 +71,11 @@ fn stage1_fits_seen_positions_and_fills_a_gap_from_its_neighbours() {
     assert!(seen < 0.03, "seen frames: {seen} m");
     assert!(hidden < 0.12, "gap frames: {hidden} m");
     // Fewer iterations fit worse: the optimisation is doing the work.
-    let short = Stage1Config { root_iterations: 2, body_iterations: 3, ..Stage1Config::default() };
+    let short = Stage1Config {
+        root_iterations: 2,
+        body_iterations: 3,
+        ..Stage1Config::default()
+    };
     let rough = stage1_only(&obs, 30.0, &short, &mut Control::none()).unwrap();
     assert!(error_where(&rough, &motion, |t, _| !gap.contains(&t)) > seen);
 }
@@ -93,11 +107,19 @@ fn stage1_lifts_keypoints_seen_by_a_camera() {
     };
     let guess = phasemp_fit::stage1::initial_guess(&obs, 30.0).unwrap();
     let (err, before) = (root_relative(&fitted), root_relative(&guess));
-    assert!(err < 0.15 && err < 0.7 * before, "root-relative error {err} m (the rest-pose guess: {before} m)");
+    assert!(
+        err < 0.15 && err < 0.7 * before,
+        "root-relative error {err} m (the rest-pose guess: {before} m)"
+    );
     let got = fitted.global_positions();
     // The reprojection of the fit is close to the keypoints.
     let kp = obs.keypoints.as_ref().unwrap();
-    let px: f32 = got.iter().zip(&kp.points).map(|(p, k)| (camera.project(*p).unwrap() - *k).length()).sum::<f32>() / got.len() as f32;
+    let px: f32 = got
+        .iter()
+        .zip(&kp.points)
+        .map(|(p, k)| (camera.project(*p).unwrap() - *k).length())
+        .sum::<f32>()
+        / got.len() as f32;
     assert!(px < 15.0, "mean reprojection error {px} px");
 }
 
@@ -105,7 +127,8 @@ fn stage1_lifts_keypoints_seen_by_a_camera() {
 fn the_whole_fit_runs_on_sparse_trackers() {
     let models = Models::embedded(Shipped::Phase).unwrap();
     let motion = sample(40);
-    let trackers = ["Hips", "Head", "Hand_L", "Hand_R", "Foot_L", "Foot_R"].map(|n| phasemp_motion::retarget::canonical::index_of(n).unwrap());
+    let trackers = ["Hips", "Head", "Hand_L", "Hand_R", "Foot_L", "Foot_R"]
+        .map(|n| phasemp_motion::retarget::canonical::index_of(n).unwrap());
     let obs = positions_seen(&motion, |_, j| trackers.contains(&j));
     let mut config = ObservedConfig::for_task(ObservedTask::Track);
     config.stage3.schedule.warm_iterations = 4;
@@ -125,11 +148,17 @@ fn bad_observations_are_typed_errors() {
     let config = Stage1Config::default();
     let input_error = |r: Result<Motion, FitError>| match r {
         Err(FitError::Input(m)) => m,
-        other => panic!("expected FitError::Input, got {:?}", other.map(|m| m.frames())),
+        other => panic!(
+            "expected FitError::Input, got {:?}",
+            other.map(|m| m.frames())
+        ),
     };
     // Nothing observed.
     let nothing = Observations::empty(20);
-    assert!(input_error(stage1_only(&nothing, 30.0, &config, &mut Control::none())).contains("nothing is observed"));
+    assert!(
+        input_error(stage1_only(&nothing, 30.0, &config, &mut Control::none()))
+            .contains("nothing is observed")
+    );
     // NaN where something is observed.
     let mut nan = positions_seen(&motion, |_, _| true);
     nan.positions[5 * JOINTS + 3] = Vec3::NAN;
@@ -146,13 +175,23 @@ fn bad_observations_are_typed_errors() {
     });
     cam.rotation = Quat::from_rotation_x(1.0);
     obs.keypoints.as_mut().unwrap().camera = cam;
-    match fit_observed(&models, &obs, 30.0, &ObservedConfig::for_task(ObservedTask::Lift2d), &mut Control::none()) {
+    match fit_observed(
+        &models,
+        &obs,
+        30.0,
+        &ObservedConfig::for_task(ObservedTask::Lift2d),
+        &mut Control::none(),
+    ) {
         Err(FitError::Input(m)) => assert!(m.contains("in front of the camera"), "{m}"),
-        other => panic!("expected FitError::Input, got {:?}", other.map(|o| o.motion.frames())),
+        other => panic!(
+            "expected FitError::Input, got {:?}",
+            other.map(|o| o.motion.frames())
+        ),
     }
     // A confidence out of range.
     obs.keypoints.as_mut().unwrap().confidence[0] = 2.0;
     obs.keypoints.as_mut().unwrap().points[1] = Vec2::new(f32::NAN, 0.0);
-    assert!(input_error(stage1_only(&obs, 30.0, &config, &mut Control::none())).contains("confidence"));
+    assert!(
+        input_error(stage1_only(&obs, 30.0, &config, &mut Control::none())).contains("confidence")
+    );
 }
-

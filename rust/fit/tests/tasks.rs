@@ -6,21 +6,28 @@ use std::path::Path;
 
 use glam::Vec3;
 use phasemp_eval::corruption::{jitter, window_rng};
-use phasemp_fit::{denoise, inbetween, CancelToken, Control, DenoiseConfig, FitError, InbetweenConfig, Models};
+use phasemp_fit::{
+    denoise, inbetween, CancelToken, Control, DenoiseConfig, FitError, InbetweenConfig, Models,
+};
 use phasemp_motion::bvh::{self, ReadOptions};
 use phasemp_motion::retarget::to_canonical;
 use phasemp_motion::Motion;
 use phasemp_prior::embedded::Shipped;
 
 fn sample(frames: usize) -> Motion {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../samples/bandai/dataset-1_walk_proud_001.bvh.gz");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../samples/bandai/dataset-1_walk_proud_001.bvh.gz");
     let raw = bvh::read_file(&path, &ReadOptions { scale: 0.01 }).unwrap();
     to_canonical(&raw).unwrap().slice(30, 30 + frames).unwrap()
 }
 
 fn mean_joint_error(a: &Motion, b: &Motion) -> f32 {
     let (pa, pb) = (a.global_positions(), b.global_positions());
-    pa.iter().zip(&pb).map(|(x, y)| (*x - *y).length()).sum::<f32>() / pa.len() as f32
+    pa.iter()
+        .zip(&pb)
+        .map(|(x, y)| (*x - *y).length())
+        .sum::<f32>()
+        / pa.len() as f32
 }
 
 /// A short schedule keeps the test fast; the real one is tested by the benchmarks.
@@ -39,12 +46,28 @@ fn inbetweening_keeps_the_keys_exactly_and_stays_finite() {
     let keys = [0, 15, 30, 45];
     let mut ticks = 0;
     let mut progress = |_: usize, _: usize| ticks += 1;
-    let out = inbetween(&models, &motion, &keys, &quick_inbetween(), &mut Control { cancel: None, progress: Some(&mut progress) }).unwrap();
+    let out = inbetween(
+        &models,
+        &motion,
+        &keys,
+        &quick_inbetween(),
+        &mut Control {
+            cancel: None,
+            progress: Some(&mut progress),
+        },
+    )
+    .unwrap();
     assert!(ticks > 10);
     let n = motion.joints();
     for &k in &keys {
-        assert_eq!(&out.motion.rotations[k * n..(k + 1) * n], &motion.rotations[k * n..(k + 1) * n]);
-        assert_eq!(&out.motion.translations[k * n..(k + 1) * n], &motion.translations[k * n..(k + 1) * n]);
+        assert_eq!(
+            &out.motion.rotations[k * n..(k + 1) * n],
+            &motion.rotations[k * n..(k + 1) * n]
+        );
+        assert_eq!(
+            &out.motion.translations[k * n..(k + 1) * n],
+            &motion.translations[k * n..(k + 1) * n]
+        );
     }
     assert!(out.motion.global_positions().iter().all(|p| p.is_finite()));
     assert!(out.contacts.iter().all(|c| (0.0..=1.0).contains(c)));
@@ -88,6 +111,15 @@ fn bad_input_gives_typed_errors() {
     assert!(matches!(run(&[0, 30], &broken), Err(FitError::Input(_))));
     let cancel = CancelToken::new();
     cancel.cancel();
-    let r = inbetween(&models, &motion, &[0, 30], &c, &mut Control { cancel: Some(&cancel), progress: None });
+    let r = inbetween(
+        &models,
+        &motion,
+        &[0, 30],
+        &c,
+        &mut Control {
+            cancel: Some(&cancel),
+            progress: None,
+        },
+    );
     assert!(matches!(r, Err(FitError::Cancelled)));
 }

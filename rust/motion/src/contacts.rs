@@ -67,6 +67,9 @@ mod tests {
     fn several_feet_frame_major() {
         // two joints: joint 0 on the ground, joint 1 in the air
         let p = vec![Vec3::ZERO, Vec3::Y, Vec3::ZERO, Vec3::Y];
-        assert_eq!(foot_contacts(&p, 2, &[0, 1]), vec![true, false, true, false]);
+        assert_eq!(
+            foot_contacts(&p, 2, &[0, 1]),
+            vec![true, false, true, false]
+        );
     }
 }

@@ -19,7 +19,13 @@ pub fn forward(skeleton: &Skeleton, translations: &[Vec3], rotations: &[Quat]) -
     let n = skeleton.len();
     let mut positions = vec![Vec3::ZERO; n];
     let mut globals = vec![Quat::IDENTITY; n];
-    forward_into(skeleton, translations, rotations, &mut positions, &mut globals);
+    forward_into(
+        skeleton,
+        translations,
+        rotations,
+        &mut positions,
+        &mut globals,
+    );
     GlobalPose {
         positions,
         rotations: globals,
@@ -101,7 +107,12 @@ mod tests {
         for (p, e) in g.positions.iter().zip(expect) {
             assert!((*p - e).length() < 1e-6, "{p} vs {e}");
         }
-        assert!(g.rotations[2].dot(Quat::from_rotation_z(std::f32::consts::PI)).abs() > 0.99999);
+        assert!(
+            g.rotations[2]
+                .dot(Quat::from_rotation_z(std::f32::consts::PI))
+                .abs()
+                > 0.99999
+        );
     }
 
     #[test]

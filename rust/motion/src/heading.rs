@@ -30,7 +30,10 @@ pub fn try_heading_from_positions(frame_positions: &[Vec3], skeleton: &Skeleton)
     let leg_l = skeleton.index_of("UpperLeg_L")?;
     let leg_r = skeleton.index_of("UpperLeg_R")?;
     let mut across = frame_positions[leg_l] - frame_positions[leg_r];
-    if let (Some(l), Some(r)) = (skeleton.index_of("UpperArm_L"), skeleton.index_of("UpperArm_R")) {
+    if let (Some(l), Some(r)) = (
+        skeleton.index_of("UpperArm_L"),
+        skeleton.index_of("UpperArm_R"),
+    ) {
         across += frame_positions[l] - frame_positions[r];
     }
     let f = across.cross(Vec3::Y);
@@ -77,7 +80,8 @@ mod tests {
             let q = Quat::from_rotation_y(yaw);
             let turned: Vec<Vec3> = rest.iter().map(|p| q * *p).collect();
             let h = heading_from_positions(&turned, &s);
-            let d = (h - yaw + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI;
+            let d = (h - yaw + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU)
+                - std::f32::consts::PI;
             assert!(d.abs() < 1e-5, "yaw {yaw} gave {h}");
         }
     }

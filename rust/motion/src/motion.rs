@@ -74,7 +74,10 @@ impl Motion {
         if self.rotations.is_empty() {
             return Err(MotionError::Invalid("the motion has zero frames".into()));
         }
-        if let Some(i) = self.rotations.iter().position(|q| !q.is_finite())
+        if let Some(i) = self
+            .rotations
+            .iter()
+            .position(|q| !q.is_finite())
             .or_else(|| self.translations.iter().position(|t| !t.is_finite()))
         {
             return Err(MotionError::Invalid(format!(

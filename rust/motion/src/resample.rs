@@ -37,7 +37,11 @@ pub fn resample(motion: &Motion, fps: f32) -> Result<Motion> {
                 motion.translation(f1, joint),
                 t,
             ));
-            rotations.push(slerp(motion.rotation(f0, joint), motion.rotation(f1, joint), t));
+            rotations.push(slerp(
+                motion.rotation(f0, joint),
+                motion.rotation(f1, joint),
+                t,
+            ));
         }
     }
     Motion::new(motion.skeleton.clone(), fps, translations, rotations)
@@ -61,7 +65,9 @@ mod tests {
             }])
             .unwrap(),
         );
-        let translations = (0..frames).map(|f| Vec3::new(f as f32 / fps, 0.0, 0.0)).collect();
+        let translations = (0..frames)
+            .map(|f| Vec3::new(f as f32 / fps, 0.0, 0.0))
+            .collect();
         let rotations = (0..frames)
             .map(|f| Quat::from_rotation_y(f as f32 / fps))
             .collect();

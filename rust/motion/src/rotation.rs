@@ -91,7 +91,9 @@ pub fn to_euler(order: EulerOrder, q: Quat) -> [f32; 3] {
 /// rotation matrix, `[c0.x, c0.y, c0.z, c1.x, c1.y, c1.z]`.
 pub fn to_6d(q: Quat) -> [f32; 6] {
     let m = Mat3::from_quat(q);
-    [m.x_axis.x, m.x_axis.y, m.x_axis.z, m.y_axis.x, m.y_axis.y, m.y_axis.z]
+    [
+        m.x_axis.x, m.x_axis.y, m.x_axis.z, m.y_axis.x, m.y_axis.y, m.y_axis.z,
+    ]
 }
 
 /// Quaternion from a (not necessarily orthonormal) 6D vector by Gram–Schmidt.
@@ -179,7 +181,10 @@ mod tests {
         let q = from_euler(EulerOrder::ZXY, [90f32.to_radians(), 0.0, 0.0]);
         assert!((q * Vec3::X - Vec3::Y).length() < 1e-6);
         // ZXY = Rz · Rx · Ry: applying to a vector, Ry acts first.
-        let q = from_euler(EulerOrder::ZXY, [90f32.to_radians(), 0.0, 90f32.to_radians()]);
+        let q = from_euler(
+            EulerOrder::ZXY,
+            [90f32.to_radians(), 0.0, 90f32.to_radians()],
+        );
         // Ry(90) maps Z → X; Rz(90) maps X → Y.
         assert!((q * Vec3::Z - Vec3::Y).length() < 1e-6);
     }

@@ -100,7 +100,9 @@ impl Skeleton {
     /// exactly one root (joint 0), parents before children, unique names, finite offsets.
     pub fn new(joints: Vec<Joint>) -> Result<Skeleton> {
         if joints.is_empty() {
-            return Err(MotionError::Invalid("a skeleton needs at least one joint".into()));
+            return Err(MotionError::Invalid(
+                "a skeleton needs at least one joint".into(),
+            ));
         }
         for (i, j) in joints.iter().enumerate() {
             match j.parent {
@@ -119,7 +121,9 @@ impl Skeleton {
                 _ => {}
             }
             if i == 0 && j.parent.is_some() {
-                return Err(MotionError::Invalid("the first joint must be the root".into()));
+                return Err(MotionError::Invalid(
+                    "the first joint must be the root".into(),
+                ));
             }
             if !j.offset.is_finite() {
                 return Err(MotionError::Invalid(format!(
@@ -128,7 +132,10 @@ impl Skeleton {
                 )));
             }
             if joints[..i].iter().any(|o| o.name == j.name) {
-                return Err(MotionError::Invalid(format!("joint name '{}' is repeated", j.name)));
+                return Err(MotionError::Invalid(format!(
+                    "joint name '{}' is repeated",
+                    j.name
+                )));
             }
         }
         Ok(Skeleton { joints })

@@ -54,14 +54,24 @@ fn same_rotation(a: Quat, b: Quat, tol: f32) -> bool {
 /// A skeleton with the canonical geometry whose joints carry `preset`'s source
 /// names (after `rename`), plus the preset's unmapped standard joints as small
 /// leaves under the root.
-fn preset_skeleton(preset: Preset, extra: &[&str], rename: impl Fn(&str) -> String) -> Arc<Skeleton> {
+fn preset_skeleton(
+    preset: Preset,
+    extra: &[&str],
+    rename: impl Fn(&str) -> String,
+) -> Arc<Skeleton> {
     let canon = canonical::skeleton();
     let map = preset.bone_map();
     let mut joints: Vec<Joint> = canon
         .joints
         .iter()
         .map(|j| {
-            let src = map.pairs().iter().find(|(_, t)| *t == j.name).unwrap().0.as_str();
+            let src = map
+                .pairs()
+                .iter()
+                .find(|(_, t)| *t == j.name)
+                .unwrap()
+                .0
+                .as_str();
             Joint {
                 name: rename(src),
                 ..j.clone()
@@ -109,10 +119,16 @@ fn canonical_rest_is_a_t_pose() {
     assert!(at("Hand_R").x < at("LowerArm_R").x && at("LowerArm_R").x < at("UpperArm_R").x);
     assert!(at("UpperArm_R").x < at("Shoulder_R").x && at("Shoulder_R").x < 0.0);
     for n in ["LowerArm_L", "Hand_L"] {
-        assert!((at(n).y - at("UpperArm_L").y).abs() < 1e-6, "{n} is not level");
+        assert!(
+            (at(n).y - at("UpperArm_L").y).abs() < 1e-6,
+            "{n} is not level"
+        );
     }
     for n in ["LowerArm_R", "Hand_R"] {
-        assert!((at(n).y - at("UpperArm_R").y).abs() < 1e-6, "{n} is not level");
+        assert!(
+            (at(n).y - at("UpperArm_R").y).abs() < 1e-6,
+            "{n} is not level"
+        );
     }
     // Bandai's shoulders differ by 3 µm.
     assert!((at("UpperArm_L").y - at("UpperArm_R").y).abs() < 1e-5);
@@ -123,10 +139,18 @@ fn canonical_rest_is_a_t_pose() {
     // Legs straight down, left at +X, feet forward.
     for side in ["L", "R"] {
         let f = |b: &str| at(&format!("{b}_{side}"));
-        assert!(f("UpperLeg").y < at("Hips").y && f("LowerLeg").y < f("UpperLeg").y && f("Foot").y < f("LowerLeg").y);
+        assert!(
+            f("UpperLeg").y < at("Hips").y
+                && f("LowerLeg").y < f("UpperLeg").y
+                && f("Foot").y < f("LowerLeg").y
+        );
         assert!((f("Foot").x - f("UpperLeg").x).abs() < 1e-6);
         assert!(f("Toes").z > f("Foot").z && (f("Toes").y - f("Foot").y).abs() < 1e-6);
-        assert!(f("Foot").y > 0.0 && f("Foot").y < 0.2, "ankle height {}", f("Foot").y);
+        assert!(
+            f("Foot").y > 0.0 && f("Foot").y < 0.2,
+            "ankle height {}",
+            f("Foot").y
+        );
     }
     assert!(at("UpperLeg_L").x > 0.0 && at("UpperLeg_R").x < 0.0);
     // End sites where the brief asks for them.
@@ -162,9 +186,13 @@ fn identity_map_is_the_identity() {
         ])
         .unwrap(),
     );
-    for (k, s) in [canonical::skeleton(), canonical::bandai_skeleton(), cmu_like]
-        .into_iter()
-        .enumerate()
+    for (k, s) in [
+        canonical::skeleton(),
+        canonical::bandai_skeleton(),
+        cmu_like,
+    ]
+    .into_iter()
+    .enumerate()
     {
         let m = random_motion(s.clone(), 20, k as u64);
         let plan = RetargetPlan::new(s.clone(), &BoneMap::identity(&s), s.clone()).unwrap();
@@ -188,7 +216,11 @@ fn bandai_corrections_keep_positions() {
     let c = canonical::bandai_corrections();
     // Hips: canonical +Y (the spine) is Bandai's +X, a −90° turn about Z.
     assert!(
-        same_rotation(c[0], Quat::from_rotation_z(-std::f32::consts::FRAC_PI_2), 1e-7),
+        same_rotation(
+            c[0],
+            Quat::from_rotation_z(-std::f32::consts::FRAC_PI_2),
+            1e-7
+        ),
         "{}",
         c[0]
     );
@@ -211,7 +243,8 @@ fn bandai_corrections_keep_positions() {
     }
 
     // The root translation is not scaled.
-    let plan = RetargetPlan::new(bandai.clone(), &Preset::Bandai.bone_map(), canon.clone()).unwrap();
+    let plan =
+        RetargetPlan::new(bandai.clone(), &Preset::Bandai.bone_map(), canon.clone()).unwrap();
     assert!((plan.scale() - 1.0).abs() < 1e-7, "{}", plan.scale());
 
     // So on any Bandai motion every global joint position is kept.
@@ -238,7 +271,10 @@ fn presets_are_detected() {
     let cases: Vec<(Preset, Arc<Skeleton>)> = vec![
         (Preset::Bandai, canonical::bandai_skeleton()),
         (Preset::Bandai, canonical::skeleton()),
-        (Preset::Lafan1, preset_skeleton(Preset::Lafan1, &["Spine"], keep)),
+        (
+            Preset::Lafan1,
+            preset_skeleton(Preset::Lafan1, &["Spine"], keep),
+        ),
         (
             Preset::Cmu,
             preset_skeleton(
@@ -275,7 +311,9 @@ fn presets_are_detected() {
         ),
         (
             Preset::Mixamo,
-            preset_skeleton(Preset::Mixamo, &["mixamorig:Spine"], |s| s.replace("mixamorig:", "")),
+            preset_skeleton(Preset::Mixamo, &["mixamorig:Spine"], |s| {
+                s.replace("mixamorig:", "")
+            }),
         ),
         (
             Preset::Rigify,
@@ -307,7 +345,9 @@ fn presets_are_detected() {
     }
 
     // A Mixamo rig without toes ties with LAFAN1; its prefix settles it.
-    let toeless = without(&preset_skeleton(Preset::Mixamo, &[], keep), |n| n.ends_with("ToeBase"));
+    let toeless = without(&preset_skeleton(Preset::Mixamo, &[], keep), |n| {
+        n.ends_with("ToeBase")
+    });
     assert_eq!(toeless.len(), 19);
     assert_eq!(Preset::detect(&toeless), Some(Preset::Mixamo));
     // … and it retargets, the toes following the feet.
@@ -319,7 +359,11 @@ fn presets_are_detected() {
     ));
 
     // Nothing like a human.
-    let other = Skeleton::new(vec![joint("base", None, Vec3::ZERO), joint("arm", Some(0), Vec3::Y)]).unwrap();
+    let other = Skeleton::new(vec![
+        joint("base", None, Vec3::ZERO),
+        joint("arm", Some(0), Vec3::Y),
+    ])
+    .unwrap();
     assert_eq!(Preset::detect(&other), None);
     let err = to_canonical(&Motion::rest(Arc::new(other), 30.0, 2)).unwrap_err();
     let msg = err.to_string();
@@ -342,7 +386,10 @@ fn every_preset_retargets_its_own_geometry_exactly() {
             let ps = m.global_pose(f).positions;
             let pr = r.global_pose(f).positions;
             for (src, tgt) in map.pairs() {
-                let (a, b) = (ps[s.index_of(src).unwrap()], pr[canonical::index_of(tgt).unwrap()]);
+                let (a, b) = (
+                    ps[s.index_of(src).unwrap()],
+                    pr[canonical::index_of(tgt).unwrap()],
+                );
                 assert!(a.distance(b) < 1e-5, "{p}: {tgt} {a} vs {b}");
             }
         }
@@ -361,7 +408,10 @@ fn preset_names_parse() {
             .validate(&preset_skeleton(p, &[], keep), &canonical::skeleton())
             .is_ok());
     }
-    assert!(matches!("biped".parse::<Preset>(), Err(MotionError::BoneMap(_))));
+    assert!(matches!(
+        "biped".parse::<Preset>(),
+        Err(MotionError::BoneMap(_))
+    ));
     assert!(Preset::Cmu.default_scale() > 0.05 && Preset::Cmu.default_scale() < 0.06);
 }
 
@@ -470,7 +520,10 @@ fn bone_map_errors_name_the_joints() {
             .cloned(),
     );
     let msg = partial.validate(&source, &target).unwrap_err().to_string();
-    assert!(msg.contains("'Hand_L'") && msg.contains("'Foot_R'"), "{msg}");
+    assert!(
+        msg.contains("'Hand_L'") && msg.contains("'Foot_R'"),
+        "{msg}"
+    );
     assert!(!msg.contains("Toes_L"), "Toes_L is optional: {msg}");
     // retarget and to_canonical report the same.
     let m = Motion::rest(source.clone(), 30.0, 1);
@@ -505,5 +558,8 @@ fn bone_map_json_round_trips() {
     let m = Preset::Mixamo.bone_map();
     let back = BoneMap::from_json(&m.to_json()).unwrap();
     assert_eq!(back, m);
-    assert!(matches!(BoneMap::from_json("not json"), Err(MotionError::BoneMap(_))));
+    assert!(matches!(
+        BoneMap::from_json("not json"),
+        Err(MotionError::BoneMap(_))
+    ));
 }

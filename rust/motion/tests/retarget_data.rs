@@ -25,7 +25,10 @@ fn read(path: &Path, scale: f32) -> Option<Motion> {
 }
 
 fn bandai(name: &str) -> Option<Motion> {
-    read(&data_dir().join("bandai").join(name), Preset::Bandai.default_scale())
+    read(
+        &data_dir().join("bandai").join(name),
+        Preset::Bandai.default_scale(),
+    )
 }
 
 fn cmu() -> Option<Motion> {
@@ -69,7 +72,11 @@ fn bandai_to_canonical_keeps_global_positions() {
         assert!(std::sync::Arc::ptr_eq(&c.skeleton, &canonical::skeleton()));
         assert_eq!(c.fps, m.fps);
         let err = max_position_error(&m, &c);
-        eprintln!("{name}: {} frames, max position error {:.3e} m", m.frames(), err);
+        eprintln!(
+            "{name}: {} frames, max position error {:.3e} m",
+            m.frames(),
+            err
+        );
         assert!(err <= 1e-3, "{name}: max error {err} m");
 
         // The same with joint_Root folded into Hips (as the data set loader does).
@@ -182,7 +189,11 @@ fn assert_plausible_feet(l: &Legs, src: &Legs) {
         "min ankle height {}",
         l.min_ankle
     );
-    assert!(l.min_toe > -0.05 && l.min_toe < 0.2, "min toe height {}", l.min_toe);
+    assert!(
+        l.min_toe > -0.05 && l.min_toe < 0.2,
+        "min toe height {}",
+        l.min_toe
+    );
     assert!(
         (l.min_ankle - src.min_ankle).abs() < 0.03,
         "min ankle {} vs source {}",

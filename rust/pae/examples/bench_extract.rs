@@ -23,15 +23,27 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let get = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
-    let frames: usize = get("--frames").map(|v| v.parse().unwrap()).unwrap_or(30_000);
+    let get = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
+    let frames: usize = get("--frames")
+        .map(|v| v.parse().unwrap())
+        .unwrap_or(30_000);
     let runs: usize = get("--runs").map(|v| v.parse().unwrap()).unwrap_or(5);
     let model = match get("--model") {
         Some(dir) => PhaseModel::load(&PathBuf::from(dir)).expect("load model"),
         None => phasemp_pae::embedded::default_model().unwrap_or_else(|_| {
             let device = default_device();
             let c = PaeConfig::new();
-            PhaseModel::new(c.init_seeded(&device, 0), ModelMeta::new(c, NormStats::identity(63)), &device).unwrap()
+            PhaseModel::new(
+                c.init_seeded(&device, 0),
+                ModelMeta::new(c, NormStats::identity(63)),
+                &device,
+            )
+            .unwrap()
         }),
     };
     let motion = walking_motion(frames, 30.0, 1.0, 0.2);

@@ -14,14 +14,23 @@ use phasemp_pae::PaeConfig;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let get = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
+    let get = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
     let batch: usize = get("--batch").map(|v| v.parse().unwrap()).unwrap_or(64);
     let steps: usize = get("--steps").map(|v| v.parse().unwrap()).unwrap_or(5);
     let config = PaeConfig::new();
     let device = training_device();
     let mut model = config.init_seeded(&device, 0);
     let mut optim = AdamWConfig::new().init();
-    let x = Tensor::<3>::random([batch, 63, config.input_frames()], burn::tensor::Distribution::Normal(0.0, 1.0), &device);
+    let x = Tensor::<3>::random(
+        [batch, 63, config.input_frames()],
+        burn::tensor::Distribution::Normal(0.0, 1.0),
+        &device,
+    );
     let plain = device.clone().without_autodiff();
     let xv = x.clone().to_device(&plain).without_autodiff();
     for i in 0..steps {

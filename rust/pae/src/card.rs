@@ -110,8 +110,14 @@ impl ModelCard {
         all_frames: EvalStats,
         training_seconds: f64,
     ) -> ModelCard {
-        let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(0);
-        let backend = if cfg!(feature = "flex") { "flex" } else { "default" };
+        let threads = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(0);
+        let backend = if cfg!(feature = "flex") {
+            "flex"
+        } else {
+            "default"
+        };
         ModelCard {
             model: "PhaseMP periodic autoencoder (PAE, DeepPhase-style)".into(),
             data,
@@ -173,12 +179,19 @@ mod tests {
         assert_eq!(card.config, expected);
         assert_eq!(card.history.len(), 16);
         assert_eq!(card.validation.best_epoch, 15);
-        assert!(card.command.starts_with("phasemp train pae "), "{}", card.command);
+        assert!(
+            card.command.starts_with("phasemp train pae "),
+            "{}",
+            card.command
+        );
         assert_eq!(card.licence, BANDAI_LICENCE);
         // Hand-written notes survive a round trip.
         assert!(card.extra.contains_key("files"));
         let again = ModelCard::from_json(&card.to_json(), Path::new("again")).unwrap();
-        assert_eq!((&again.config, &again.command, &again.extra), (&card.config, &card.command, &card.extra));
+        assert_eq!(
+            (&again.config, &again.command, &again.extra),
+            (&card.config, &card.command, &card.extra)
+        );
     }
 
     #[test]
@@ -198,7 +211,9 @@ mod tests {
     #[test]
     fn a_broken_card_is_a_json_error_naming_the_file() {
         match ModelCard::from_json("{\"model\": 1}", Path::new("x/model_card.json")) {
-            Err(e @ PaeError::Json { .. }) => assert!(e.to_string().starts_with("x/model_card.json")),
+            Err(e @ PaeError::Json { .. }) => {
+                assert!(e.to_string().starts_with("x/model_card.json"))
+            }
             other => panic!("expected a JSON error, got {other:?}"),
         }
     }

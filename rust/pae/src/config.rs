@@ -85,13 +85,21 @@ impl PaeConfig {
             return bad(format!("kernel_size must be odd, got {}", self.kernel_size));
         }
         if self.window < 3 || self.window.is_multiple_of(2) {
-            return bad(format!("window must be odd and at least 3, got {}", self.window));
+            return bad(format!(
+                "window must be odd and at least 3, got {}",
+                self.window
+            ));
         }
         if !(self.fps.is_finite() && self.fps > 0.0) {
             return bad(format!("fps must be positive, got {}", self.fps));
         }
-        if !(self.batch_norm_momentum.is_finite() && (0.0..=1.0).contains(&self.batch_norm_momentum)) {
-            return bad(format!("batch_norm_momentum must lie in [0, 1], got {}", self.batch_norm_momentum));
+        if !(self.batch_norm_momentum.is_finite()
+            && (0.0..=1.0).contains(&self.batch_norm_momentum))
+        {
+            return bad(format!(
+                "batch_norm_momentum must lie in [0, 1], got {}",
+                self.batch_norm_momentum
+            ));
         }
         Ok(())
     }
@@ -151,13 +159,20 @@ pub struct TrainingConfig {
 impl TrainingConfig {
     pub fn validate(&self) -> Result<()> {
         self.model.validate()?;
-        if self.epochs == 0 || self.windows_per_epoch == 0 || self.batch_size == 0 || self.val_stride == 0 {
+        if self.epochs == 0
+            || self.windows_per_epoch == 0
+            || self.batch_size == 0
+            || self.val_stride == 0
+        {
             return Err(PaeError::Invalid(
                 "epochs, windows_per_epoch, batch_size and val_stride must be positive".into(),
             ));
         }
         if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
-            return Err(PaeError::Invalid(format!("learning_rate must be positive, got {}", self.learning_rate)));
+            return Err(PaeError::Invalid(format!(
+                "learning_rate must be positive, got {}",
+                self.learning_rate
+            )));
         }
         Ok(())
     }
@@ -200,10 +215,16 @@ impl NormStats {
             )));
         }
         if let Some(i) = self.std.iter().position(|s| !(s.is_finite() && *s > 0.0)) {
-            return Err(PaeError::Invalid(format!("normalisation std {i} is {}", self.std[i])));
+            return Err(PaeError::Invalid(format!(
+                "normalisation std {i} is {}",
+                self.std[i]
+            )));
         }
         if let Some(i) = self.mean.iter().position(|m| !m.is_finite()) {
-            return Err(PaeError::Invalid(format!("normalisation mean {i} is {}", self.mean[i])));
+            return Err(PaeError::Invalid(format!(
+                "normalisation mean {i} is {}",
+                self.mean[i]
+            )));
         }
         Ok(())
     }

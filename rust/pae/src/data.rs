@@ -87,7 +87,9 @@ pub fn compute_stats(clips: &[RawClip], features: usize, min_std: f64) -> Result
         }
     }
     if acc.count == 0 {
-        return Err(PaeError::Data("no frames to compute normalisation statistics from".into()));
+        return Err(PaeError::Data(
+            "no frames to compute normalisation statistics from".into(),
+        ));
     }
     Ok(NormStats {
         mean: acc.mean.iter().map(|m| *m as f32).collect(),
@@ -117,7 +119,11 @@ impl FeatureSet {
                 skipped.push(r.name);
                 continue;
             }
-            check_finite(&r.velocities, features, &format!("velocity of clip {}", r.name))?;
+            check_finite(
+                &r.velocities,
+                features,
+                &format!("velocity of clip {}", r.name),
+            )?;
             stats.normalise(&mut r.velocities);
             let padded = to_channel_major(&reflect_pad(&r.velocities, features, context), features);
             clips.push(ClipFeatures {
@@ -189,7 +195,10 @@ impl FeatureSet {
                 data.extend_from_slice(&row[centre..centre + len]);
             }
         }
-        Tensor::from_data(TensorData::new(data, [windows.len(), self.features, len]), device)
+        Tensor::from_data(
+            TensorData::new(data, [windows.len(), self.features, len]),
+            device,
+        )
     }
 }
 
@@ -203,7 +212,11 @@ pub struct TrainingData {
 
 impl TrainingData {
     /// Velocities of both splits, statistics from the training split.
-    pub fn from_clips(train: &[Clip], val: &[Clip], config: &TrainingConfig) -> Result<TrainingData> {
+    pub fn from_clips(
+        train: &[Clip],
+        val: &[Clip],
+        config: &TrainingConfig,
+    ) -> Result<TrainingData> {
         let train_raw = clip_velocities(train, &config.model)?;
         let val_raw = clip_velocities(val, &config.model)?;
         TrainingData::from_raw(train_raw, val_raw, config)
@@ -211,12 +224,18 @@ impl TrainingData {
 
     /// From raw velocities (`[frames * input_channels]` per clip; a clip of
     /// another width is a [`PaeError::ConfigMismatch`]).
-    pub fn from_raw(train: Vec<RawClip>, val: Vec<RawClip>, config: &TrainingConfig) -> Result<TrainingData> {
+    pub fn from_raw(
+        train: Vec<RawClip>,
+        val: Vec<RawClip>,
+        config: &TrainingConfig,
+    ) -> Result<TrainingData> {
         let stats = compute_stats(&train, config.model.input_channels, config.min_std)?;
         let train = FeatureSet::new(train, &stats, &config.model)?;
         let val = FeatureSet::new(val, &stats, &config.model)?;
         if train.total_frames() == 0 {
-            return Err(PaeError::Data("the training split has no clip long enough for a window".into()));
+            return Err(PaeError::Data(
+                "the training split has no clip long enough for a window".into(),
+            ));
         }
         Ok(TrainingData { train, val, stats })
     }

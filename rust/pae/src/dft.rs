@@ -62,7 +62,10 @@ impl Dft {
     /// The DFT of `window`-frame windows of a signal sampled at `fps`.
     pub fn new(window: usize, fps: f32, device: &Device) -> Dft {
         let bins = window / 2;
-        let basis = Tensor::from_data(TensorData::new(dft_basis(window), [window, 1 + 2 * bins]), device);
+        let basis = Tensor::from_data(
+            TensorData::new(dft_basis(window), [window, 1 + 2 * bins]),
+            device,
+        );
         let freqs: Vec<f32> = (1..=bins).map(|k| k as f32 * fps / window as f32).collect();
         let freqs = Tensor::from_data(TensorData::new(freqs, [1, bins]), device);
         Dft {
@@ -82,7 +85,11 @@ impl Dft {
     /// * output: [`Spectrum`], each `[batch, channels]`
     pub fn forward(&self, x: Tensor<3>) -> Spectrum {
         let [batch, channels, window] = x.dims();
-        assert_eq!(window, self.window, "Dft: window of {window} frames for a {}-frame basis", self.window);
+        assert_eq!(
+            window, self.window,
+            "Dft: window of {window} frames for a {}-frame basis",
+            self.window
+        );
         let k = self.bins;
         let flat = x.reshape([batch * channels, window]); // [bc, N]
         let coef = flat.matmul(self.basis.clone()); // [bc, 1 + 2K]
@@ -93,7 +100,10 @@ impl Dft {
         let total = power.clone().sum_dim(1).add_scalar(POWER_EPSILON); // [bc, 1]
         let weighted = (power * self.freqs.clone()).sum_dim(1); // [bc, 1]
         let frequency = (weighted / total.clone()).reshape([batch, channels]);
-        let amplitude = total.sqrt().mul_scalar(2.0 / window as f32).reshape([batch, channels]);
+        let amplitude = total
+            .sqrt()
+            .mul_scalar(2.0 / window as f32)
+            .reshape([batch, channels]);
         let offset = dc.div_scalar(window as f32).reshape([batch, channels]);
         Spectrum {
             frequency,
@@ -123,7 +133,10 @@ mod tests {
         let bins = n / 2;
         let power: Vec<f64> = (1..=bins).map(|k| buf[k].norm_sqr()).collect();
         let total: f64 = power.iter().sum();
-        let freq = (1..=bins).map(|k| k as f64 * fps / n as f64 * power[k - 1]).sum::<f64>() / total;
+        let freq = (1..=bins)
+            .map(|k| k as f64 * fps / n as f64 * power[k - 1])
+            .sum::<f64>()
+            / total;
         (freq, 2.0 * total.sqrt() / n as f64, buf[0].re / n as f64)
     }
 
@@ -133,15 +146,32 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         for (window, fps) in [(61usize, 30.0f32), (32, 60.0), (17, 24.0)] {
             let (b, c) = (3, 4);
-            let x: Vec<f32> = (0..b * c * window).map(|_| rng.random_range(-2.0f32..2.0) + 0.3).collect();
+            let x: Vec<f32> = (0..b * c * window)
+                .map(|_| rng.random_range(-2.0f32..2.0) + 0.3)
+                .collect();
             let dft = Dft::new(window, fps, &device);
-            let s = dft.forward(Tensor::from_data(TensorData::new(x.clone(), [b, c, window]), &device));
+            let s = dft.forward(Tensor::from_data(
+                TensorData::new(x.clone(), [b, c, window]),
+                &device,
+            ));
             let (f, a, o) = (values(s.frequency), values(s.amplitude), values(s.offset));
             for i in 0..b * c {
                 let (rf, ra, ro) = reference(&x[i * window..(i + 1) * window], fps as f64);
-                assert!((f[i] as f64 - rf).abs() < 1e-4 * rf.max(1.0), "window {window}: frequency {} vs {rf}", f[i]);
-                assert!((a[i] as f64 - ra).abs() < 1e-4 * ra.max(1.0), "window {window}: amplitude {} vs {ra}", a[i]);
-                assert!((o[i] as f64 - ro).abs() < 1e-5, "window {window}: offset {} vs {ro}", o[i]);
+                assert!(
+                    (f[i] as f64 - rf).abs() < 1e-4 * rf.max(1.0),
+                    "window {window}: frequency {} vs {rf}",
+                    f[i]
+                );
+                assert!(
+                    (a[i] as f64 - ra).abs() < 1e-4 * ra.max(1.0),
+                    "window {window}: amplitude {} vs {ra}",
+                    a[i]
+                );
+                assert!(
+                    (o[i] as f64 - ro).abs() < 1e-5,
+                    "window {window}: offset {} vs {ro}",
+                    o[i]
+                );
             }
         }
     }
@@ -154,7 +184,8 @@ mod tests {
         let x: Vec<f32> = (0..n)
             .map(|i| 1.7 * (std::f32::consts::TAU * f0 * i as f32 / fps + 0.4).sin() + 0.25)
             .collect();
-        let s = Dft::new(n, fps, &device).forward(Tensor::from_data(TensorData::new(x, [1, 1, n]), &device));
+        let s = Dft::new(n, fps, &device)
+            .forward(Tensor::from_data(TensorData::new(x, [1, 1, n]), &device));
         assert!((values(s.frequency)[0] - f0).abs() < 1e-4);
         assert!((values(s.amplitude)[0] - 1.7).abs() < 1e-4);
         assert!((values(s.offset)[0] - 0.25).abs() < 1e-5);
@@ -166,19 +197,32 @@ mod tests {
         let ad = device.clone().autodiff();
         let (b, c, n, fps) = (1usize, 2usize, 16usize, 30.0f32);
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let x: Vec<f32> = (0..b * c * n).map(|_| rng.random_range(-1.0f32..1.0)).collect();
-        let w: Vec<f32> = (0..3 * b * c).map(|_| rng.random_range(-1.0f32..1.0)).collect();
+        let x: Vec<f32> = (0..b * c * n)
+            .map(|_| rng.random_range(-1.0f32..1.0))
+            .collect();
+        let w: Vec<f32> = (0..3 * b * c)
+            .map(|_| rng.random_range(-1.0f32..1.0))
+            .collect();
         // A scalar of all three outputs, with fixed random weights.
         let objective = |x: Tensor<3>, dev: &Device| -> Tensor<1> {
             let s = Dft::new(n, fps, dev).forward(x);
-            let wt = |k: usize| Tensor::<2>::from_data(TensorData::new(w[k * b * c..(k + 1) * b * c].to_vec(), [b, c]), dev);
+            let wt = |k: usize| {
+                Tensor::<2>::from_data(
+                    TensorData::new(w[k * b * c..(k + 1) * b * c].to_vec(), [b, c]),
+                    dev,
+                )
+            };
             (s.frequency * wt(0)).sum() + (s.amplitude * wt(1)).sum() + (s.offset * wt(2)).sum()
         };
         let xt = Tensor::<3>::from_data(TensorData::new(x.clone(), [b, c, n]), &ad).require_grad();
         let grads = objective(xt.clone(), &ad).backward();
         let g: Vec<f32> = xt.grad(&grads).unwrap().into_data().try_into_vec().unwrap();
         let eval = |v: &[f32]| -> f64 {
-            objective(Tensor::from_data(TensorData::new(v.to_vec(), [b, c, n]), &device), &device).into_scalar::<f32>() as f64
+            objective(
+                Tensor::from_data(TensorData::new(v.to_vec(), [b, c, n]), &device),
+                &device,
+            )
+            .into_scalar::<f32>() as f64
         };
         let h = 1e-2f32;
         for i in 0..x.len() {

@@ -35,7 +35,9 @@ pub fn default_model() -> Result<PhaseModel> {
     {
         Err(PaeError::Data(format!(
             "this build has no embedded PAE model ({} was missing at build time)",
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("model/pae.bpk").display()
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("model/pae.bpk")
+                .display()
         )))
     }
 }
@@ -58,9 +60,16 @@ mod tests {
         }
         let model = default_model().unwrap();
         assert_eq!(model.config(), &crate::PaeConfig::new());
-        let track = model.extract_phase(&walking_motion(150, 30.0, 1.0, 0.2)).unwrap();
+        let track = model
+            .extract_phase(&walking_motion(150, 30.0, 1.0, 0.2))
+            .unwrap();
         assert_eq!(track.frames(), 150);
-        assert!(track.amplitude.iter().chain(&track.frequency).chain(&track.offset).all(|v| v.is_finite()));
+        assert!(track
+            .amplitude
+            .iter()
+            .chain(&track.frequency)
+            .chain(&track.offset)
+            .all(|v| v.is_finite()));
         assert!(model_card().is_some_and(|c| c.contains("CC BY-NC 4.0")));
     }
 }

@@ -170,14 +170,18 @@ impl PhaseModel {
         let ctx = c.context();
         let padded = to_channel_major(&reflect_pad(&x, d, ctx), d); // [D, frames + 2ctx]
         let padded_frames = frames + 2 * ctx;
-        let input = Tensor::<2>::from_data(TensorData::new(padded, [d, padded_frames]), &self.device);
+        let input =
+            Tensor::<2>::from_data(TensorData::new(padded, [d, padded_frames]), &self.device);
 
         let mut track = PhaseTrack::zeros(frames, c.latent_channels, c.fps);
         let mut start = 0;
         while start < frames {
             let n = CHUNK_FRAMES.min(frames - start);
             // Output frames start..start+n need padded input start..start+n+2ctx.
-            let chunk = input.clone().slice(s![.., start..start + n + 2 * ctx]).unsqueeze_dim::<3>(0); // [1, D, n + 2ctx]
+            let chunk = input
+                .clone()
+                .slice(s![.., start..start + n + 2 * ctx])
+                .unsqueeze_dim::<3>(0); // [1, D, n + 2ctx]
             let latent = self.model.encode(chunk); // [1, C, n + W − 1]
             let windows = latent_windows(latent, c.window); // [n, C, W]
             let p = self.model.periodic(windows);
@@ -276,7 +280,12 @@ mod tests {
         let config = PaeConfig::new();
         let mut stats = NormStats::identity(config.input_channels);
         stats.std.iter_mut().for_each(|s| *s = 0.7);
-        PhaseModel::new(config.init_seeded(&device, seed), ModelMeta::new(config, stats), &device).unwrap()
+        PhaseModel::new(
+            config.init_seeded(&device, seed),
+            ModelMeta::new(config, stats),
+            &device,
+        )
+        .unwrap()
     }
 
     #[test]
@@ -298,17 +307,34 @@ mod tests {
             let rows = &padded[t * c.input_channels..(t + len) * c.input_channels];
             data.extend(to_channel_major(rows, c.input_channels));
         }
-        let windows = Tensor::from_data(TensorData::new(data, [frames, c.input_channels, len]), model.device());
+        let windows = Tensor::from_data(
+            TensorData::new(data, [frames, c.input_channels, len]),
+            model.device(),
+        );
         let reference = model.phase_of_windows(windows).unwrap();
         for i in 0..frames * c.latent_channels {
             let tol = |r: f32| 1e-4 * r.abs().max(1.0);
-            assert!(wrap_half(track.shift[i] - reference.shift[i]).abs() < 1e-4, "shift {i}");
-            assert!((track.frequency[i] - reference.frequency[i]).abs() < tol(reference.frequency[i]), "frequency {i}");
-            assert!((track.amplitude[i] - reference.amplitude[i]).abs() < tol(reference.amplitude[i]), "amplitude {i}");
-            assert!((track.offset[i] - reference.offset[i]).abs() < tol(reference.offset[i]), "offset {i}");
+            assert!(
+                wrap_half(track.shift[i] - reference.shift[i]).abs() < 1e-4,
+                "shift {i}"
+            );
+            assert!(
+                (track.frequency[i] - reference.frequency[i]).abs() < tol(reference.frequency[i]),
+                "frequency {i}"
+            );
+            assert!(
+                (track.amplitude[i] - reference.amplitude[i]).abs() < tol(reference.amplitude[i]),
+                "amplitude {i}"
+            );
+            assert!(
+                (track.offset[i] - reference.offset[i]).abs() < tol(reference.offset[i]),
+                "offset {i}"
+            );
         }
         assert!(track.shift.iter().all(|s| (0.0..1.0).contains(s)));
-        assert!(track.frequency.iter().all(|f| *f >= 0.0) && track.amplitude.iter().all(|a| *a >= 0.0));
+        assert!(
+            track.frequency.iter().all(|f| *f >= 0.0) && track.amplitude.iter().all(|a| *a >= 0.0)
+        );
     }
 
     #[test]
@@ -319,7 +345,9 @@ mod tests {
         let frames = CHUNK_FRAMES + 300;
         let v = sine_velocities(frames, c.input_channels, 9);
         let whole = model.extract_from_velocities(&v).unwrap();
-        let tail = model.extract_from_velocities(&v[(CHUNK_FRAMES - 200) * c.input_channels..]).unwrap();
+        let tail = model
+            .extract_from_velocities(&v[(CHUNK_FRAMES - 200) * c.input_channels..])
+            .unwrap();
         // Frames far from both ends of `tail` see identical inputs in both runs.
         for t in 100..400 {
             for ch in 0..c.latent_channels {
@@ -343,7 +371,10 @@ mod tests {
         // The same walk at twice the rate: every other frame matches.
         for t in 10..80 {
             let (a, b) = (t30.get(t, 0), t60.get(2 * t, 0));
-            assert!((a.amplitude - b.amplitude).abs() < 0.05 * a.amplitude.max(0.1), "frame {t}");
+            assert!(
+                (a.amplitude - b.amplitude).abs() < 0.05 * a.amplitude.max(0.1),
+                "frame {t}"
+            );
         }
     }
 
@@ -354,10 +385,16 @@ mod tests {
         assert_eq!(c.min_frames(), 61);
         // Too short: 60 frames at 30 fps; the minimum is one window, 61 frames.
         match model.extract_phase(&walking_motion(60, 30.0, 1.0, 0.0)) {
-            Err(PaeError::MotionTooShort { frames: 60, min: 61, .. }) => {}
+            Err(PaeError::MotionTooShort {
+                frames: 60,
+                min: 61,
+                ..
+            }) => {}
             other => panic!("expected MotionTooShort, got {other:?}"),
         }
-        assert!(model.extract_phase(&walking_motion(61, 30.0, 1.0, 0.0)).is_ok());
+        assert!(model
+            .extract_phase(&walking_motion(61, 30.0, 1.0, 0.0))
+            .is_ok());
         // At 120 fps the minimum is the same two seconds.
         match model.extract_phase(&walking_motion(200, 120.0, 1.0, 0.0)) {
             Err(PaeError::MotionTooShort { min: 241, .. }) => {}
@@ -367,16 +404,26 @@ mod tests {
         let mut v = sine_velocities(100, INPUT_FEATURES, 1);
         v[37 * INPUT_FEATURES + 5] = f32::NAN;
         match model.extract_from_velocities(&v) {
-            Err(PaeError::NonFinite { frame: 37, feature: 5, .. }) => {}
+            Err(PaeError::NonFinite {
+                frame: 37,
+                feature: 5,
+                ..
+            }) => {}
             other => panic!("expected NonFinite, got {other:?}"),
         }
         // A motion with a NaN position (built without Motion::new's check).
         let mut m = walking_motion(100, 30.0, 1.0, 0.0);
         let j = m.joints();
         m.translations[40 * j] = glam::Vec3::NAN;
-        assert!(matches!(model.extract_phase(&m), Err(PaeError::NonFinite { frame: 40, .. })));
+        assert!(matches!(
+            model.extract_phase(&m),
+            Err(PaeError::NonFinite { frame: 40, .. })
+        ));
         // Wrong feature count.
-        assert!(matches!(model.extract_from_velocities(&v[..v.len() - 1]), Err(PaeError::ConfigMismatch(_))));
+        assert!(matches!(
+            model.extract_from_velocities(&v[..v.len() - 1]),
+            Err(PaeError::ConfigMismatch(_))
+        ));
         // A skeleton without the PAE's joints.
         let mut m = walking_motion(100, 30.0, 1.0, 0.0);
         let mut s = (*m.skeleton).clone();

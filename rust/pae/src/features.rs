@@ -34,7 +34,11 @@ pub fn joint_velocities(motion: &Motion) -> Result<Vec<f32>> {
     let skeleton = &motion.skeleton;
     let idx: Vec<usize> = INPUT_JOINTS
         .iter()
-        .map(|n| skeleton.index_of(n).ok_or_else(|| PaeError::MissingJoint(n.to_string())))
+        .map(|n| {
+            skeleton
+                .index_of(n)
+                .ok_or_else(|| PaeError::MissingJoint(n.to_string()))
+        })
         .collect::<Result<_>>()?;
     let frames = motion.frames();
     let joints = motion.joints();
@@ -87,7 +91,10 @@ pub fn check_finite(x: &[f32], features: usize, what: &str) -> Result<()> {
 /// in time would flip every velocity's sign. Needs `frames > pad`.
 pub fn reflect_pad(x: &[f32], features: usize, pad: usize) -> Vec<f32> {
     let frames = x.len() / features;
-    assert!(frames > pad, "reflect_pad: {frames} frames cannot be reflected by {pad}");
+    assert!(
+        frames > pad,
+        "reflect_pad: {frames} frames cannot be reflected by {pad}"
+    );
     let mut out = Vec::with_capacity((frames + 2 * pad) * features);
     let row = |t: usize| &x[t * features..(t + 1) * features];
     for k in (1..=pad).rev() {
@@ -120,9 +127,15 @@ mod tests {
     #[test]
     fn reflection_mirrors_rows_about_the_edges() {
         let x: Vec<f32> = (0..5).map(|v| v as f32).collect(); // 5 frames, 1 feature
-        assert_eq!(reflect_pad(&x, 1, 2), vec![2., 1., 0., 1., 2., 3., 4., 3., 2.]);
+        assert_eq!(
+            reflect_pad(&x, 1, 2),
+            vec![2., 1., 0., 1., 2., 3., 4., 3., 2.]
+        );
         let y = vec![0., 10., 1., 11., 2., 12.]; // 3 frames, 2 features
-        assert_eq!(reflect_pad(&y, 2, 1), vec![1., 11., 0., 10., 1., 11., 2., 12., 1., 11.]);
+        assert_eq!(
+            reflect_pad(&y, 2, 1),
+            vec![1., 11., 0., 10., 1., 11., 2., 12., 1., 11.]
+        );
     }
 
     #[test]

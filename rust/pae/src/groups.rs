@@ -21,7 +21,14 @@ use phasemp_motion::dataset::Clip;
 use crate::error::PaeError;
 
 /// Locomotion contents: BENCHMARKS `phase` group A.
-pub const GROUP_A: [&str; 6] = ["walk", "walk-turn-left", "walk-turn-right", "run", "dash", "walk-back"];
+pub const GROUP_A: [&str; 6] = [
+    "walk",
+    "walk-turn-left",
+    "walk-turn-right",
+    "run",
+    "dash",
+    "walk-back",
+];
 
 /// Which clips of a split to keep (see the module doc).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -35,7 +42,13 @@ pub enum Group {
 }
 
 impl Group {
-    pub const ALL: [Group; 5] = [Group::All, Group::A, Group::B, Group::HalfEven, Group::HalfOdd];
+    pub const ALL: [Group; 5] = [
+        Group::All,
+        Group::A,
+        Group::B,
+        Group::HalfEven,
+        Group::HalfOdd,
+    ];
 
     /// The name on the command line: `all`, `A`, `B`, `half-even`, `half-odd`.
     pub fn name(self) -> &'static str {
@@ -73,7 +86,12 @@ impl FromStr for Group {
 
 /// The clips of `clips` in `group`, in their order.
 pub fn select_group(clips: Vec<Clip>, group: Group) -> Vec<Clip> {
-    let content = |c: &Clip| c.labels.as_ref().map(|l| l.content.clone()).unwrap_or_default();
+    let content = |c: &Clip| {
+        c.labels
+            .as_ref()
+            .map(|l| l.content.clone())
+            .unwrap_or_default()
+    };
     let in_a = |c: &Clip| GROUP_A.contains(&content(c).as_str());
     match group {
         Group::All => clips,
@@ -129,7 +147,10 @@ mod tests {
     #[test]
     fn locomotion_and_the_rest_split_the_list() {
         for name in &LIST[..6] {
-            assert!(Labels::from_file_name(name).is_some(), "{name} should parse");
+            assert!(
+                Labels::from_file_name(name).is_some(),
+                "{name} should parse"
+            );
         }
         let a = select_group(clips(&LIST), Group::A);
         let b = select_group(clips(&LIST), Group::B);
@@ -154,6 +175,9 @@ mod tests {
             assert_eq!(g.name().parse::<Group>().unwrap(), g);
         }
         let e = "a".parse::<Group>().unwrap_err().to_string();
-        assert!(e.contains("unknown group 'a'") && e.contains("half-odd"), "{e}");
+        assert!(
+            e.contains("unknown group 'a'") && e.contains("half-odd"),
+            "{e}"
+        );
     }
 }

@@ -126,16 +126,32 @@ impl PaeConfig {
         }
         let k = self.kernel_size;
         let same = PaddingConfig1d::Explicit((k - 1) / 2, (k - 1) / 2);
-        let conv = |i, o, padding| Conv1dConfig::new(i, o, k).with_padding(padding).init(device);
-        let norm = |c| BatchNormConfig::new(c).with_momentum(self.batch_norm_momentum).init(device);
+        let conv = |i, o, padding| {
+            Conv1dConfig::new(i, o, k)
+                .with_padding(padding)
+                .init(device)
+        };
+        let norm = |c| {
+            BatchNormConfig::new(c)
+                .with_momentum(self.batch_norm_momentum)
+                .init(device)
+        };
         let w = self.window;
         let half = (w - 1) as f32 / 2.0;
         let times: Vec<f32> = (0..w).map(|n| (n as f32 - half) / self.fps).collect();
         let signature = Tensor::from_data(TensorData::new(self.signature().to_vec(), [6]), device);
         Pae {
-            conv1: conv(self.input_channels, self.hidden_channels, PaddingConfig1d::Valid),
+            conv1: conv(
+                self.input_channels,
+                self.hidden_channels,
+                PaddingConfig1d::Valid,
+            ),
             norm1: norm(self.hidden_channels),
-            conv2: conv(self.hidden_channels, self.latent_channels, PaddingConfig1d::Valid),
+            conv2: conv(
+                self.hidden_channels,
+                self.latent_channels,
+                PaddingConfig1d::Valid,
+            ),
             phase: PhaseShift::new(self.latent_channels, w, device),
             dft: Dft::new(w, self.fps, device),
             deconv1: conv(self.latent_channels, self.hidden_channels, same.clone()),
@@ -175,8 +191,12 @@ impl PaeConfig {
             }
         }
         let w = self.window;
-        m.phase.weight = Param::from_data(uniform(vec![self.latent_channels, w, 2], w, &mut rng), device);
-        m.phase.bias = Param::from_data(uniform(vec![self.latent_channels, 2], w, &mut rng), device);
+        m.phase.weight = Param::from_data(
+            uniform(vec![self.latent_channels, w, 2], w, &mut rng),
+            device,
+        );
+        m.phase.bias =
+            Param::from_data(uniform(vec![self.latent_channels, 2], w, &mut rng), device);
         m
     }
 }
@@ -198,10 +218,24 @@ impl Pae {
             .val()
             .into_data()
             .try_into_vec()
-            .map_err(|e| PaeError::ConfigMismatch(format!("unreadable weights signature: {e:?}")))?;
+            .map_err(|e| {
+                PaeError::ConfigMismatch(format!("unreadable weights signature: {e:?}"))
+            })?;
         let expected = config.signature();
-        if stored.len() != expected.len() || stored.iter().zip(&expected).any(|(a, b)| (a - b).abs() > 1e-4 * b.abs().max(1.0)) {
-            let names = ["input_channels", "hidden_channels", "latent_channels", "kernel_size", "window", "fps"];
+        if stored.len() != expected.len()
+            || stored
+                .iter()
+                .zip(&expected)
+                .any(|(a, b)| (a - b).abs() > 1e-4 * b.abs().max(1.0))
+        {
+            let names = [
+                "input_channels",
+                "hidden_channels",
+                "latent_channels",
+                "kernel_size",
+                "window",
+                "fps",
+            ];
             let show = |v: &[f32]| {
                 names
                     .iter()
@@ -259,7 +293,8 @@ impl Pae {
     /// * output: `[batch, latent_channels, window]`
     pub fn signal(&self, p: &PeriodicParams) -> Tensor<3> {
         let col = |t: &Tensor<2>| t.clone().unsqueeze_dim::<3>(2); // [B, C, 1]
-        let arg = (col(&p.frequency) * self.times.clone() + col(&p.shift)).mul_scalar(std::f32::consts::TAU); // [B, C, W]
+        let arg = (col(&p.frequency) * self.times.clone() + col(&p.shift))
+            .mul_scalar(std::f32::consts::TAU); // [B, C, W]
         col(&p.amplitude) * arg.sin() + col(&p.offset)
     }
 
@@ -308,7 +343,11 @@ impl Pae {
         let [b, _, _] = x.dims();
         let target = self.target(x.clone());
         let out = self.forward(x);
-        (out.reconstruction - target).square().reshape([b as i64, -1]).mean_dim(1).reshape([b])
+        (out.reconstruction - target)
+            .square()
+            .reshape([b as i64, -1])
+            .mean_dim(1)
+            .reshape([b])
     }
 
     /// The training loss: mean squared reconstruction error over the batch.
@@ -337,8 +376,17 @@ mod tests {
     }
 
     /// Sliding windows `[n, 1, window]` of a sampled sine of `f0` Hz starting at phase `p0` cycles.
-    fn sine_windows(f0: f32, p0: f32, frames: usize, window: usize, fps: f32, device: &Device) -> Tensor<3> {
-        let x: Vec<f32> = (0..frames).map(|t| (std::f32::consts::TAU * (f0 * t as f32 / fps + p0)).sin()).collect();
+    fn sine_windows(
+        f0: f32,
+        p0: f32,
+        frames: usize,
+        window: usize,
+        fps: f32,
+        device: &Device,
+    ) -> Tensor<3> {
+        let x: Vec<f32> = (0..frames)
+            .map(|t| (std::f32::consts::TAU * (f0 * t as f32 / fps + p0)).sin())
+            .collect();
         let n = frames + 1 - window;
         let data: Vec<f32> = (0..n).flat_map(|s| x[s..s + window].to_vec()).collect();
         Tensor::from_data(TensorData::new(data, [n, 1, window]), device)
@@ -372,15 +420,24 @@ mod tests {
             }
             let s = values(projecting_phase(f0, window, fps, &device).forward(windows));
             let steps: Vec<f32> = s.windows(2).map(|p| wrap_half(p[1] - p[0])).collect();
-            assert!(steps.iter().all(|d| *d > 0.0), "{f0} Hz sine: the phase moved backwards");
+            assert!(
+                steps.iter().all(|d| *d > 0.0),
+                "{f0} Hz sine: the phase moved backwards"
+            );
             let mean = steps.iter().sum::<f32>() / steps.len() as f32;
-            assert!((mean - f0 / fps).abs() < 0.05 * f0 / fps, "{f0} Hz: mean step {mean}");
+            assert!(
+                (mean - f0 / fps).abs() < 0.05 * f0 / fps,
+                "{f0} Hz: mean step {mean}"
+            );
             if f0 == on_bin {
                 // Exactly the sine's phase at each window's centre.
                 let half = (window - 1) / 2;
                 for (i, v) in s.iter().enumerate() {
                     let expect = f0 * (i + half) as f32 / fps + 0.1;
-                    assert!(wrap_half(v - expect).abs() < 1e-3, "window {i}: {v} vs {expect}");
+                    assert!(
+                        wrap_half(v - expect).abs() < 1e-3,
+                        "window {i}: {v} vs {expect}"
+                    );
                 }
             }
         }
@@ -389,7 +446,10 @@ mod tests {
     #[test]
     fn shapes_of_a_forward_pass() {
         let device = Device::flex();
-        let c = PaeConfig::new().with_hidden_channels(5).with_latent_channels(3).with_input_channels(7);
+        let c = PaeConfig::new()
+            .with_hidden_channels(5)
+            .with_latent_channels(3)
+            .with_input_channels(7);
         let m = c.init_seeded(&device, 1);
         let x = Tensor::<3>::zeros([2, 7, c.input_frames()], &device);
         let out = m.forward(x.clone());
@@ -399,14 +459,30 @@ mod tests {
         assert_eq!(out.params.shift.dims(), [2, 3]);
         assert_eq!(m.window_errors(x).dims(), [2]);
         assert!(m.check_signature(&c).is_ok());
-        assert!(matches!(m.check_signature(&c.clone().with_fps(60.0)), Err(PaeError::ConfigMismatch(_))));
+        assert!(matches!(
+            m.check_signature(&c.clone().with_fps(60.0)),
+            Err(PaeError::ConfigMismatch(_))
+        ));
     }
 
     #[test]
     fn seeded_init_is_reproducible() {
         let device = Device::flex();
-        let c = PaeConfig::new().with_hidden_channels(4).with_latent_channels(2).with_input_channels(6).with_kernel_size(5).with_window(9);
-        let w = |seed| -> Vec<f32> { c.init_seeded(&device, seed).conv1.weight.val().into_data().try_into_vec().unwrap() };
+        let c = PaeConfig::new()
+            .with_hidden_channels(4)
+            .with_latent_channels(2)
+            .with_input_channels(6)
+            .with_kernel_size(5)
+            .with_window(9);
+        let w = |seed| -> Vec<f32> {
+            c.init_seeded(&device, seed)
+                .conv1
+                .weight
+                .val()
+                .into_data()
+                .try_into_vec()
+                .unwrap()
+        };
         assert_eq!(w(5), w(5));
         assert_ne!(w(5), w(6));
     }

@@ -21,8 +21,14 @@ impl Pca {
     pub fn fit(rows: &[Vec<f32>], components: usize) -> Pca {
         assert!(!rows.is_empty(), "PCA of no rows");
         let d = rows[0].len();
-        assert!(rows.iter().all(|r| r.len() == d), "PCA rows of different lengths");
-        assert!(components <= d, "PCA: {components} components of {d} features");
+        assert!(
+            rows.iter().all(|r| r.len() == d),
+            "PCA rows of different lengths"
+        );
+        assert!(
+            components <= d,
+            "PCA: {components} components of {d} features"
+        );
         let n = rows.len() as f64;
         let mut mean = vec![0.0f64; d];
         for r in rows {
@@ -51,7 +57,10 @@ impl Pca {
         let mut variance = Vec::with_capacity(components);
         for &k in order.iter().take(components) {
             let mut v: Vec<f64> = eig.eigenvectors.column(k).iter().copied().collect();
-            let big = v.iter().copied().fold(0.0f64, |a, x| if x.abs() > a.abs() { x } else { a });
+            let big = v
+                .iter()
+                .copied()
+                .fold(0.0f64, |a, x| if x.abs() > a.abs() { x } else { a });
             if big < 0.0 {
                 v.iter_mut().for_each(|x| *x = -*x);
             }
@@ -69,7 +78,13 @@ impl Pca {
     pub fn project(&self, row: &[f32]) -> Vec<f64> {
         self.components
             .iter()
-            .map(|c| c.iter().zip(row).zip(&self.mean).map(|((a, v), m)| a * (*v as f64 - m)).sum())
+            .map(|c| {
+                c.iter()
+                    .zip(row)
+                    .zip(&self.mean)
+                    .map(|((a, v), m)| a * (*v as f64 - m))
+                    .sum()
+            })
             .collect()
     }
 }
@@ -93,6 +108,9 @@ mod tests {
         assert!((c[0] - c[1]).abs() < 1e-2 && c[0] > 0.0, "{c:?}");
         assert!(p.variance[0] > 100.0 * p.variance[1]);
         let x = p.project(&[1.0, 1.0]);
-        assert!((x[0] - 2f64.sqrt() * (1.0 - p.mean[0])).abs() < 1e-2, "{x:?}");
+        assert!(
+            (x[0] - 2f64.sqrt() * (1.0 - p.mean[0])).abs() < 1e-2,
+            "{x:?}"
+        );
     }
 }

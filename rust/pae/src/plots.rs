@@ -110,7 +110,12 @@ pub fn plot_channels(track: &PhaseTrack, title: &str, path: &Path) -> Result<()>
         root.clone()
     };
     let cells = body.split_evenly((rows, 4));
-    let names = ["phase shift s", "frequency f (Hz)", "amplitude A", "offset b"];
+    let names = [
+        "phase shift s",
+        "frequency f (Hz)",
+        "amplitude A",
+        "offset b",
+    ];
     let frames = track.frames();
     let dur = (frames.max(2) - 1) as f32 / track.fps;
     for ch in 0..rows {
@@ -120,7 +125,11 @@ pub fn plot_channels(track: &PhaseTrack, title: &str, path: &Path) -> Result<()>
                 let p = track.get(t, ch);
                 [p.shift, p.frequency, p.amplitude, p.offset][col]
             };
-            let y = if col == 0 { 0.0..1.0 } else { range((0..frames).map(get)) };
+            let y = if col == 0 {
+                0.0..1.0
+            } else {
+                range((0..frames).map(get))
+            };
             let mut b = ChartBuilder::on(area);
             b.margin(4);
             if text {
@@ -143,7 +152,9 @@ pub fn plot_channels(track: &PhaseTrack, title: &str, path: &Path) -> Result<()>
             for t in 0..frames {
                 let v = get(t);
                 if col == 0 && t > 0 && (v - get(t - 1)).abs() > 0.5 {
-                    chart.draw_series(LineSeries::new(std::mem::take(&mut seg), c)).map_err(&e)?;
+                    chart
+                        .draw_series(LineSeries::new(std::mem::take(&mut seg), c))
+                        .map_err(&e)?;
                 }
                 seg.push((t as f32 / track.fps, v));
             }
@@ -158,7 +169,12 @@ pub fn plot_channels(track: &PhaseTrack, title: &str, path: &Path) -> Result<()>
 /// `2·channels`-vector per frame) of each clip, projected on the first two
 /// principal components of all frames; one colour per clip, an arrow every
 /// `arrow_every` frames pointing along the direction of travel.
-pub fn plot_phase_pca(clips: &[(String, PhaseTrack)], arrow_every: usize, title: &str, path: &Path) -> Result<()> {
+pub fn plot_phase_pca(
+    clips: &[(String, PhaseTrack)],
+    arrow_every: usize,
+    title: &str,
+    path: &Path,
+) -> Result<()> {
     let rows: Vec<Vec<f32>> = clips
         .iter()
         .flat_map(|(_, t)| (0..t.frames()).map(move |f| t.phase_vector(f)))
@@ -191,7 +207,9 @@ pub fn plot_phase_pca(clips: &[(String, PhaseTrack)], arrow_every: usize, title:
     let mut b = ChartBuilder::on(&root);
     b.margin(15);
     if text {
-        b.caption(title, (FONT, 22)).x_label_area_size(35).y_label_area_size(50);
+        b.caption(title, (FONT, 22))
+            .x_label_area_size(35)
+            .y_label_area_size(50);
     }
     let mut chart = b.build_cartesian_2d(xr.clone(), yr.clone()).map_err(&e)?;
     let mut mesh = chart.configure_mesh();
@@ -208,7 +226,9 @@ pub fn plot_phase_pca(clips: &[(String, PhaseTrack)], arrow_every: usize, title:
             .draw_series(pts.iter().map(|p| Circle::new(*p, 2, c.mix(0.6).filled())))
             .map_err(&e)?;
         if text {
-            series.label(name.clone()).legend(move |(x, y)| Circle::new((x + 8, y), 4, c.filled()));
+            series
+                .label(name.clone())
+                .legend(move |(x, y)| Circle::new((x + 8, y), 4, c.filled()));
         }
         let step = arrow_every.max(1);
         for t in (0..pts.len().saturating_sub(2)).step_by(step) {
@@ -220,11 +240,20 @@ pub fn plot_phase_pca(clips: &[(String, PhaseTrack)], arrow_every: usize, title:
             }
             let (ux, uy) = (dx / len, dy / len);
             let tip = (a.0 + ux * head * 2.5, a.1 + uy * head * 2.5);
-            let left = (tip.0 - head * (ux - 0.5 * uy), tip.1 - head * (uy + 0.5 * ux));
-            let right = (tip.0 - head * (ux + 0.5 * uy), tip.1 - head * (uy - 0.5 * ux));
+            let left = (
+                tip.0 - head * (ux - 0.5 * uy),
+                tip.1 - head * (uy + 0.5 * ux),
+            );
+            let right = (
+                tip.0 - head * (ux + 0.5 * uy),
+                tip.1 - head * (uy - 0.5 * ux),
+            );
             let style = ShapeStyle::from(&BLACK.mix(0.8)).stroke_width(2);
             chart
-                .draw_series([PathElement::new(vec![a, tip], style), PathElement::new(vec![left, tip, right], style)])
+                .draw_series([
+                    PathElement::new(vec![a, tip], style),
+                    PathElement::new(vec![left, tip, right], style),
+                ])
                 .map_err(&e)?;
         }
     }
@@ -253,13 +282,28 @@ pub fn plot_style_embedding(clips: &[(String, Vec<f32>)], title: &str, path: &Pa
     }
     let d = clips[0].1.len();
     let n = clips.len() as f32;
-    let mean: Vec<f32> = (0..d).map(|i| clips.iter().map(|c| c.1[i]).sum::<f32>() / n).collect();
+    let mean: Vec<f32> = (0..d)
+        .map(|i| clips.iter().map(|c| c.1[i]).sum::<f32>() / n)
+        .collect();
     let std: Vec<f32> = (0..d)
-        .map(|i| (clips.iter().map(|c| (c.1[i] - mean[i]).powi(2)).sum::<f32>() / n).sqrt().max(1e-8))
+        .map(|i| {
+            (clips
+                .iter()
+                .map(|c| (c.1[i] - mean[i]).powi(2))
+                .sum::<f32>()
+                / n)
+                .sqrt()
+                .max(1e-8)
+        })
         .collect();
     let rows: Vec<Vec<f32>> = clips
         .iter()
-        .map(|c| c.1.iter().enumerate().map(|(i, v)| (v - mean[i]) / std[i]).collect())
+        .map(|c| {
+            c.1.iter()
+                .enumerate()
+                .map(|(i, v)| (v - mean[i]) / std[i])
+                .collect()
+        })
         .collect();
     let pca = Pca::fit(&rows, 2);
     let pts: Vec<(f32, f32)> = rows
@@ -281,7 +325,9 @@ pub fn plot_style_embedding(clips: &[(String, Vec<f32>)], title: &str, path: &Pa
     let mut b = ChartBuilder::on(&root);
     b.margin(15);
     if text {
-        b.caption(title, (FONT, 22)).x_label_area_size(35).y_label_area_size(50);
+        b.caption(title, (FONT, 22))
+            .x_label_area_size(35)
+            .y_label_area_size(50);
     }
     let mut chart = b.build_cartesian_2d(xr, yr).map_err(&e)?;
     let mut mesh = chart.configure_mesh();
@@ -308,7 +354,9 @@ pub fn plot_style_embedding(clips: &[(String, Vec<f32>)], title: &str, path: &Pa
             )
             .map_err(&e)?;
         if text {
-            series.label(style.to_string()).legend(move |(x, y)| Circle::new((x + 8, y), 4, c.filled()));
+            series
+                .label(style.to_string())
+                .legend(move |(x, y)| Circle::new((x + 8, y), 4, c.filled()));
         }
     }
     if text {
@@ -332,7 +380,9 @@ pub fn mean_phase_step(track: &PhaseTrack) -> Vec<f32> {
     let n = track.frames();
     (0..c)
         .map(|ch| {
-            let s: f32 = (1..n).map(|t| wrap_half(track.get(t, ch).shift - track.get(t - 1, ch).shift)).sum();
+            let s: f32 = (1..n)
+                .map(|t| wrap_half(track.get(t, ch).shift - track.get(t - 1, ch).shift))
+                .sum();
             s / (n.max(2) - 1) as f32
         })
         .collect()
@@ -364,17 +414,30 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let t = track(120, 1.1, 0.0);
         plot_channels(&t, "synthetic", &dir.join("fig1.png")).unwrap();
-        let clips = vec![("a".to_string(), t.clone()), ("b".to_string(), track(120, 2.0, 0.5))];
+        let clips = vec![
+            ("a".to_string(), t.clone()),
+            ("b".to_string(), track(120, 2.0, 0.5)),
+        ];
         plot_phase_pca(&clips, 6, "synthetic", &dir.join("fig3.png")).unwrap();
         let per_clip: Vec<(String, Vec<f32>)> = (0..12)
-            .map(|i| (["x", "y", "z"][i % 3].to_string(), track(60, 0.5 + (i % 3) as f32, 0.1 * i as f32).mean_amplitude_frequency()))
+            .map(|i| {
+                (
+                    ["x", "y", "z"][i % 3].to_string(),
+                    track(60, 0.5 + (i % 3) as f32, 0.1 * i as f32).mean_amplitude_frequency(),
+                )
+            })
             .collect();
         plot_style_embedding(&per_clip, "synthetic", &dir.join("fig2.png")).unwrap();
         for f in ["fig1.png", "fig2.png", "fig3.png"] {
             let bytes = std::fs::read(dir.join(f)).unwrap();
-            assert!(bytes.len() > 1000 && bytes.starts_with(&[0x89, b'P', b'N', b'G']), "{f}");
+            assert!(
+                bytes.len() > 1000 && bytes.starts_with(&[0x89, b'P', b'N', b'G']),
+                "{f}"
+            );
         }
-        assert!(mean_phase_step(&t).iter().all(|s| (s - 1.1 / 30.0).abs() < 1e-4));
+        assert!(mean_phase_step(&t)
+            .iter()
+            .all(|s| (s - 1.1 / 30.0).abs() < 1e-4));
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

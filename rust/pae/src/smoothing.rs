@@ -36,7 +36,11 @@ pub fn advance_phase(shift: f32, frequency: f32, dt: f32) -> f32 {
 /// the phase as extracted; `blend = 0` propagates frame 0 by Eq. 10 alone.
 /// `blend` is clamped to `[0, 1]`; `Δt = 1 / track.fps`.
 pub fn smooth_phase(track: &mut PhaseTrack, passes: usize, blend: f32) {
-    let w = if blend.is_nan() { 1.0 } else { blend.clamp(0.0, 1.0) };
+    let w = if blend.is_nan() {
+        1.0
+    } else {
+        blend.clamp(0.0, 1.0)
+    };
     let c = track.channels;
     let frames = track.frames();
     let dt = 1.0 / track.fps;
@@ -55,7 +59,8 @@ pub fn smooth_phase(track: &mut PhaseTrack, passes: usize, blend: f32) {
                 track.shift[i] = (s0 + step).rem_euclid(1.0);
                 let f = f0 + w * (track.frequency[i] - f0);
                 track.frequency[i] = f.max(0.0);
-                track.amplitude[i] = track.amplitude[p] + w * (track.amplitude[i] - track.amplitude[p]);
+                track.amplitude[i] =
+                    track.amplitude[p] + w * (track.amplitude[i] - track.amplitude[p]);
                 track.offset[i] = track.offset[p] + w * (track.offset[i] - track.offset[p]);
             }
         }
@@ -93,10 +98,18 @@ mod tests {
         let mut s = raw.clone();
         smooth_phase(&mut s, SMOOTH_PASSES, SMOOTH_BLEND);
         let steps = |t: &PhaseTrack| -> Vec<f32> {
-            (1..t.frames()).map(|i| wrap_half(t.shift[i] - t.shift[i - 1])).collect()
+            (1..t.frames())
+                .map(|i| wrap_half(t.shift[i] - t.shift[i - 1]))
+                .collect()
         };
-        assert!(steps(&s).iter().all(|d| *d >= 0.0), "smoothed phase moved backwards");
-        assert!(steps(&raw).iter().any(|d| *d < 0.0), "the test track should have backward steps");
+        assert!(
+            steps(&s).iter().all(|d| *d >= 0.0),
+            "smoothed phase moved backwards"
+        );
+        assert!(
+            steps(&raw).iter().any(|d| *d < 0.0),
+            "the test track should have backward steps"
+        );
         // The step size settles near f·Δt.
         let var = |v: &[f32]| {
             let m = v.iter().sum::<f32>() / v.len() as f32;

@@ -45,7 +45,9 @@ impl ModelMeta {
             config,
             stats,
             joints: INPUT_JOINTS.iter().map(|s| s.to_string()).collect(),
-            features: "joint velocities (m/s) in the heading frame of each frame, normalised by stats".into(),
+            features:
+                "joint velocities (m/s) in the heading frame of each frame, normalised by stats"
+                    .into(),
         }
     }
 
@@ -110,9 +112,15 @@ pub fn load_model(dir: &Path, device: &Device) -> Result<(Pae, ModelMeta)> {
 /// Errors: [`PaeError::ConfigMismatch`] when the weights were made for another
 /// config (other shapes, or the same shapes with another signature);
 /// [`PaeError::Record`] when the bytes are not a burnpack record.
-pub fn load_weights_bytes(config: &PaeConfig, bytes: Vec<u8>, origin: &Path, device: &Device) -> Result<Pae> {
+pub fn load_weights_bytes(
+    config: &PaeConfig,
+    bytes: Vec<u8>,
+    origin: &Path,
+    device: &Device,
+) -> Result<Pae> {
     config.validate()?;
-    let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(bytes)).map_err(|e| PaeError::record(origin, e))?;
+    let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(bytes))
+        .map_err(|e| PaeError::record(origin, e))?;
     let model = config
         .init(device)
         .try_load_record(record)
@@ -124,7 +132,9 @@ pub fn load_weights_bytes(config: &PaeConfig, bytes: Vec<u8>, origin: &Path, dev
             other => PaeError::record(origin, other),
         })?;
     model.check_signature(config).map_err(|e| match e {
-        PaeError::ConfigMismatch(m) => PaeError::ConfigMismatch(format!("{}: {m}", origin.display())),
+        PaeError::ConfigMismatch(m) => {
+            PaeError::ConfigMismatch(format!("{}: {m}", origin.display()))
+        }
         other => other,
     })?;
     Ok(model)
@@ -163,18 +173,29 @@ mod tests {
         let config = tiny();
         let mut stats = NormStats::identity(6);
         stats.mean[2] = 0.5;
-        let model = PhaseModel::new(config.init_seeded(&device, 8), ModelMeta::new(config, stats), &device).unwrap();
+        let model = PhaseModel::new(
+            config.init_seeded(&device, 8),
+            ModelMeta::new(config, stats),
+            &device,
+        )
+        .unwrap();
         let dir = temp_dir("save-load");
         model.save(&dir).unwrap();
         let loaded = PhaseModel::load(&dir).unwrap();
         assert_eq!(loaded.meta(), model.meta());
         let v = sine_velocities(80, 6, 2);
-        assert_eq!(model.extract_from_velocities(&v).unwrap(), loaded.extract_from_velocities(&v).unwrap());
+        assert_eq!(
+            model.extract_from_velocities(&v).unwrap(),
+            loaded.extract_from_velocities(&v).unwrap()
+        );
         // In memory too.
         let json = std::fs::read_to_string(dir.join(META_FILE)).unwrap();
         let bytes = std::fs::read(dir.join(WEIGHTS_FILE)).unwrap();
         let from_bytes = PhaseModel::from_bytes(&json, bytes, &dir).unwrap();
-        assert_eq!(model.extract_from_velocities(&v).unwrap(), from_bytes.extract_from_velocities(&v).unwrap());
+        assert_eq!(
+            model.extract_from_velocities(&v).unwrap(),
+            from_bytes.extract_from_velocities(&v).unwrap()
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 
@@ -187,7 +208,11 @@ mod tests {
         save_weights(&path, &tiny().init_seeded(&device, 1)).unwrap();
         assert!(load_weights(&tiny(), &path, &device).is_ok());
         // Other shapes.
-        for other in [tiny().with_latent_channels(4), tiny().with_window(17), tiny().with_kernel_size(5)] {
+        for other in [
+            tiny().with_latent_channels(4),
+            tiny().with_window(17),
+            tiny().with_kernel_size(5),
+        ] {
             match load_weights(&other, &path, &device) {
                 Err(PaeError::ConfigMismatch(m)) => assert!(m.contains("pae.bpk"), "{m}"),
                 other => panic!("expected ConfigMismatch, got {other:?}"),
@@ -195,12 +220,17 @@ mod tests {
         }
         // Same shapes, another meaning (frame rate): the stored signature tells.
         match load_weights(&tiny().with_fps(60.0), &path, &device) {
-            Err(PaeError::ConfigMismatch(m)) => assert!(m.contains("fps=30") && m.contains("fps=60"), "{m}"),
+            Err(PaeError::ConfigMismatch(m)) => {
+                assert!(m.contains("fps=30") && m.contains("fps=60"), "{m}")
+            }
             other => panic!("expected ConfigMismatch, got {other:?}"),
         }
         // Not a record at all.
         std::fs::write(&path, b"not burnpack").unwrap();
-        assert!(matches!(load_weights(&tiny(), &path, &device), Err(PaeError::Record { .. })));
+        assert!(matches!(
+            load_weights(&tiny(), &path, &device),
+            Err(PaeError::Record { .. })
+        ));
         // Statistics that do not fit the config.
         let meta = ModelMeta::new(tiny(), NormStats::identity(5));
         assert!(matches!(

@@ -17,14 +17,33 @@ pub struct KnnResult {
 /// k-NN (Euclidean, features standardised by the reference set's mean and
 /// standard deviation; ties broken by the nearest neighbour's label) of each
 /// query's label among `reference` (`(label, features)` each).
-pub fn knn_accuracy(reference: &[(String, Vec<f32>)], queries: &[(String, Vec<f32>)], k: usize) -> KnnResult {
+pub fn knn_accuracy(
+    reference: &[(String, Vec<f32>)],
+    queries: &[(String, Vec<f32>)],
+    k: usize,
+) -> KnnResult {
     let d = reference.first().map(|r| r.1.len()).unwrap_or(0);
     let n = reference.len().max(1) as f64;
-    let mean: Vec<f64> = (0..d).map(|i| reference.iter().map(|r| r.1[i] as f64).sum::<f64>() / n).collect();
-    let std: Vec<f64> = (0..d)
-        .map(|i| (reference.iter().map(|r| (r.1[i] as f64 - mean[i]).powi(2)).sum::<f64>() / n).sqrt().max(1e-12))
+    let mean: Vec<f64> = (0..d)
+        .map(|i| reference.iter().map(|r| r.1[i] as f64).sum::<f64>() / n)
         .collect();
-    let z = |v: &[f32]| -> Vec<f64> { v.iter().enumerate().map(|(i, x)| (*x as f64 - mean[i]) / std[i]).collect() };
+    let std: Vec<f64> = (0..d)
+        .map(|i| {
+            (reference
+                .iter()
+                .map(|r| (r.1[i] as f64 - mean[i]).powi(2))
+                .sum::<f64>()
+                / n)
+                .sqrt()
+                .max(1e-12)
+        })
+        .collect();
+    let z = |v: &[f32]| -> Vec<f64> {
+        v.iter()
+            .enumerate()
+            .map(|(i, x)| (*x as f64 - mean[i]) / std[i])
+            .collect()
+    };
     let refs: Vec<(String, Vec<f64>)> = reference.iter().map(|(l, v)| (l.clone(), z(v))).collect();
     let mut labels: Vec<&str> = reference.iter().map(|r| r.0.as_str()).collect();
     labels.sort();
@@ -34,7 +53,12 @@ pub fn knn_accuracy(reference: &[(String, Vec<f32>)], queries: &[(String, Vec<f3
         let q = z(v);
         let mut dist: Vec<(f64, &str)> = refs
             .iter()
-            .map(|(l, r)| (r.iter().zip(&q).map(|(a, b)| (a - b).powi(2)).sum::<f64>(), l.as_str()))
+            .map(|(l, r)| {
+                (
+                    r.iter().zip(&q).map(|(a, b)| (a - b).powi(2)).sum::<f64>(),
+                    l.as_str(),
+                )
+            })
             .collect();
         dist.sort_by(|a, b| a.0.total_cmp(&b.0));
         let top = &dist[..k.min(dist.len())];
@@ -72,7 +96,14 @@ mod tests {
     #[test]
     fn separable_clusters_are_found() {
         let p = |l: &str, x: f32, y: f32| (l.to_string(), vec![x, y]);
-        let reference = vec![p("a", 0.0, 0.0), p("a", 0.1, 0.0), p("a", 0.0, 0.1), p("b", 5.0, 5.0), p("b", 5.1, 5.0), p("b", 5.0, 5.1)];
+        let reference = vec![
+            p("a", 0.0, 0.0),
+            p("a", 0.1, 0.0),
+            p("a", 0.0, 0.1),
+            p("b", 5.0, 5.0),
+            p("b", 5.1, 5.0),
+            p("b", 5.0, 5.1),
+        ];
         let queries = vec![p("a", 0.05, 0.05), p("b", 4.9, 5.2), p("a", 4.8, 5.0)];
         let r = knn_accuracy(&reference, &queries, 3);
         assert!((r.accuracy - 2.0 / 3.0).abs() < 1e-12);

@@ -55,8 +55,18 @@ pub fn walking_motion(frames: usize, fps: f32, cycle_hz: f32, turn_rate: f32) ->
     let skeleton = bandai_like_skeleton();
     let n = skeleton.len();
     let idx = |name: &str| skeleton.index_of(name).unwrap();
-    let (ul, ur, ll, lr) = (idx("UpperLeg_L"), idx("UpperLeg_R"), idx("LowerLeg_L"), idx("LowerLeg_R"));
-    let (al, ar, fl, fr) = (idx("UpperArm_L"), idx("UpperArm_R"), idx("LowerArm_L"), idx("LowerArm_R"));
+    let (ul, ur, ll, lr) = (
+        idx("UpperLeg_L"),
+        idx("UpperLeg_R"),
+        idx("LowerLeg_L"),
+        idx("LowerLeg_R"),
+    );
+    let (al, ar, fl, fr) = (
+        idx("UpperArm_L"),
+        idx("UpperArm_R"),
+        idx("LowerArm_L"),
+        idx("LowerArm_R"),
+    );
     let rest = skeleton.rest_translations();
     let mut translations = Vec::with_capacity(frames * n);
     let mut rotations = Vec::with_capacity(frames * n);
@@ -92,13 +102,17 @@ pub fn sine_velocities(frames: usize, features: usize, seed: u32) -> Vec<f32> {
     let mut out = Vec::with_capacity(frames * features);
     for t in 0..frames {
         for c in 0..features {
-            let k = (c as u32).wrapping_mul(2654435761).wrapping_add(seed.wrapping_mul(40503));
+            let k = (c as u32)
+                .wrapping_mul(2654435761)
+                .wrapping_add(seed.wrapping_mul(40503));
             let f = 0.6 + (k % 97) as f32 / 50.0; // 0.6 … 2.5 Hz
             let p = (k % 101) as f32 / 101.0;
             let time = t as f32 / 30.0;
             let h = ((t as u32).wrapping_mul(747796405) ^ k).wrapping_mul(2891336453) >> 9;
             let noise = (h as f32 / (1u32 << 23) as f32) - 0.5;
-            out.push((std::f32::consts::TAU * (f * time + p)).sin() + 0.1 * noise + 0.2 * (c % 3) as f32);
+            out.push(
+                (std::f32::consts::TAU * (f * time + p)).sin() + 0.1 * noise + 0.2 * (c % 3) as f32,
+            );
         }
     }
     out

@@ -77,7 +77,9 @@ impl PhaseTrack {
     /// The phase vectors of one frame, `[2 * channels]`:
     /// `(A·sin 2πs, A·cos 2πs)` per channel.
     pub fn phase_vector(&self, frame: usize) -> Vec<f32> {
-        (0..self.channels).flat_map(|c| self.get(frame, c).vector()).collect()
+        (0..self.channels)
+            .flat_map(|c| self.get(frame, c).vector())
+            .collect()
     }
 
     /// What the prior reads per frame (DESIGN.md), `[3 * channels]`:

@@ -34,7 +34,12 @@ use crate::store::{self, write_atomic, ModelMeta};
 #[derive(Clone, Debug)]
 pub enum Progress {
     /// Training starts (or resumes) at `epoch` (0-based) of `epochs`.
-    Start { epoch: usize, epochs: usize, steps_per_epoch: usize, resumed: bool },
+    Start {
+        epoch: usize,
+        epochs: usize,
+        steps_per_epoch: usize,
+        resumed: bool,
+    },
     /// One optimiser step.
     Step {
         epoch: usize,
@@ -113,7 +118,13 @@ pub fn learning_rate(config: &TrainingConfig, step: usize, total: usize) -> f64 
 
 /// Reconstruction error of `model` over `windows` of `set`, in batches, on
 /// `device` without autodiff (the module is used in inference mode).
-pub fn evaluate(model: &Pae, set: &FeatureSet, windows: &[WindowIndex], batch_size: usize, device: &Device) -> Result<EvalStats> {
+pub fn evaluate(
+    model: &Pae,
+    set: &FeatureSet,
+    windows: &[WindowIndex],
+    batch_size: usize,
+    device: &Device,
+) -> Result<EvalStats> {
     let device = device.clone().without_autodiff();
     let model = model.valid().to_device(&device);
     let (mut sum, mut max, mut n) = (0.0f64, 0.0f64, 0usize);
@@ -203,8 +214,10 @@ pub fn train_for(
 
     let resumed = resume && paths.state.exists();
     let (mut model, mut optim, mut state) = if resumed {
-        let text = std::fs::read_to_string(&paths.state).map_err(|e| PaeError::io(&paths.state, e))?;
-        let state: CheckpointState = serde_json::from_str(&text).map_err(|e| PaeError::json(&paths.state, e))?;
+        let text =
+            std::fs::read_to_string(&paths.state).map_err(|e| PaeError::io(&paths.state, e))?;
+        let state: CheckpointState =
+            serde_json::from_str(&text).map_err(|e| PaeError::json(&paths.state, e))?;
         let mut stored = state.config.clone();
         stored.epochs = config.epochs;
         if &stored != config {
@@ -247,17 +260,23 @@ pub fn train_for(
         resumed,
     });
 
-    let last = config.epochs.min(state.epochs_done.saturating_add(max_epochs));
+    let last = config
+        .epochs
+        .min(state.epochs_done.saturating_add(max_epochs));
     for epoch in state.epochs_done..last {
         let started = Instant::now();
-        let windows = data.train.sample(config.windows_per_epoch, &mut epoch_rng(config.seed, epoch));
+        let windows = data
+            .train
+            .sample(config.windows_per_epoch, &mut epoch_rng(config.seed, epoch));
         let mut loss_sum = 0.0f64;
         for (step, batch) in windows.chunks(config.batch_size).enumerate() {
             let x = data.train.batch(batch, &device); // [B, D, input_frames]
             let loss = model.loss(x);
             let value = loss.clone().into_scalar::<f32>() as f64;
             if !value.is_finite() {
-                return Err(PaeError::Data(format!("the training loss became {value} at epoch {epoch}, step {step}")));
+                return Err(PaeError::Data(format!(
+                    "the training loss became {value} at epoch {epoch}, step {step}"
+                )));
             }
             let grads = GradientsParams::from_grads(loss.backward(), &model);
             let lr = learning_rate(config, epoch * steps + step, total_steps);
@@ -281,7 +300,12 @@ pub fn train_for(
         } else {
             evaluate(&model, &data.val, &val_windows, 256, &device)?
         };
-        let best_before = state.history.iter().filter(|h| h.best).map(|h| h.val.mean).next_back();
+        let best_before = state
+            .history
+            .iter()
+            .filter(|h| h.best)
+            .map(|h| h.val.mean)
+            .next_back();
         let best = best_before.is_none_or(|b| val.mean < b);
         if best {
             let meta = ModelMeta::new(config.model.clone(), data.stats.clone());
@@ -289,7 +313,9 @@ pub fn train_for(
         }
         store::save_weights(&paths.model, &model)?;
         let optim_tmp = paths.optim.with_extension("tmp");
-        optim.save(&optim_tmp).map_err(|e| PaeError::record(&optim_tmp, e))?;
+        optim
+            .save(&optim_tmp)
+            .map_err(|e| PaeError::record(&optim_tmp, e))?;
         std::fs::rename(&optim_tmp, &paths.optim).map_err(|e| PaeError::io(&paths.optim, e))?;
         let report = EpochReport {
             epoch,
@@ -349,16 +375,27 @@ mod tests {
             labels: None,
             velocities: sine_velocities(frames, 6, i),
         };
-        TrainingData::from_raw(vec![clip(1, 60), clip(2, 45), clip(3, 3)], vec![clip(4, 50)], config).unwrap()
+        TrainingData::from_raw(
+            vec![clip(1, 60), clip(2, 45), clip(3, 3)],
+            vec![clip(4, 50)],
+            config,
+        )
+        .unwrap()
     }
 
     fn temp_dir(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("phasemp-pae-train-{name}-{}", std::process::id()));
+        let d =
+            std::env::temp_dir().join(format!("phasemp-pae-train-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&d);
         d
     }
 
-    fn run(config: &TrainingConfig, data: &TrainingData, dir: &Path, resume: bool) -> (Vec<f64>, TrainingReport) {
+    fn run(
+        config: &TrainingConfig,
+        data: &TrainingData,
+        dir: &Path,
+        resume: bool,
+    ) -> (Vec<f64>, TrainingReport) {
         let mut losses = Vec::new();
         let report = train(
             config,
@@ -392,7 +429,14 @@ mod tests {
         assert!(report.best_val.windows > 0 && report.best_val.max >= report.best_val.mean);
         // The best weights load and reproduce the recorded validation figure.
         let best = crate::PhaseModel::load(&report.best_dir).unwrap();
-        let again = evaluate(best.module(), &data.val, &data.val.strided(config.val_stride), 64, &Device::flex()).unwrap();
+        let again = evaluate(
+            best.module(),
+            &data.val,
+            &data.val.strided(config.val_stride),
+            64,
+            &Device::flex(),
+        )
+        .unwrap();
         assert!((again.mean - report.best_val.mean).abs() < 1e-6 * report.best_val.mean.max(1.0));
         for d in [d1, d2, d3] {
             let _ = std::fs::remove_dir_all(d);
@@ -437,7 +481,10 @@ mod tests {
 
     #[test]
     fn the_learning_rate_warms_up_then_decays() {
-        let c = tiny_config(0).with_learning_rate(1.0).with_warmup_steps(10).with_final_lr_fraction(0.1);
+        let c = tiny_config(0)
+            .with_learning_rate(1.0)
+            .with_warmup_steps(10)
+            .with_final_lr_fraction(0.1);
         assert!((learning_rate(&c, 0, 100) - 0.1).abs() < 1e-12);
         assert!((learning_rate(&c, 9, 100) - 1.0).abs() < 1e-12);
         assert!((learning_rate(&c, 99, 100) - 0.1).abs() < 1e-3);

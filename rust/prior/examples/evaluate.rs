@@ -7,13 +7,20 @@
 //!   frame, contact accuracy;
 //! * 10-second samples from the prior (x_0 and the phase of a val clip's
 //!   first frame, the phase advanced by Eq. 10): whether the state stays in
-//!   the data's range, root height range, foot skating, and a picture strip.
+//!   the data's range (per slice of the state, and the share of frames in
+//!   it), root height range, foot skating, and a picture strip;
+//! * the sensitivity of prior-mean rollouts to their start: how far two
+//!   rollouts from starts 1e-3 apart (normalised units) are after 1–30 frames.
 //!
 //! ```text
 //! cargo run --release -p phasemp-prior --example evaluate -- \
 //!     --model rust/prior/model/phase --model rust/prior/model/nophase \
-//!     [--data ../shared/data/bandai] [--samples 32] [--seconds 10] [--strip out.png] [--json out.json]
+//!     [--data ../shared/data/bandai] [--samples 32] [--seconds 10] [--temperature 1] \
+//!     [--samples-only] [--strip out.png] [--json out.json]
 //! ```
+//!
+//! `--temperature τ` draws the sample latents as `μ_p + τ·σ_p·ε` (1 = the
+//! prior as trained, 0 = its mean); `--samples-only` skips the reconstructions.
 
 use std::path::PathBuf;
 
@@ -21,14 +28,40 @@ use glam::Vec3;
 use phasemp_motion::dataset::{load_clips, LoadOptions};
 use phasemp_motion::retarget::{self, canonical};
 use phasemp_prior::data::{prepare_clip, TRIM_FRACTION};
-use phasemp_prior::state::{decode, encode, Placement, States, CONTACTS, STATE_DIM};
+use phasemp_prior::state::{
+    decode, encode, Placement, States, CONTACTS, LOCAL_ROTATIONS, POSITIONS, ROOT_HEIGHT,
+    ROOT_ROTATION, ROOT_VELOCITY, STATE_DIM, VELOCITIES, YAW_RATE,
+};
 use phasemp_prior::{advancing_track, strip, track_features, PriorModel};
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 
 fn main() {
     if let Err(e) = run() {
         eprintln!("error: {e}");
         std::process::exit(1);
+    }
+}
+
+/// The state's slices, named as in `state.rs`.
+const SLICES: [(&str, std::ops::Range<usize>); 7] = [
+    ("root_height", ROOT_HEIGHT),
+    ("root_velocity", ROOT_VELOCITY),
+    ("yaw_rate", YAW_RATE),
+    ("root_rotation", ROOT_ROTATION),
+    ("local_rotations", LOCAL_ROTATIONS),
+    ("positions", POSITIONS),
+    ("velocities", VELOCITIES),
+];
+
+/// How far a rollout's start is moved to measure its sensitivity, and the
+/// frames at which the two rollouts are compared.
+const NUDGE: f32 = 1e-3;
+const GROWTH_FRAMES: [usize; 4] = [1, 5, 15, 30];
+
+/// Raises `max[k]` to the largest `|z|` in slice `k`.
+fn fold_slices(z: &[f32], max: &mut [f32]) {
+    for ((_, r), m) in SLICES.iter().zip(max.iter_mut()) {
+        *m = z[r.clone()].iter().fold(*m, |a, v| a.max(v.abs()));
     }
 }
 
@@ -61,7 +94,10 @@ fn skating_mm(positions: &[Vec3], toes: &[usize]) -> (f64, usize) {
     for t in 1..frames {
         for &j in toes {
             let (p, q) = (positions[t * n + j], positions[(t - 1) * n + j]);
-            let low = |y: f32| y - phasemp_prior::state::PLANTED_TOE_HEIGHT < phasemp_motion::contacts::CONTACT_HEIGHT;
+            let low = |y: f32| {
+                y - phasemp_prior::state::PLANTED_TOE_HEIGHT
+                    < phasemp_motion::contacts::CONTACT_HEIGHT
+            };
             if low(p.y) && low(q.y) {
                 sum += Vec3::new(p.x - q.x, 0.0, p.z - q.z).length() as f64 * 1000.0;
                 count += 1;
@@ -73,7 +109,12 @@ fn skating_mm(positions: &[Vec3], toes: &[usize]) -> (f64, usize) {
 
 fn run() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let get = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
+    let get = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
     let models: Vec<PathBuf> = args
         .iter()
         .enumerate()
@@ -84,23 +125,49 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         return Err("give at least one --model DIR".into());
     }
     let data = PathBuf::from(get("--data").unwrap_or_else(|| "../shared/data/bandai".into()));
-    let samples: usize = get("--samples").map(|v| v.parse()).transpose()?.unwrap_or(32);
-    let seconds: f32 = get("--seconds").map(|v| v.parse()).transpose()?.unwrap_or(10.0);
+    let samples: usize = get("--samples")
+        .map(|v| v.parse())
+        .transpose()?
+        .unwrap_or(32);
+    let seconds: f32 = get("--seconds")
+        .map(|v| v.parse())
+        .transpose()?
+        .unwrap_or(10.0);
+    let temperature: f32 = get("--temperature")
+        .map(|v| v.parse())
+        .transpose()?
+        .unwrap_or(1.0);
+    let samples_only = args.iter().any(|a| a == "--samples-only");
     let val = load_clips(&data, &data.join("val.txt"), &LoadOptions::default())?;
     let pae = phasemp_pae::embedded::default_model()?;
-    let toes: Vec<usize> = ["Toes_L", "Toes_R"].iter().map(|t| canonical::skeleton().index_of(t).unwrap()).collect();
+    let toes: Vec<usize> = ["Toes_L", "Toes_R"]
+        .iter()
+        .map(|t| canonical::skeleton().index_of(t).unwrap())
+        .collect();
     let mut report = serde_json::Map::new();
 
     for dir in &models {
         let model = PriorModel::load(dir)?;
         let config = model.config().clone();
-        let name = if config.uses_phase() { "phase" } else { "nophase" };
-        let prepared: Vec<_> = val.iter().filter_map(|c| prepare_clip(c, &config, Some(&pae)).transpose()).collect::<Result<_, _>>()?;
+        let name = if config.uses_phase() {
+            "phase"
+        } else {
+            "nophase"
+        };
+        let prepared: Vec<_> = val
+            .iter()
+            .filter_map(|c| prepare_clip(c, &config, Some(&pae)).transpose())
+            .collect::<Result<_, _>>()?;
         let mut entry = serde_json::Map::new();
-        println!("== {} ({name}): {} val clips", dir.display(), prepared.len());
+        println!(
+            "== {} ({name}): {} val clips",
+            dir.display(),
+            prepared.len()
+        );
 
         // Reconstruction over non-overlapping windows.
-        for window in [30usize, 90] {
+        let windows: &[usize] = if samples_only { &[] } else { &[30, 90] };
+        for &window in windows {
             let mut states: Vec<States> = Vec::new();
             let mut phases: Vec<Vec<f32>> = Vec::new();
             let mut labels: Vec<Vec<f32>> = Vec::new();
@@ -117,7 +184,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                     s += window;
                 }
             }
-            let (mut err, mut n, mut kl, mut kl_n, mut right, mut lab) = (0.0f64, 0usize, 0.0f64, 0usize, 0usize, 0usize);
+            let (mut err, mut n, mut kl, mut kl_n, mut right, mut lab) =
+                (0.0f64, 0usize, 0.0f64, 0usize, 0usize, 0usize);
             for chunk in (0..states.len()).collect::<Vec<_>>().chunks(256) {
                 let refs: Vec<&States> = chunk.iter().map(|&i| &states[i]).collect();
                 let prefs: Vec<&[f32]> = chunk.iter().map(|&i| phases[i].as_slice()).collect();
@@ -146,8 +214,16 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 err0 += e;
                 n0 += c;
             }
-            let positives = labels.iter().flat_map(|l| l.iter().skip(CONTACTS)).filter(|y| **y > 0.5).count();
-            let (mpjpe, kl, acc) = (err / n.max(1) as f64, kl / kl_n.max(1) as f64, right as f64 / lab.max(1) as f64);
+            let positives = labels
+                .iter()
+                .flat_map(|l| l.iter().skip(CONTACTS))
+                .filter(|y| **y > 0.5)
+                .count();
+            let (mpjpe, kl, acc) = (
+                err / n.max(1) as f64,
+                kl / kl_n.max(1) as f64,
+                right as f64 / lab.max(1) as f64,
+            );
             let mpjpe0 = err0 / n0.max(1) as f64;
             println!(
                 "reconstruction over {window} frames: {} windows, MPJPE {mpjpe:.1} mm (prior-mean rollout {mpjpe0:.1} mm), \
@@ -165,6 +241,12 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         let frames = (seconds * config.fps).round() as usize + 1;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
         let (mut max_z, mut data_max_z) = (0.0f32, 0.0f32);
+        // Per slice of the state: the largest |normalised value| in the samples and in the data.
+        let mut slice_max = [0.0f32; SLICES.len()];
+        let mut data_slice_max = [0.0f32; SLICES.len()];
+        let mut sample_frames: Vec<Vec<f32>> = Vec::new();
+        let mut growth: Vec<Vec<f32>> = vec![Vec::new(); GROWTH_FRAMES.len()];
+        let mut nudge_rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
         let (mut h_min, mut h_max) = (f32::INFINITY, f32::NEG_INFINITY);
         let (mut skate, mut skate_n, mut gt_skate, mut gt_skate_n) = (0.0, 0usize, 0.0, 0usize);
         let mut finite = true;
@@ -181,13 +263,51 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             let (states, _) = encode(&motion)?;
             let x0 = states.frame(start).to_vec();
             let first: Vec<_> = (0..track.channels).map(|c| track.get(start, c)).collect();
-            let feats = if config.uses_phase() { track_features(&advancing_track(&first, frames, config.fps)) } else { vec![] };
-            let r = model.sample(&x0, &feats, frames, 1.0, &mut rng)?;
+            let feats = if config.uses_phase() {
+                track_features(&advancing_track(&first, frames, config.fps))
+            } else {
+                vec![]
+            };
+            let r = model.sample(&x0, &feats, frames, temperature, &mut rng)?;
+            // Sensitivity of the prior-mean rollout to its start: x0 moved by
+            // 1e-3 (normalised units) along a random direction.
+            let mut nudged = x0.clone();
+            model.stats().normalise_state(&mut nudged);
+            let direction: Vec<f32> = (0..STATE_DIM)
+                .map(|_| nudge_rng.sample::<f32, _>(rand_distr::StandardNormal))
+                .collect();
+            let norm = direction.iter().map(|v| v * v).sum::<f32>().sqrt();
+            for (v, d) in nudged.iter_mut().zip(&direction) {
+                *v += NUDGE * d / norm;
+            }
+            model.stats().denormalise_state(&mut nudged);
+            let mut quiet = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+            let short = GROWTH_FRAMES[GROWTH_FRAMES.len() - 1] + 1;
+            let short_feats = &feats[..short * config.phase_features];
+            let base = model.sample(&x0, short_feats, short, 0.0, &mut quiet)?;
+            let moved = model.sample(&nudged, short_feats, short, 0.0, &mut quiet)?;
+            for (k, &t) in GROWTH_FRAMES.iter().enumerate() {
+                let (mut a, mut b) = (
+                    base.states.frame(t).to_vec(),
+                    moved.states.frame(t).to_vec(),
+                );
+                model.stats().normalise_state(&mut a);
+                model.stats().normalise_state(&mut b);
+                let d = a
+                    .iter()
+                    .zip(&b)
+                    .map(|(x, y)| (x - y) * (x - y))
+                    .sum::<f32>()
+                    .sqrt();
+                growth[k].push(d / NUDGE);
+            }
             finite &= r.states.values.iter().all(|v| v.is_finite());
             for x in r.states.values.chunks(STATE_DIM) {
                 let mut z = x.to_vec();
                 model.stats().normalise_state(&mut z);
                 max_z = z.iter().fold(max_z, |m, v| m.max(v.abs()));
+                fold_slices(&z, &mut slice_max);
+                sample_frames.push(z);
                 h_min = h_min.min(x[0]);
                 h_max = h_max.max(x[0]);
             }
@@ -195,6 +315,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 let mut z = x.to_vec();
                 model.stats().normalise_state(&mut z);
                 data_max_z = z.iter().fold(data_max_z, |m, v| m.max(v.abs()));
+                fold_slices(&z, &mut data_slice_max);
             }
             let start_place = Placement {
                 ground: Vec3::ZERO,
@@ -209,24 +330,69 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             gt_skate_n += c;
             if !drawn {
                 if let Some(path) = get("--strip") {
-                    let path = if models.len() > 1 { PathBuf::from(path.replace(".png", &format!("-{name}.png"))) } else { PathBuf::from(path) };
+                    let path = if models.len() > 1 {
+                        PathBuf::from(path.replace(".png", &format!("-{name}.png")))
+                    } else {
+                        PathBuf::from(path)
+                    };
                     strip::draw_strip(&m, 15, &path)?;
-                    println!("strip of a sample from {} (x0 at frame {start}): {}", clip.name, path.display());
+                    println!(
+                        "strip of a sample from {} (x0 at frame {start}): {}",
+                        clip.name,
+                        path.display()
+                    );
                 }
                 drawn = true;
             }
             done += 1;
         }
+        // A sample frame is "in range" when every slice stays within the data's largest value.
+        let in_range = sample_frames
+            .iter()
+            .filter(|z| {
+                SLICES
+                    .iter()
+                    .zip(&data_slice_max)
+                    .all(|((_, r), m)| z[r.clone()].iter().all(|v| v.abs() <= *m))
+            })
+            .count() as f64
+            / sample_frames.len().max(1) as f64;
+        let slices: serde_json::Map<String, serde_json::Value> = SLICES
+            .iter()
+            .zip(slice_max.iter().zip(&data_slice_max))
+            .map(|((name, _), (s, d))| {
+                (
+                    name.to_string(),
+                    serde_json::json!({"samples": s, "val_data": d}),
+                )
+            })
+            .collect();
+        for ((name, _), (s, d)) in SLICES.iter().zip(slice_max.iter().zip(&data_slice_max)) {
+            println!("  {name:<16} max |normalised| samples {s:6.1}  val data {d:6.1}");
+        }
+        let growth_median: Vec<f32> = growth
+            .iter_mut()
+            .map(|g| {
+                g.sort_by(f32::total_cmp);
+                g.get(g.len() / 2).copied().unwrap_or(f32::NAN)
+            })
+            .collect();
+        println!(
+            "  a start nudged by {NUDGE}: median distance / nudge after {GROWTH_FRAMES:?} frames of the prior-mean rollout: {growth_median:.3?}"
+        );
         let mean_skate = skate / skate_n.max(1) as f64;
         let gt = gt_skate / gt_skate_n.max(1) as f64;
         println!(
-            "{done} samples of {seconds} s: finite {finite}, max |normalised state| {max_z:.1} (val data {data_max_z:.1}), \
-             root height {h_min:.2}–{h_max:.2} m, foot skating {mean_skate:.2} mm/frame over {skate_n} low-toe frames (val data {gt:.2})"
+            "{done} samples of {seconds} s at temperature {temperature}: {:.1} % of frames in the data's range, finite {finite}, max |normalised state| {max_z:.1} (val data {data_max_z:.1}), \
+             root height {h_min:.2}–{h_max:.2} m, foot skating {mean_skate:.2} mm/frame over {skate_n} low-toe frames (val data {gt:.2})",
+            100.0 * in_range
         );
         entry.insert(
             "samples".into(),
             serde_json::json!({
-                "count": done, "seconds": seconds, "finite": finite, "max_abs_normalised_state": max_z,
+                "count": done, "seconds": seconds, "temperature": temperature, "finite": finite,
+                "frames_in_data_range": in_range,
+                "nudge_growth": {"nudge": NUDGE, "frames": GROWTH_FRAMES, "median_growth": growth_median}, "max_abs_normalised_by_slice": slices, "max_abs_normalised_state": max_z,
                 "val_data_max_abs_normalised_state": data_max_z, "root_height_m": [h_min, h_max],
                 "foot_skating_mm_per_frame": mean_skate, "low_toe_frames": skate_n, "val_data_foot_skating_mm_per_frame": gt,
             }),

@@ -79,21 +79,35 @@ impl PriorConfig {
     pub fn validate(&self) -> Result<()> {
         let bad = |m: String| Err(PriorError::Invalid(m));
         if self.state_dim != STATE_DIM {
-            return bad(format!("state_dim {} (this build's state layout has {STATE_DIM})", self.state_dim));
+            return bad(format!(
+                "state_dim {} (this build's state layout has {STATE_DIM})",
+                self.state_dim
+            ));
         }
         if self.contacts != CONTACTS {
-            return bad(format!("contacts {} (this build predicts {CONTACTS})", self.contacts));
+            return bad(format!(
+                "contacts {} (this build predicts {CONTACTS})",
+                self.contacts
+            ));
         }
         if self.phase_features != 0 && self.phase_features != PHASE_FEATURES {
-            return bad(format!("phase_features {} (0 or {PHASE_FEATURES})", self.phase_features));
+            return bad(format!(
+                "phase_features {} (0 or {PHASE_FEATURES})",
+                self.phase_features
+            ));
         }
         if self.latent == 0 || self.hidden == 0 || self.mlp_layers < 2 || self.siren_layers < 1 {
             return bad("latent and hidden must be > 0, mlp_layers ≥ 2, siren_layers ≥ 1".into());
         }
         if self.groups == 0 || !self.hidden.is_multiple_of(self.groups) {
-            return bad(format!("hidden {} must be a multiple of groups {}", self.hidden, self.groups));
+            return bad(format!(
+                "hidden {} must be a multiple of groups {}",
+                self.hidden, self.groups
+            ));
         }
-        if !(self.siren_omega.is_finite() && self.siren_omega > 0.0) || !(self.fps.is_finite() && self.fps > 0.0) {
+        if !(self.siren_omega.is_finite() && self.siren_omega > 0.0)
+            || !(self.fps.is_finite() && self.fps > 0.0)
+        {
             return bad("siren_omega and fps must be positive".into());
         }
         Ok(())
@@ -151,6 +165,13 @@ pub struct TrainingConfig {
     /// Every `val_stride`-th val subsequence start is validated.
     pub val_stride: usize,
     pub seed: u64,
+    /// Standard deviation (normalised state units) of Gaussian noise added to
+    /// every previous state the model reads in training, the target staying
+    /// the data's next state: the model learns to pull a perturbed state back
+    /// toward the data, which keeps long rollouts from drifting. 0 (the
+    /// default, and what configs written before this option mean): none.
+    #[serde(default)]
+    pub input_noise: f32,
 }
 
 impl TrainingConfig {
@@ -173,13 +194,18 @@ impl TrainingConfig {
             mixed_epochs: 8,
             val_stride: 15,
             seed: 0,
+            input_noise: 0.0,
         }
     }
 
     pub fn validate(&self) -> Result<()> {
         self.model.validate()?;
         let bad = |m: &str| Err(PriorError::Invalid(m.into()));
-        if self.epochs == 0 || self.sequences_per_epoch == 0 || self.batch_size == 0 || self.sequence_frames == 0 {
+        if self.epochs == 0
+            || self.sequences_per_epoch == 0
+            || self.batch_size == 0
+            || self.sequence_frames == 0
+        {
             return bad("epochs, sequences_per_epoch, batch_size and sequence_frames must be > 0");
         }
         if !(self.learning_rate > 0.0) || !(0.0..=1.0).contains(&self.final_lr_fraction) {
@@ -190,6 +216,9 @@ impl TrainingConfig {
         }
         if self.val_stride == 0 {
             return bad("val_stride must be ≥ 1");
+        }
+        if !(self.input_noise.is_finite() && self.input_noise >= 0.0) {
+            return bad("input_noise must be a finite value ≥ 0");
         }
         Ok(())
     }
@@ -241,9 +270,15 @@ mod tests {
         PriorConfig::new().validate().unwrap();
         let a = PriorConfig::no_phase();
         a.validate().unwrap();
-        assert_eq!(a.clone().with_phase_features(PHASE_FEATURES), PriorConfig::new());
+        assert_eq!(
+            a.clone().with_phase_features(PHASE_FEATURES),
+            PriorConfig::new()
+        );
         assert!(PriorConfig::new().with_hidden(250).validate().is_err());
-        assert!(PriorConfig::new().with_phase_features(7).validate().is_err());
+        assert!(PriorConfig::new()
+            .with_phase_features(7)
+            .validate()
+            .is_err());
         TrainingConfig::new(PriorConfig::new()).validate().unwrap();
     }
 
@@ -255,7 +290,10 @@ mod tests {
         let p1 = c.sampling_probability(c.teacher_epochs);
         let p2 = c.sampling_probability(c.teacher_epochs + c.mixed_epochs - 1);
         assert!(0.0 < p1 && p1 < p2 && p2 < 1.0);
-        assert_eq!(c.sampling_probability(c.teacher_epochs + c.mixed_epochs), 1.0);
+        assert_eq!(
+            c.sampling_probability(c.teacher_epochs + c.mixed_epochs),
+            1.0
+        );
         assert!(c.kl_weight_at(0) < c.kl_weight_at(c.kl_anneal_epochs - 1));
         assert_eq!(c.kl_weight_at(100), c.kl_weight);
     }

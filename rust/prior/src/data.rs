@@ -45,14 +45,23 @@ pub struct ClipArrays {
 /// The arrays of one motion (canonical skeleton at `config.fps`): states,
 /// phase features from `pae` (when the config reads phase), contacts. No
 /// trimming.
-pub fn motion_arrays(name: &str, motion: &Motion, config: &PriorConfig, pae: Option<&PhaseModel>) -> Result<ClipArrays> {
+pub fn motion_arrays(
+    name: &str,
+    motion: &Motion,
+    config: &PriorConfig,
+    pae: Option<&PhaseModel>,
+) -> Result<ClipArrays> {
     let (states, _) = encode(motion)?;
     let contacts = contact_labels(motion)?;
     let frames = states.frames();
     let phase = if config.uses_phase() {
-        let pae = pae.ok_or_else(|| PriorError::Invalid("a phase-conditioned prior needs a PAE model".into()))?;
+        let pae = pae.ok_or_else(|| {
+            PriorError::Invalid("a phase-conditioned prior needs a PAE model".into())
+        })?;
         let track = pae.extract_phase(motion)?;
-        let features: Vec<f32> = (0..frames).flat_map(|t| track.network_features(t)).collect();
+        let features: Vec<f32> = (0..frames)
+            .flat_map(|t| track.network_features(t))
+            .collect();
         if features.len() != frames * config.phase_features {
             return Err(PriorError::ConfigMismatch(format!(
                 "the PAE gives {} phase features per frame, the prior reads {}",
@@ -92,12 +101,18 @@ impl ClipArrays {
 }
 
 /// Steps 1–5 for one clip; `Ok(None)` when it is too short.
-pub fn prepare_clip(clip: &Clip, config: &PriorConfig, pae: Option<&PhaseModel>) -> Result<Option<ClipArrays>> {
+pub fn prepare_clip(
+    clip: &Clip,
+    config: &PriorConfig,
+    pae: Option<&PhaseModel>,
+) -> Result<Option<ClipArrays>> {
     let mut motion = retarget::to_canonical(&clip.motion)?;
     if (motion.fps - config.fps).abs() > 1e-4 * config.fps {
         motion = resample(&motion, config.fps)?;
     }
-    if motion.duration() <= MIN_CLIP_SECONDS || motion.frames() as f32 <= MIN_CLIP_SECONDS * config.fps {
+    if motion.duration() <= MIN_CLIP_SECONDS
+        || motion.frames() as f32 <= MIN_CLIP_SECONDS * config.fps
+    {
         return Ok(None);
     }
     let arrays = motion_arrays(&clip.name, &motion, config, pae)?;
@@ -123,7 +138,11 @@ impl Split {
         let mut out = Vec::new();
         for (i, c) in self.clips.iter().enumerate() {
             if c.frames >= frames {
-                out.extend((0..=c.frames - frames).step_by(stride.max(1)).map(|s| (i as u32, s as u32)));
+                out.extend(
+                    (0..=c.frames - frames)
+                        .step_by(stride.max(1))
+                        .map(|s| (i as u32, s as u32)),
+                );
             }
         }
         out
@@ -247,7 +266,9 @@ impl TrainingData {
         let mut train = prepare(train)?;
         let mut val = prepare(val)?;
         if train.total_frames() == 0 {
-            return Err(PriorError::Data("no training clip is longer than 2 s".into()));
+            return Err(PriorError::Data(
+                "no training clip is longer than 2 s".into(),
+            ));
         }
         let stats = compute_stats(&train.clips, &config.model);
         for c in train.clips.iter_mut().chain(val.clips.iter_mut()) {
@@ -257,13 +278,20 @@ impl TrainingData {
     }
 
     /// From already prepared, raw clip arrays (tests, synthetic data).
-    pub fn from_arrays(train: Vec<ClipArrays>, val: Vec<ClipArrays>, config: &PriorConfig) -> TrainingData {
+    pub fn from_arrays(
+        train: Vec<ClipArrays>,
+        val: Vec<ClipArrays>,
+        config: &PriorConfig,
+    ) -> TrainingData {
         let stats = compute_stats(&train, config);
         let mut train = Split {
             clips: train,
             skipped: vec![],
         };
-        let mut val = Split { clips: val, skipped: vec![] };
+        let mut val = Split {
+            clips: val,
+            skipped: vec![],
+        };
         for c in train.clips.iter_mut().chain(val.clips.iter_mut()) {
             normalise(c, &stats);
         }
@@ -273,5 +301,7 @@ impl TrainingData {
 
 /// `n` starts drawn uniformly from `starts`.
 pub fn sample_starts(starts: &[(u32, u32)], n: usize, rng: &mut impl Rng) -> Vec<(u32, u32)> {
-    (0..n).map(|_| starts[rng.random_range(0..starts.len())]).collect()
+    (0..n)
+        .map(|_| starts[rng.random_range(0..starts.len())])
+        .collect()
 }

@@ -126,7 +126,13 @@ pub fn run(
         None
     };
     let t1 = Instant::now();
-    let data = TrainingData::from_clips(&train_clips, &val_clips, &config, pae.as_ref(), &mut |_, _| {})?;
+    let data = TrainingData::from_clips(
+        &train_clips,
+        &val_clips,
+        &config,
+        pae.as_ref(),
+        &mut |_, _| {},
+    )?;
     drop((train_clips, val_clips));
     log(&format!(
         "prepared: {} train clips ({} frames; {} of 2 s or less dropped), {} val clips ({} frames) in {:.1}s",
@@ -137,17 +143,34 @@ pub fn run(
         data.val.total_frames(),
         t1.elapsed().as_secs_f64()
     ));
-    log(&format!("config: {}", serde_json::to_string(&config).expect("config serialises")));
+    log(&format!(
+        "config: {}",
+        serde_json::to_string(&config).expect("config serialises")
+    ));
     let started = Instant::now();
     let mut progress = |p: &Progress| {
-        if let Progress::Step { epoch, step: s, steps, loss, .. } = p {
+        if let Progress::Step {
+            epoch,
+            step: s,
+            steps,
+            loss,
+            ..
+        } = p
+        {
             step(*epoch, *s, *steps, *loss);
         }
         if let Some(line) = describe(p, &started) {
             log(&line);
         }
     };
-    let report = train(&config, &data, &mut progress, &req.out, req.resume, req.max_epochs.unwrap_or(usize::MAX))?;
+    let report = train(
+        &config,
+        &data,
+        &mut progress,
+        &req.out,
+        req.resume,
+        req.max_epochs.unwrap_or(usize::MAX),
+    )?;
     let card = serde_json::json!({
         "model": if config.model.uses_phase() {
             "PhaseMP motion prior (phase-conditioned CVAE, SIREN decoder)"
@@ -182,7 +205,12 @@ pub fn run(
         "machine": format!("{} CPU threads, burn flex backend", std::thread::available_parallelism().map(|n| n.get()).unwrap_or(0)),
     });
     let path = req.out.join("model_card.json");
-    write_atomic(&path, serde_json::to_string_pretty(&card).expect("card serialises").as_bytes())?;
+    write_atomic(
+        &path,
+        serde_json::to_string_pretty(&card)
+            .expect("card serialises")
+            .as_bytes(),
+    )?;
     log(&format!("model card: {}", path.display()));
     if report.history.is_empty() {
         return Err(PriorError::Data("no epoch was trained".into()));

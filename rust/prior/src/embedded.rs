@@ -54,13 +54,18 @@ impl Shipped {
     /// The embedded model on the default device.
     pub fn load(self) -> Result<PriorModel> {
         match self.files() {
-            Some((meta, weights, _)) => {
-                PriorModel::from_bytes(meta, weights.to_vec(), Path::new(&format!("<embedded {} prior>", self.name())))
-            }
+            Some((meta, weights, _)) => PriorModel::from_bytes(
+                meta,
+                weights.to_vec(),
+                Path::new(&format!("<embedded {} prior>", self.name())),
+            ),
             None => Err(PriorError::Data(format!(
                 "this build has no embedded {} prior ({} was missing at build time)",
                 self.name(),
-                Path::new(env!("CARGO_MANIFEST_DIR")).join("model").join(self.name()).display()
+                Path::new(env!("CARGO_MANIFEST_DIR"))
+                    .join("model")
+                    .join(self.name())
+                    .display()
             ))),
         }
     }
@@ -95,7 +100,9 @@ mod tests {
             let phase = vec![0.1f32; 20 * model.config().phase_features];
             let r = model.reconstruct(&[&states], &[&phase]).unwrap();
             assert!(r[0].states.values.iter().all(|v| v.is_finite()));
-            assert!(which.model_card().is_some_and(|c| c.contains("CC BY-NC 4.0")));
+            assert!(which
+                .model_card()
+                .is_some_and(|c| c.contains("CC BY-NC 4.0")));
         }
     }
 }

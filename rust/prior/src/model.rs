@@ -63,7 +63,9 @@ impl GaussianMlp {
         }
         let [b, _] = h.dims();
         let mean = h.clone().slice(s![.., 0..self.latent]);
-        let log_var = h.slice(s![.., self.latent..2 * self.latent]).clamp(LOG_VAR_RANGE.0, LOG_VAR_RANGE.1);
+        let log_var = h
+            .slice(s![.., self.latent..2 * self.latent])
+            .clamp(LOG_VAR_RANGE.0, LOG_VAR_RANGE.1);
         debug_assert_eq!(mean.dims(), [b, self.latent]);
         (mean, log_var)
     }
@@ -98,7 +100,12 @@ impl SirenDecoder {
     /// # Shapes
     /// `x_prev` `[B, state_dim]`, `z` `[B, latent]`, `phase` `[B, P]` or `None`
     /// → (Δ̂ `[B, state_dim]`, contact logits `[B, contacts]`).
-    pub fn forward(&self, x_prev: Tensor<2>, z: Tensor<2>, phase: Option<Tensor<2>>) -> (Tensor<2>, Tensor<2>) {
+    pub fn forward(
+        &self,
+        x_prev: Tensor<2>,
+        z: Tensor<2>,
+        phase: Option<Tensor<2>>,
+    ) -> (Tensor<2>, Tensor<2>) {
         let with_phase = |h: Tensor<2>| match &phase {
             Some(p) => Tensor::cat(vec![h, p.clone()], 1),
             None => h,
@@ -155,8 +162,11 @@ impl PriorConfig {
             prior: GaussianMlp::new(self.state_dim + p, self, device),
             encoder: GaussianMlp::new(2 * self.state_dim + p, self, device),
             decoder: SirenDecoder::new(self, device),
-            signature: Param::from_tensor(Tensor::from_data(TensorData::new(sig.to_vec(), [sig.len()]), device))
-                .set_require_grad(false),
+            signature: Param::from_tensor(Tensor::from_data(
+                TensorData::new(sig.to_vec(), [sig.len()]),
+                device,
+            ))
+            .set_require_grad(false),
             phase_features: p,
             encoder_reads_change: usize::from(self.reads_change()),
         }
@@ -177,14 +187,27 @@ impl PriorConfig {
             let fan_in = layer.weight.lazy_shape()[0];
             set_uniform(layer, 1.0 / (fan_in as f32).sqrt(), &mut rng, device);
         }
-        for (i, layer) in m.decoder.sines.iter_mut().chain(std::iter::once(&mut m.decoder.output)).enumerate() {
+        for (i, layer) in m
+            .decoder
+            .sines
+            .iter_mut()
+            .chain(std::iter::once(&mut m.decoder.output))
+            .enumerate()
+        {
             let fan_in = layer.weight.lazy_shape()[0] as f32;
-            let bound = if i == 0 { 1.0 / fan_in } else { (6.0 / fan_in).sqrt() / omega };
+            let bound = if i == 0 {
+                1.0 / fan_in
+            } else {
+                (6.0 / fan_in).sqrt() / omega
+            };
             set_uniform(layer, bound, &mut rng, device);
             // Biases keep the linear default.
             let out = layer.weight.lazy_shape()[1];
             let b = 1.0 / fan_in.sqrt();
-            layer.bias = Some(Param::from_data(uniform_data(vec![out], b, &mut rng), device));
+            layer.bias = Some(Param::from_data(
+                uniform_data(vec![out], b, &mut rng),
+                device,
+            ));
         }
         m
     }
@@ -200,7 +223,10 @@ fn uniform_data(shape: Vec<usize>, bound: f32, rng: &mut ChaCha8Rng) -> TensorDa
 fn set_uniform(layer: &mut Linear, bound: f32, rng: &mut ChaCha8Rng, device: &Device) {
     let dims = layer.weight.lazy_shape().to_vec();
     layer.weight = Param::from_data(uniform_data(dims.clone(), bound, rng), device);
-    layer.bias = Some(Param::from_data(uniform_data(vec![dims[1]], bound, rng), device));
+    layer.bias = Some(Param::from_data(
+        uniform_data(vec![dims[1]], bound, rng),
+        device,
+    ));
 }
 
 impl Prior {
@@ -215,7 +241,9 @@ impl Prior {
             .val()
             .into_data()
             .try_into_vec()
-            .map_err(|e| PriorError::ConfigMismatch(format!("unreadable weights signature: {e:?}")))?;
+            .map_err(|e| {
+                PriorError::ConfigMismatch(format!("unreadable weights signature: {e:?}"))
+            })?;
         let expected = config.signature();
         if stored.as_slice() != expected.as_slice() {
             return Err(PriorError::ConfigMismatch(format!(
@@ -234,7 +262,11 @@ impl Prior {
     }
 
     /// `p(z_t | x_{t−1}, P_t)`: (mean, log-variance) `[B, latent]`.
-    pub fn prior_dist(&self, x_prev: Tensor<2>, phase: &Option<Tensor<2>>) -> (Tensor<2>, Tensor<2>) {
+    pub fn prior_dist(
+        &self,
+        x_prev: Tensor<2>,
+        phase: &Option<Tensor<2>>,
+    ) -> (Tensor<2>, Tensor<2>) {
         self.prior.forward(self.cond(vec![x_prev], phase))
     }
 
@@ -259,7 +291,14 @@ impl Prior {
 
     /// Decodes one step: `x_t = x_{t−1} + a + b ⊙ Δ̂` (`a`, `b`: `[1, state_dim]`,
     /// see [`crate::stats::NormStats::delta_affine`]).
-    pub fn decode(&self, x_prev: Tensor<2>, z: Tensor<2>, phase: &Option<Tensor<2>>, a: &Tensor<2>, b: &Tensor<2>) -> Step {
+    pub fn decode(
+        &self,
+        x_prev: Tensor<2>,
+        z: Tensor<2>,
+        phase: &Option<Tensor<2>>,
+        a: &Tensor<2>,
+        b: &Tensor<2>,
+    ) -> Step {
         let (delta, contact_logits) = self.decoder.forward(x_prev.clone(), z, phase.clone());
         Step {
             next: x_prev + a.clone() + b.clone() * delta,
@@ -269,10 +308,16 @@ impl Prior {
 }
 
 /// `KL(q ‖ p)` of diagonal Gaussians, summed over the latent: `[B]`.
-pub fn gaussian_kl(mean_q: Tensor<2>, log_var_q: Tensor<2>, mean_p: Tensor<2>, log_var_p: Tensor<2>) -> Tensor<1> {
+pub fn gaussian_kl(
+    mean_q: Tensor<2>,
+    log_var_q: Tensor<2>,
+    mean_p: Tensor<2>,
+    log_var_p: Tensor<2>,
+) -> Tensor<1> {
     let diff = mean_q - mean_p;
     let ratio = (log_var_q.clone() - log_var_p.clone()).exp();
-    let term = ratio + diff.powi_scalar(2) * log_var_p.clone().neg().exp() - 1.0 + log_var_p - log_var_q;
+    let term =
+        ratio + diff.powi_scalar(2) * log_var_p.clone().neg().exp() - 1.0 + log_var_p - log_var_q;
     let [b, _] = term.dims();
     term.sum_dim(1).reshape([b]).mul_scalar(0.5)
 }
@@ -281,7 +326,9 @@ pub fn gaussian_kl(mean_q: Tensor<2>, log_var_q: Tensor<2>, mean_p: Tensor<2>, l
 pub fn bce_with_logits(logits: Tensor<2>, labels: Tensor<2>) -> Tensor<1> {
     let pos = log_sigmoid(logits.clone());
     let neg = log_sigmoid(logits.neg());
-    (labels.clone() * pos + (labels.neg() + 1.0) * neg).mean().neg()
+    (labels.clone() * pos + (labels.neg() + 1.0) * neg)
+        .mean()
+        .neg()
 }
 
 #[cfg(test)]
@@ -289,16 +336,25 @@ mod tests {
     use super::*;
 
     fn small() -> PriorConfig {
-        PriorConfig::new().with_hidden(32).with_groups(4).with_latent(6)
+        PriorConfig::new()
+            .with_hidden(32)
+            .with_groups(4)
+            .with_latent(6)
     }
 
     #[test]
     fn shapes_with_and_without_phase() {
         let device = Device::flex();
-        for c in [small(), small().with_phase_features(0), small().with_encoder_reads_change(Some(true))] {
+        for c in [
+            small(),
+            small().with_phase_features(0),
+            small().with_encoder_reads_change(Some(true)),
+        ] {
             let m = c.init_seeded(&device, 1);
             let x = Tensor::<2>::zeros([5, c.state_dim], &device);
-            let phase = c.uses_phase().then(|| Tensor::<2>::ones([5, c.phase_features], &device));
+            let phase = c
+                .uses_phase()
+                .then(|| Tensor::<2>::ones([5, c.phase_features], &device));
             let a = Tensor::<2>::zeros([1, c.state_dim], &device);
             let b = a.clone().add_scalar(1.0);
             let (mp, lp) = m.prior_dist(x.clone(), &phase);
@@ -317,7 +373,8 @@ mod tests {
         let device = Device::flex();
         let c = PriorConfig::new();
         let m = c.init_seeded(&device, 3);
-        let values = |l: &Linear| -> Vec<f32> { l.weight.val().into_data().try_into_vec().unwrap() };
+        let values =
+            |l: &Linear| -> Vec<f32> { l.weight.val().into_data().try_into_vec().unwrap() };
         let first = values(&m.decoder.sines[0]);
         let fan = (c.state_dim + c.latent + c.phase_features) as f32;
         let bound = 1.0 / fan;
@@ -342,14 +399,26 @@ mod tests {
     #[test]
     fn the_kl_of_identical_gaussians_is_zero() {
         let device = Device::flex();
-        let m = Tensor::<2>::from_data(TensorData::new(vec![0.3f32, -1.0, 2.0, 0.0], [2, 2]), &device);
-        let l = Tensor::<2>::from_data(TensorData::new(vec![0.1f32, -2.0, 1.5, 0.0], [2, 2]), &device);
-        let kl: Vec<f32> = gaussian_kl(m.clone(), l.clone(), m.clone(), l.clone()).into_data().try_into_vec().unwrap();
+        let m = Tensor::<2>::from_data(
+            TensorData::new(vec![0.3f32, -1.0, 2.0, 0.0], [2, 2]),
+            &device,
+        );
+        let l = Tensor::<2>::from_data(
+            TensorData::new(vec![0.1f32, -2.0, 1.5, 0.0], [2, 2]),
+            &device,
+        );
+        let kl: Vec<f32> = gaussian_kl(m.clone(), l.clone(), m.clone(), l.clone())
+            .into_data()
+            .try_into_vec()
+            .unwrap();
         assert!(kl.iter().all(|v| v.abs() < 1e-6), "{kl:?}");
         // KL(N(1, 1) ‖ N(0, 1)) = ½ per dimension.
         let one = Tensor::<2>::ones([1, 3], &device);
         let zero = Tensor::<2>::zeros([1, 3], &device);
-        let kl: Vec<f32> = gaussian_kl(one, zero.clone(), zero.clone(), zero).into_data().try_into_vec().unwrap();
+        let kl: Vec<f32> = gaussian_kl(one, zero.clone(), zero.clone(), zero)
+            .into_data()
+            .try_into_vec()
+            .unwrap();
         assert!((kl[0] - 1.5).abs() < 1e-6);
     }
 

@@ -49,7 +49,10 @@ struct RunOutput {
 
 enum Latents<'a> {
     /// `z_t = μ_p + temperature·σ_p·ε_t`, `noise[t − 1]` `[B * latent]`.
-    Prior { noise: &'a [Vec<f32>], temperature: f32 },
+    Prior {
+        noise: &'a [Vec<f32>],
+        temperature: f32,
+    },
     /// `z_t = μ_q(x̂_{t−1}, x_t, P_t)`, targets `[B * STATE_DIM]` per frame (normalised).
     Posterior { targets: &'a [Vec<f32>] },
 }
@@ -109,17 +112,26 @@ impl PriorModel {
     fn check_inputs(&self, states: &[f32], frames: usize, phase: &[f32]) -> Result<()> {
         let p = self.config().phase_features;
         if !states.len().is_multiple_of(STATE_DIM) {
-            return Err(PriorError::Data(format!("{} state values is not a whole number of {STATE_DIM}-value frames", states.len())));
+            return Err(PriorError::Data(format!(
+                "{} state values is not a whole number of {STATE_DIM}-value frames",
+                states.len()
+            )));
         }
         if phase.len() != frames * p {
             return Err(PriorError::ConfigMismatch(format!(
                 "{} phase values for {frames} frames; this prior reads {p} per frame{}",
                 phase.len(),
-                if p == 0 { " (the no-phase ablation: pass none)" } else { "" }
+                if p == 0 {
+                    " (the no-phase ablation: pass none)"
+                } else {
+                    ""
+                }
             )));
         }
         if let Some(i) = states.iter().chain(phase).position(|v| !v.is_finite()) {
-            return Err(PriorError::Data(format!("non-finite input value at index {i}")));
+            return Err(PriorError::Data(format!(
+                "non-finite input value at index {i}"
+            )));
         }
         Ok(())
     }
@@ -160,7 +172,14 @@ impl PriorModel {
 
     /// The core loop: `x0` `[B * STATE_DIM]` normalised; returns per frame
     /// (0..frames) normalised states `[B * D]` and contact probabilities.
-    fn run(&self, x0: Vec<f32>, b: usize, frames: usize, phase: &[Vec<f32>], latents: Latents) -> RunOutput {
+    fn run(
+        &self,
+        x0: Vec<f32>,
+        b: usize,
+        frames: usize,
+        phase: &[Vec<f32>],
+        latents: Latents,
+    ) -> RunOutput {
         let (a, bb) = self.stats().delta_affine_tensors(&self.device);
         let uses_phase = self.config().uses_phase();
         let mut prev = self.tensor(&x0, b);
@@ -172,12 +191,23 @@ impl PriorModel {
             let z = match &latents {
                 Latents::Prior { noise, temperature } => {
                     let (mp, lp) = self.model.prior_dist(prev.clone(), &p);
-                    mp + lp.mul_scalar(0.5).exp() * self.tensor(&noise[t - 1], b).mul_scalar(*temperature)
+                    mp + lp.mul_scalar(0.5).exp()
+                        * self.tensor(&noise[t - 1], b).mul_scalar(*temperature)
                 }
                 Latents::Posterior { targets } => {
-                    let (mq, lq) = self.model.posterior(prev.clone(), self.tensor(&targets[t], b), &p, (&a, &bb));
+                    let (mq, lq) = self.model.posterior(
+                        prev.clone(),
+                        self.tensor(&targets[t], b),
+                        &p,
+                        (&a, &bb),
+                    );
                     let (mp, lp) = self.model.prior_dist(prev.clone(), &p);
-                    kl.push(gaussian_kl(mq.clone(), lq, mp, lp).into_data().try_into_vec().expect("f32 tensor"));
+                    kl.push(
+                        gaussian_kl(mq.clone(), lq, mp, lp)
+                            .into_data()
+                            .try_into_vec()
+                            .expect("f32 tensor"),
+                    );
                     mq
                 }
             };
@@ -186,7 +216,11 @@ impl PriorModel {
             states.push(Self::read(step.next.clone()));
             prev = step.next;
         }
-        RunOutput { states, contacts, kl }
+        RunOutput {
+            states,
+            contacts,
+            kl,
+        }
     }
 
     fn finish(&self, out: RunOutput, b: usize) -> Vec<Rollout> {
@@ -212,7 +246,9 @@ impl PriorModel {
                         values,
                     },
                     contacts: c,
-                    kl: (0..frames).map(|t| kl.get(t).map_or(f32::NAN, |k| k[i])).collect(),
+                    kl: (0..frames)
+                        .map(|t| kl.get(t).map_or(f32::NAN, |k| k[i]))
+                        .collect(),
                 }
             })
             .collect()
@@ -222,15 +258,35 @@ impl PriorModel {
     /// drawn from the prior, `temperature` scaling their spread (1 = the
     /// prior itself, 0 = its means). `phase`: raw phase features of every
     /// frame, `[frames * P]` (empty for the no-phase ablation).
-    pub fn sample(&self, x0: &[f32], phase: &[f32], frames: usize, temperature: f32, rng: &mut impl Rng) -> Result<Rollout> {
+    pub fn sample(
+        &self,
+        x0: &[f32],
+        phase: &[f32],
+        frames: usize,
+        temperature: f32,
+        rng: &mut impl Rng,
+    ) -> Result<Rollout> {
         if x0.len() != STATE_DIM || frames == 0 {
-            return Err(PriorError::Data(format!("x0 must be one {STATE_DIM}-value state and frames ≥ 1")));
+            return Err(PriorError::Data(format!(
+                "x0 must be one {STATE_DIM}-value state and frames ≥ 1"
+            )));
         }
         self.check_inputs(x0, frames, phase)?;
         let latent = self.config().latent;
-        let noise: Vec<Vec<f32>> = (1..frames).map(|_| (0..latent).map(|_| rng.sample(StandardNormal)).collect()).collect();
+        let noise: Vec<Vec<f32>> = (1..frames)
+            .map(|_| (0..latent).map(|_| rng.sample(StandardNormal)).collect())
+            .collect();
         let by_frame = self.phase_by_frame(&[phase], frames);
-        let out = self.run(self.normalised_states(x0), 1, frames, &by_frame, Latents::Prior { noise: &noise, temperature });
+        let out = self.run(
+            self.normalised_states(x0),
+            1,
+            frames,
+            &by_frame,
+            Latents::Prior {
+                noise: &noise,
+                temperature,
+            },
+        );
         Ok(self.finish(out, 1).remove(0))
     }
 
@@ -240,21 +296,39 @@ impl PriorModel {
     pub fn reconstruct(&self, clips: &[&States], phase: &[&[f32]]) -> Result<Vec<Rollout>> {
         let b = clips.len();
         if b == 0 || phase.len() != b {
-            return Err(PriorError::Data("reconstruct needs one phase array per clip, and at least one clip".into()));
+            return Err(PriorError::Data(
+                "reconstruct needs one phase array per clip, and at least one clip".into(),
+            ));
         }
         let frames = clips[0].frames();
         for (c, p) in clips.iter().zip(phase) {
             if c.frames() != frames {
-                return Err(PriorError::Data("reconstruct needs clips of one length".into()));
+                return Err(PriorError::Data(
+                    "reconstruct needs clips of one length".into(),
+                ));
             }
             self.check_inputs(&c.values, frames, p)?;
         }
-        let normalised: Vec<Vec<f32>> = clips.iter().map(|c| self.normalised_states(&c.values)).collect();
+        let normalised: Vec<Vec<f32>> = clips
+            .iter()
+            .map(|c| self.normalised_states(&c.values))
+            .collect();
         let targets: Vec<Vec<f32>> = (0..frames)
-            .map(|t| normalised.iter().flat_map(|n| n[t * STATE_DIM..(t + 1) * STATE_DIM].iter().copied()).collect())
+            .map(|t| {
+                normalised
+                    .iter()
+                    .flat_map(|n| n[t * STATE_DIM..(t + 1) * STATE_DIM].iter().copied())
+                    .collect()
+            })
             .collect();
         let by_frame = self.phase_by_frame(phase, frames);
-        let out = self.run(targets[0].clone(), b, frames, &by_frame, Latents::Posterior { targets: &targets });
+        let out = self.run(
+            targets[0].clone(),
+            b,
+            frames,
+            &by_frame,
+            Latents::Posterior { targets: &targets },
+        );
         Ok(self.finish(out, b))
     }
 
@@ -264,7 +338,9 @@ impl PriorModel {
         let frames = states.frames();
         self.check_inputs(&states.values, frames, phase)?;
         if frames < 2 {
-            return Err(PriorError::Data("posterior latents need at least 2 frames".into()));
+            return Err(PriorError::Data(
+                "posterior latents need at least 2 frames".into(),
+            ));
         }
         let x = self.normalised_states(&states.values);
         let n = frames - 1;
@@ -297,7 +373,9 @@ pub fn advancing_track(start: &[ChannelPhase], frames: usize, fps: f32) -> Phase
 
 /// The raw phase features the prior reads, `[frames * 3·channels]`.
 pub fn track_features(track: &PhaseTrack) -> Vec<f32> {
-    (0..track.frames()).flat_map(|t| track.network_features(t)).collect()
+    (0..track.frames())
+        .flat_map(|t| track.network_features(t))
+        .collect()
 }
 
 #[cfg(test)]
@@ -327,7 +405,8 @@ mod tests {
     #[test]
     fn save_then_load_gives_identical_rollouts() {
         let m = model(true);
-        let dir = std::env::temp_dir().join(format!("phasemp-prior-saveload-{}", std::process::id()));
+        let dir =
+            std::env::temp_dir().join(format!("phasemp-prior-saveload-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         m.save(&dir).unwrap();
         let loaded = PriorModel::load(&dir).unwrap();
@@ -337,7 +416,10 @@ mod tests {
         let x0 = states.frame(0).to_vec();
         let mut r1 = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let mut r2 = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        assert!(same(&m.sample(&x0, &phase, 12, 1.0, &mut r1).unwrap(), &loaded.sample(&x0, &phase, 12, 1.0, &mut r2).unwrap()));
+        assert!(same(
+            &m.sample(&x0, &phase, 12, 1.0, &mut r1).unwrap(),
+            &loaded.sample(&x0, &phase, 12, 1.0, &mut r2).unwrap()
+        ));
         assert!(same(
             &m.reconstruct(&[&states], &[&phase]).unwrap()[0],
             &loaded.reconstruct(&[&states], &[&phase]).unwrap()[0]
@@ -352,7 +434,9 @@ mod tests {
             let p = m.config().phase_features;
             let (states, _) = encode(&synthetic_motion(10, 2)).unwrap();
             let feats = vec![0.5f32; 10 * p];
-            let r = m.reconstruct(&[&states, &states], &[&feats, &feats]).unwrap();
+            let r = m
+                .reconstruct(&[&states, &states], &[&feats, &feats])
+                .unwrap();
             assert_eq!(r.len(), 2);
             assert_eq!(r[0].states.frames(), 10);
             assert_eq!(r[0].states.frame(0), states.frame(0));
@@ -362,10 +446,16 @@ mod tests {
             let z = m.posterior_latents(&states, &feats).unwrap();
             assert_eq!(z.len(), 9 * 8);
             // Wrong phase length, NaN input.
-            assert!(matches!(m.posterior_latents(&states, &vec![0.0; 10 * p + 1]), Err(PriorError::ConfigMismatch(_))));
+            assert!(matches!(
+                m.posterior_latents(&states, &vec![0.0; 10 * p + 1]),
+                Err(PriorError::ConfigMismatch(_))
+            ));
             let mut bad = states.clone();
             bad.values[7] = f32::NAN;
-            assert!(matches!(m.reconstruct(&[&bad], &[&feats]), Err(PriorError::Data(_))));
+            assert!(matches!(
+                m.reconstruct(&[&bad], &[&feats]),
+                Err(PriorError::Data(_))
+            ));
         }
     }
 

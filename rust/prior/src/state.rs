@@ -126,12 +126,16 @@ pub fn encode(motion: &Motion) -> Result<(States, Placement)> {
     check_skeleton(&motion.skeleton)?;
     let frames = motion.frames();
     if frames < 2 {
-        return Err(PriorError::Data(format!("a state needs at least 2 frames (velocities); the motion has {frames}")));
+        return Err(PriorError::Data(format!(
+            "a state needs at least 2 frames (velocities); the motion has {frames}"
+        )));
     }
     let fps = motion.fps;
     let positions = motion.global_positions(); // [frames * 21]
     let globals = motion.global_rotations();
-    let headings: Vec<f32> = (0..frames).map(|t| heading_angle(globals[t * JOINTS])).collect();
+    let headings: Vec<f32> = (0..frames)
+        .map(|t| heading_angle(globals[t * JOINTS]))
+        .collect();
     let mut values = vec![0.0f32; frames * STATE_DIM];
     for t in 0..frames {
         // Velocities: backward differences; frame 0 takes frame 1's.
@@ -184,14 +188,22 @@ pub fn contact_labels(motion: &Motion) -> Result<Vec<f32>> {
     check_skeleton(&motion.skeleton)?;
     let feet: Vec<usize> = CONTACT_JOINTS
         .iter()
-        .map(|n| motion.skeleton.index_of(n).expect("canonical skeleton has the toes"))
+        .map(|n| {
+            motion
+                .skeleton
+                .index_of(n)
+                .expect("canonical skeleton has the toes")
+        })
         .collect();
     let positions: Vec<Vec3> = motion
         .global_positions()
         .into_iter()
         .map(|p| p - Vec3::Y * PLANTED_TOE_HEIGHT)
         .collect();
-    Ok(foot_contacts(&positions, JOINTS, &feet).into_iter().map(|c| c as u8 as f32).collect())
+    Ok(foot_contacts(&positions, JOINTS, &feet)
+        .into_iter()
+        .map(|c| c as u8 as f32)
+        .collect())
 }
 
 /// Rebuilds a motion on `skeleton` (canonical) from states, starting at
@@ -236,7 +248,8 @@ mod tests {
         for t in 0..frames {
             let s = t as f32 / 30.0;
             let heading = 0.6 * s + 0.3;
-            m.translations[t * JOINTS] = Vec3::new(1.2 * s.sin(), 0.93 + 0.02 * (6.0 * s).sin(), 0.8 * s);
+            m.translations[t * JOINTS] =
+                Vec3::new(1.2 * s.sin(), 0.93 + 0.02 * (6.0 * s).sin(), 0.8 * s);
             m.rotations[t * JOINTS] = yaw(heading) * Quat::from_rotation_x(0.1 * (3.0 * s).sin());
             for j in 1..JOINTS {
                 m.rotations[t * JOINTS + j] = Quat::from_euler(
@@ -252,7 +265,15 @@ mod tests {
 
     #[test]
     fn the_layout_covers_every_value_once() {
-        let ranges = [ROOT_HEIGHT, ROOT_VELOCITY, YAW_RATE, ROOT_ROTATION, LOCAL_ROTATIONS, POSITIONS, VELOCITIES];
+        let ranges = [
+            ROOT_HEIGHT,
+            ROOT_VELOCITY,
+            YAW_RATE,
+            ROOT_ROTATION,
+            LOCAL_ROTATIONS,
+            POSITIONS,
+            VELOCITIES,
+        ];
         let mut next = 0;
         for r in ranges {
             assert_eq!(r.start, next);
@@ -269,7 +290,11 @@ mod tests {
         assert_eq!(states.frames(), 90);
         let back = decode(&states, start, m.skeleton.clone()).unwrap();
         let (a, b) = (m.global_positions(), back.global_positions());
-        let worst = a.iter().zip(&b).map(|(p, q)| p.distance(*q)).fold(0.0f32, f32::max);
+        let worst = a
+            .iter()
+            .zip(&b)
+            .map(|(p, q)| p.distance(*q))
+            .fold(0.0f32, f32::max);
         assert!(worst < 1e-3, "worst joint error {worst} m");
         // The positions slice is the FK of the rotations, in the heading frame.
         let x = states.frame(40);
@@ -293,7 +318,12 @@ mod tests {
         }
         let (a, _) = encode(&m).unwrap();
         let (b, _) = encode(&moved).unwrap();
-        let worst = a.values.iter().zip(&b.values).map(|(p, q)| (p - q).abs()).fold(0.0f32, f32::max);
+        let worst = a
+            .values
+            .iter()
+            .zip(&b.values)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0f32, f32::max);
         assert!(worst < 1e-4, "{worst}");
     }
 

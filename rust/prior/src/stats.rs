@@ -30,7 +30,11 @@ pub struct NormStats {
 /// (mean, standard deviation floored at `min_std`) of accumulated statistics.
 pub fn mean_std(stats: &FeatureStats, min_std: f32) -> (Vec<f32>, Vec<f32>) {
     let mean = stats.mean.iter().map(|m| *m as f32).collect();
-    let std = stats.std(min_std as f64).into_iter().map(|s| s as f32).collect();
+    let std = stats
+        .std(min_std as f64)
+        .into_iter()
+        .map(|s| s as f32)
+        .collect();
     (mean, std)
 }
 
@@ -62,12 +66,20 @@ impl NormStats {
         ];
         for (got, want, name) in sizes {
             if got != want {
-                return Err(PriorError::ConfigMismatch(format!("{name} has {got} values, the config needs {want}")));
+                return Err(PriorError::ConfigMismatch(format!(
+                    "{name} has {got} values, the config needs {want}"
+                )));
             }
         }
-        let all = self.state_std.iter().chain(&self.delta_std).chain(&self.phase_std);
+        let all = self
+            .state_std
+            .iter()
+            .chain(&self.delta_std)
+            .chain(&self.phase_std);
         if !all.clone().all(|s| s.is_finite() && *s > 0.0) {
-            return Err(PriorError::ConfigMismatch("a standard deviation is not positive and finite".into()));
+            return Err(PriorError::ConfigMismatch(
+                "a standard deviation is not positive and finite".into(),
+            ));
         }
         Ok(())
     }
@@ -97,8 +109,18 @@ impl NormStats {
     /// `Δ̂` (normalised by the change statistics) moves the state by
     /// `a + b ⊙ Δ̂`, with `a = μ_Δ / σ_x` and `b = σ_Δ / σ_x`.
     pub fn delta_affine(&self) -> (Vec<f32>, Vec<f32>) {
-        let a = self.delta_mean.iter().zip(&self.state_std).map(|(m, s)| m / s).collect();
-        let b = self.delta_std.iter().zip(&self.state_std).map(|(d, s)| d / s).collect();
+        let a = self
+            .delta_mean
+            .iter()
+            .zip(&self.state_std)
+            .map(|(m, s)| m / s)
+            .collect();
+        let b = self
+            .delta_std
+            .iter()
+            .zip(&self.state_std)
+            .map(|(d, s)| d / s)
+            .collect();
         (a, b)
     }
 

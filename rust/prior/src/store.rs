@@ -45,7 +45,8 @@ impl ModelMeta {
     }
 
     pub fn from_json(text: &str, origin: &Path) -> Result<ModelMeta> {
-        let meta: ModelMeta = serde_json::from_str(text).map_err(|e| PriorError::json(origin, e))?;
+        let meta: ModelMeta =
+            serde_json::from_str(text).map_err(|e| PriorError::json(origin, e))?;
         if meta.format != META_FORMAT {
             return Err(PriorError::ConfigMismatch(format!(
                 "{}: metadata format {} (this build reads {META_FORMAT})",
@@ -107,9 +108,15 @@ pub fn load_model(dir: &Path, device: &Device) -> Result<(Prior, ModelMeta)> {
 }
 
 /// Builds the module of `config` and loads burnpack weights into it.
-pub fn load_weights_bytes(config: &PriorConfig, bytes: Vec<u8>, origin: &Path, device: &Device) -> Result<Prior> {
+pub fn load_weights_bytes(
+    config: &PriorConfig,
+    bytes: Vec<u8>,
+    origin: &Path,
+    device: &Device,
+) -> Result<Prior> {
     config.validate()?;
-    let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(bytes)).map_err(|e| PriorError::record(origin, e))?;
+    let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(bytes))
+        .map_err(|e| PriorError::record(origin, e))?;
     let model = config
         .init(device)
         .try_load_record(record)
@@ -121,7 +128,9 @@ pub fn load_weights_bytes(config: &PriorConfig, bytes: Vec<u8>, origin: &Path, d
             other => PriorError::record(origin, other),
         })?;
     model.check_signature(config).map_err(|e| match e {
-        PriorError::ConfigMismatch(m) => PriorError::ConfigMismatch(format!("{}: {m}", origin.display())),
+        PriorError::ConfigMismatch(m) => {
+            PriorError::ConfigMismatch(format!("{}: {m}", origin.display()))
+        }
         other => other,
     })?;
     Ok(model)
@@ -144,7 +153,10 @@ mod tests {
     }
 
     fn small() -> PriorConfig {
-        PriorConfig::new().with_hidden(16).with_groups(4).with_latent(4)
+        PriorConfig::new()
+            .with_hidden(16)
+            .with_groups(4)
+            .with_latent(4)
     }
 
     #[test]
@@ -156,7 +168,11 @@ mod tests {
         save_model(&dir, &c.init_seeded(&device, 1), &meta).unwrap();
         assert!(load_model(&dir, &device).is_ok());
         let path = dir.join(WEIGHTS_FILE);
-        for other in [c.clone().with_hidden(32), c.clone().with_phase_features(0), c.clone().with_latent(8)] {
+        for other in [
+            c.clone().with_hidden(32),
+            c.clone().with_phase_features(0),
+            c.clone().with_latent(8),
+        ] {
             match load_weights(&other, &path, &device) {
                 Err(PriorError::ConfigMismatch(m)) => assert!(m.contains("prior.bpk"), "{m}"),
                 other => panic!("expected ConfigMismatch, got {other:?}"),
@@ -170,7 +186,11 @@ mod tests {
         // The encoder reading the change instead of the state: a config the
         // weights were not made for.
         assert!(matches!(
-            load_weights(&c.clone().with_encoder_reads_change(Some(true)), &path, &device),
+            load_weights(
+                &c.clone().with_encoder_reads_change(Some(true)),
+                &path,
+                &device
+            ),
             Err(PriorError::ConfigMismatch(_))
         ));
         // Another state layout in the metadata.
@@ -178,11 +198,16 @@ mod tests {
         other.layout = "state v0".into();
         std::fs::write(dir.join(META_FILE), other.to_json()).unwrap();
         match load_model(&dir, &device) {
-            Err(PriorError::ConfigMismatch(m)) => assert!(m.contains("another state layout"), "{m}"),
+            Err(PriorError::ConfigMismatch(m)) => {
+                assert!(m.contains("another state layout"), "{m}")
+            }
             other => panic!("expected ConfigMismatch, got {other:?}"),
         }
         std::fs::write(&path, b"not burnpack").unwrap();
-        assert!(matches!(load_weights(&c, &path, &device), Err(PriorError::Record { .. })));
+        assert!(matches!(
+            load_weights(&c, &path, &device),
+            Err(PriorError::Record { .. })
+        ));
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -9,6 +9,9 @@
 //!   the ω₀ = 60 sine layers made them explode as soon as predictions were fed
 //!   back — within one epoch the one-step validation error doubled (0.032 →
 //!   0.066) and the closed-loop one nearly tripled (0.21 → 0.58);
+//! * optionally (`input_noise`), Gaussian noise on every previous state the
+//!   model reads, the target unchanged (noise injection against the drift of
+//!   autoregressive rollouts);
 //! * AdamW with warm-up + cosine, gradient-norm clipping;
 //! * validation after every epoch on `val` (own predictions, posterior means);
 //!   the best epoch by `reconstruction + β·KL` is kept.
@@ -20,8 +23,8 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use burn::module::Module;
 use burn::grad_clipping::GradientClippingConfig;
+use burn::module::Module;
 use burn::optim::{AdamWConfig, GradientsParams};
 use burn::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -131,13 +134,16 @@ pub struct SequenceLoss {
 /// from frame `t − 1` — the ground truth, or the model's own prediction where
 /// `own[t − 1]` (`own[0]` is ignored: the first step always starts from the
 /// data). `noise[t − 1]` (`[B * latent]`) draws `z_t = μ_q + σ_q·ε`; `None`
-/// takes the posterior means.
+/// takes the posterior means. `input_noise[t − 1]` (`[B * STATE_DIM]`,
+/// normalised units), when given, is added to the previous state the model
+/// reads for frame `t` (the target stays the data's `x_t`).
 pub fn sequence_loss(
     model: &Prior,
     batch: &HostBatch,
     affine: (&Tensor<2>, &Tensor<2>),
     own: &[bool],
     noise: Option<&[Vec<f32>]>,
+    input_noise: Option<&[Vec<f32>]>,
     device: &Device,
 ) -> SequenceLoss {
     let b = batch.batch;
@@ -156,6 +162,9 @@ pub fn sequence_loss(
             prev = last.take().expect("a previous prediction").detach();
         } else if t > 1 {
             prev = tensor(&batch.states[t - 1], b, device);
+        }
+        if let Some(n) = input_noise {
+            prev = prev + tensor(&n[t - 1], b, device);
         }
         let target = tensor(&batch.states[t], b, device);
         let phase = (batch.phase_features > 0).then(|| tensor(&batch.phase[t], b, device));
@@ -190,15 +199,23 @@ fn scalar(t: Tensor<1>) -> f64 {
 }
 
 /// Validation figures of `model` on subsequences of `split` (no autodiff).
-pub fn evaluate(model: &Prior, split: &Split, starts: &[(u32, u32)], frames: usize, stats: &NormStats, device: &Device) -> Result<EvalStats> {
+pub fn evaluate(
+    model: &Prior,
+    split: &Split,
+    starts: &[(u32, u32)],
+    frames: usize,
+    stats: &NormStats,
+    device: &Device,
+) -> Result<EvalStats> {
     let device = device.clone().without_autodiff();
     let model = model.valid().to_device(&device);
     let (a, b) = stats.delta_affine_tensors(&device);
-    let (mut recon, mut teacher, mut kl, mut right, mut labels, mut n) = (0.0, 0.0, 0.0, 0usize, 0usize, 0usize);
+    let (mut recon, mut teacher, mut kl, mut right, mut labels, mut n) =
+        (0.0, 0.0, 0.0, 0usize, 0usize, 0usize);
     for chunk in starts.chunks(512) {
         let batch = split.batch(chunk, frames + 1);
         let own = vec![true; frames];
-        let l = sequence_loss(&model, &batch, (&a, &b), &own, None, &device);
+        let l = sequence_loss(&model, &batch, (&a, &b), &own, None, None, &device);
         let w = chunk.len() as f64;
         recon += scalar(l.recon) * w;
         kl += scalar(l.kl) * w;
@@ -212,7 +229,15 @@ pub fn evaluate(model: &Prior, split: &Split, starts: &[(u32, u32)], frames: usi
                 labels += 1;
             }
         }
-        let l = sequence_loss(&model, &batch, (&a, &b), &vec![false; frames], None, &device);
+        let l = sequence_loss(
+            &model,
+            &batch,
+            (&a, &b),
+            &vec![false; frames],
+            None,
+            None,
+            &device,
+        );
         teacher += scalar(l.recon) * w;
         n += chunk.len();
     }
@@ -269,7 +294,9 @@ pub fn train(
     let frames = config.sequence_frames + 1;
     let train_starts = data.train.starts(frames, 1);
     if train_starts.is_empty() {
-        return Err(PriorError::Data(format!("no training clip has {frames} frames")));
+        return Err(PriorError::Data(format!(
+            "no training clip has {frames} frames"
+        )));
     }
     let val_starts = data.val.starts(frames, config.val_stride);
     let device = training_device();
@@ -281,8 +308,10 @@ pub fn train(
 
     let resumed = resume && paths.state.exists();
     let (mut model, mut optim, mut state) = if resumed {
-        let text = std::fs::read_to_string(&paths.state).map_err(|e| PriorError::io(&paths.state, e))?;
-        let state: CheckpointState = serde_json::from_str(&text).map_err(|e| PriorError::json(&paths.state, e))?;
+        let text =
+            std::fs::read_to_string(&paths.state).map_err(|e| PriorError::io(&paths.state, e))?;
+        let state: CheckpointState =
+            serde_json::from_str(&text).map_err(|e| PriorError::json(&paths.state, e))?;
         let mut stored = state.config.clone();
         stored.epochs = config.epochs;
         if &stored != config {
@@ -310,7 +339,11 @@ pub fn train(
             epochs_done: 0,
             history: Vec::new(),
         };
-        (config.model.init_seeded(&device, config.seed), optim_config.init(), state)
+        (
+            config.model.init_seeded(&device, config.seed),
+            optim_config.init(),
+            state,
+        )
     };
     state.config = config.clone();
 
@@ -323,7 +356,9 @@ pub fn train(
         steps_per_epoch: steps,
         resumed,
     });
-    let last = config.epochs.min(state.epochs_done.saturating_add(max_epochs));
+    let last = config
+        .epochs
+        .min(state.epochs_done.saturating_add(max_epochs));
     for epoch in state.epochs_done..last {
         let started = Instant::now();
         let mut rng = epoch_rng(config.seed, epoch);
@@ -333,15 +368,42 @@ pub fn train(
         let (mut loss_sum, mut recon_sum, mut kl_sum) = (0.0, 0.0, 0.0);
         for (step, chunk) in starts.chunks(config.batch_size).enumerate() {
             let batch = data.train.batch(chunk, frames);
-            let own: Vec<bool> = (0..config.sequence_frames).map(|_| rng.random::<f64>() < p_own).collect();
-            let noise: Vec<Vec<f32>> = (0..config.sequence_frames)
-                .map(|_| (0..chunk.len() * config.model.latent).map(|_| rng.sample(StandardNormal)).collect())
+            let own: Vec<bool> = (0..config.sequence_frames)
+                .map(|_| rng.random::<f64>() < p_own)
                 .collect();
-            let l = sequence_loss(&model, &batch, (&a, &b), &own, Some(&noise), &device);
-            let loss = l.recon.clone() + l.kl.clone().mul_scalar(beta) + l.contact.mul_scalar(config.contact_weight);
+            let noise: Vec<Vec<f32>> = (0..config.sequence_frames)
+                .map(|_| {
+                    (0..chunk.len() * config.model.latent)
+                        .map(|_| rng.sample(StandardNormal))
+                        .collect()
+                })
+                .collect();
+            let input_noise: Option<Vec<Vec<f32>>> = (config.input_noise > 0.0).then(|| {
+                (0..config.sequence_frames)
+                    .map(|_| {
+                        (0..chunk.len() * config.model.state_dim)
+                            .map(|_| config.input_noise * rng.sample::<f32, _>(StandardNormal))
+                            .collect()
+                    })
+                    .collect()
+            });
+            let l = sequence_loss(
+                &model,
+                &batch,
+                (&a, &b),
+                &own,
+                Some(&noise),
+                input_noise.as_deref(),
+                &device,
+            );
+            let loss = l.recon.clone()
+                + l.kl.clone().mul_scalar(beta)
+                + l.contact.mul_scalar(config.contact_weight);
             let value = scalar(loss.clone());
             if !value.is_finite() {
-                return Err(PriorError::Data(format!("the training loss became {value} at epoch {epoch}, step {step}")));
+                return Err(PriorError::Data(format!(
+                    "the training loss became {value} at epoch {epoch}, step {step}"
+                )));
             }
             recon_sum += scalar(l.recon);
             kl_sum += scalar(l.kl);
@@ -366,17 +428,35 @@ pub fn train(
                 sequences: 0,
             }
         } else {
-            evaluate(&model, &data.val, &val_starts, config.sequence_frames, &data.stats, &device)?
+            evaluate(
+                &model,
+                &data.val,
+                &val_starts,
+                config.sequence_frames,
+                &data.stats,
+                &device,
+            )?
         };
         let score = val.score(config.kl_weight);
-        let best_before = state.history.iter().filter(|h| h.best).map(|h| h.val.score(config.kl_weight)).next_back();
+        let best_before = state
+            .history
+            .iter()
+            .filter(|h| h.best)
+            .map(|h| h.val.score(config.kl_weight))
+            .next_back();
         let best = score.is_finite() && best_before.is_none_or(|b| score < b);
         if best {
-            store::save_model(&paths.best, &model, &ModelMeta::new(config.model.clone(), data.stats.clone()))?;
+            store::save_model(
+                &paths.best,
+                &model,
+                &ModelMeta::new(config.model.clone(), data.stats.clone()),
+            )?;
         }
         store::save_weights(&paths.model, &model)?;
         let optim_tmp = paths.optim.with_extension("tmp");
-        optim.save(&optim_tmp).map_err(|e| PriorError::record(&optim_tmp, e))?;
+        optim
+            .save(&optim_tmp)
+            .map_err(|e| PriorError::record(&optim_tmp, e))?;
         std::fs::rename(&optim_tmp, &paths.optim).map_err(|e| PriorError::io(&paths.optim, e))?;
         let report = EpochReport {
             epoch,
@@ -414,6 +494,7 @@ pub fn train(
 mod tests {
     use super::*;
     use crate::config::PriorConfig;
+    use crate::state::STATE_DIM;
     use crate::synthetic::synthetic_arrays;
 
     fn tiny(phase: bool) -> TrainingConfig {
@@ -455,7 +536,7 @@ mod tests {
         let own = vec![false; 4];
         let mut optim = AdamWConfig::new().init();
         let loss_of = |m: &Prior| {
-            let l = sequence_loss(m, &batch, (&a, &b), &own, None, &device);
+            let l = sequence_loss(m, &batch, (&a, &b), &own, None, None, &device);
             l.recon + l.kl.mul_scalar(1e-3) + l.contact.mul_scalar(0.02)
         };
         let first = scalar(loss_of(&model));
@@ -469,19 +550,69 @@ mod tests {
     }
 
     #[test]
+    fn input_noise_perturbs_what_the_model_reads_and_training_still_runs() {
+        let mut config = tiny(true);
+        let data = tiny_data(&config);
+        let device = training_device();
+        let model = config.model.init_seeded(&device, 0);
+        let (a, b) = data.stats.delta_affine_tensors(&device);
+        let starts = data.train.starts(5, 3);
+        let batch = data.train.batch(&starts[..8], 5);
+        let own = vec![false; 4];
+        let recon = |noise: Option<&[Vec<f32>]>| {
+            scalar(sequence_loss(&model, &batch, (&a, &b), &own, None, noise, &device).recon)
+        };
+        let zeros = vec![vec![0.0f32; 8 * STATE_DIM]; 4];
+        let ones = vec![vec![0.5f32; 8 * STATE_DIM]; 4];
+        assert_eq!(recon(None), recon(Some(&zeros)));
+        assert!((recon(Some(&ones)) - recon(None)).abs() > 1e-4);
+
+        config.input_noise = 0.1;
+        let dir = std::env::temp_dir().join(format!("phasemp-prior-noise-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let run = train(&config, &data, &mut |_| {}, &dir, false, usize::MAX).unwrap();
+        assert!(run.history.iter().all(|h| h.train_loss.is_finite()));
+        let _ = std::fs::remove_dir_all(&dir);
+        config.input_noise = -1.0;
+        assert!(matches!(config.validate(), Err(PriorError::Invalid(_))));
+    }
+
+    #[test]
     fn a_resumed_run_continues_where_it_stopped() {
         for phase in [true, false] {
             let config = tiny(phase);
             let data = tiny_data(&config);
-            let base = std::env::temp_dir().join(format!("phasemp-prior-resume-{phase}-{}", std::process::id()));
+            let base = std::env::temp_dir().join(format!(
+                "phasemp-prior-resume-{phase}-{}",
+                std::process::id()
+            ));
             let _ = std::fs::remove_dir_all(&base);
-            let whole = train(&config, &data, &mut |_| {}, &base.join("a"), false, usize::MAX).unwrap();
+            let whole = train(
+                &config,
+                &data,
+                &mut |_| {},
+                &base.join("a"),
+                false,
+                usize::MAX,
+            )
+            .unwrap();
             train(&config, &data, &mut |_| {}, &base.join("b"), false, 1).unwrap();
-            let resumed = train(&config, &data, &mut |_| {}, &base.join("b"), true, usize::MAX).unwrap();
+            let resumed = train(
+                &config,
+                &data,
+                &mut |_| {},
+                &base.join("b"),
+                true,
+                usize::MAX,
+            )
+            .unwrap();
             assert_eq!(whole.history.len(), 2);
             assert_eq!(resumed.history.len(), 2);
             for (x, y) in whole.history.iter().zip(&resumed.history) {
-                assert!((x.train_loss - y.train_loss).abs() < 1e-4 * x.train_loss.abs().max(1.0), "{x:?} vs {y:?}");
+                assert!(
+                    (x.train_loss - y.train_loss).abs() < 1e-4 * x.train_loss.abs().max(1.0),
+                    "{x:?} vs {y:?}"
+                );
             }
             assert!(resumed.best_dir.join(crate::store::WEIGHTS_FILE).is_file());
             // Another config cannot resume this checkpoint.

@@ -15,7 +15,12 @@ use crate::errors::{input, Result};
 
 /// Reads any array-like of numbers as `f32` with the shape `[.., last]`
 /// (`lead` leading axes), returning the leading shape and the flat values.
-fn read_f32(obj: &Bound<'_, PyAny>, name: &str, lead: usize, last: usize) -> Result<(Vec<usize>, Vec<f32>)> {
+fn read_f32(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    lead: usize,
+    last: usize,
+) -> Result<(Vec<usize>, Vec<f32>)> {
     let (shape, flat) = read_f32_any(obj, name, lead, last)?;
     if let Some(i) = flat.iter().position(|v| !v.is_finite()) {
         return Err(input(format!("{name}: non-finite value at flat index {i}")));
@@ -24,15 +29,27 @@ fn read_f32(obj: &Bound<'_, PyAny>, name: &str, lead: usize, last: usize) -> Res
 }
 
 /// [`read_f32`] that lets NaN and infinities through (where they mean "not seen").
-fn read_f32_any(obj: &Bound<'_, PyAny>, name: &str, lead: usize, last: usize) -> Result<(Vec<usize>, Vec<f32>)> {
+fn read_f32_any(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    lead: usize,
+    last: usize,
+) -> Result<(Vec<usize>, Vec<f32>)> {
     let want = shape_text(lead, last);
     let arr = obj
         .extract::<PyArrayLikeDyn<'_, f32, AllowTypeChange>>()
-        .map_err(|e| input(format!("{name}: expected a numeric array of shape {want}: {e}")))?;
+        .map_err(|e| {
+            input(format!(
+                "{name}: expected a numeric array of shape {want}: {e}"
+            ))
+        })?;
     let view = arr.as_array();
     let shape = view.shape().to_vec();
     if shape.len() != lead + 1 || shape[lead] != last {
-        return Err(input(format!("{name}: expected shape {want}, got {:?}", shape)));
+        return Err(input(format!(
+            "{name}: expected shape {want}, got {:?}",
+            shape
+        )));
     }
     let flat: Vec<f32> = view.iter().copied().collect();
     Ok((shape[..lead].to_vec(), flat))
@@ -48,34 +65,66 @@ fn shape_text(lead: usize, last: usize) -> String {
 /// `(F, J, 3)` → `(F, J, [F * J] vectors)`; NaN allowed (it marks a joint not seen).
 pub fn vec3s_3d_unseen(obj: &Bound<'_, PyAny>, name: &str) -> Result<(usize, usize, Vec<Vec3>)> {
     let (lead, flat) = read_f32_any(obj, name, 2, 3)?;
-    Ok((lead[0], lead[1], flat.chunks_exact(3).map(Vec3::from_slice).collect()))
+    Ok((
+        lead[0],
+        lead[1],
+        flat.chunks_exact(3).map(Vec3::from_slice).collect(),
+    ))
 }
 
 /// `(F, J, 2)` → `(F, J, [F * J] points)`; NaN allowed (it marks a joint not seen).
 pub fn vec2s_3d_unseen(obj: &Bound<'_, PyAny>, name: &str) -> Result<(usize, usize, Vec<Vec2>)> {
     let (lead, flat) = read_f32_any(obj, name, 2, 2)?;
-    Ok((lead[0], lead[1], flat.chunks_exact(2).map(Vec2::from_slice).collect()))
+    Ok((
+        lead[0],
+        lead[1],
+        flat.chunks_exact(2).map(Vec2::from_slice).collect(),
+    ))
 }
 
 /// `(F, J)` finite numbers → `[F * J]` values.
-pub fn per_joint(obj: &Bound<'_, PyAny>, name: &str, frames: usize, joints: usize) -> Result<Vec<f32>> {
+pub fn per_joint(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    frames: usize,
+    joints: usize,
+) -> Result<Vec<f32>> {
     let arr = obj
         .extract::<PyArrayLikeDyn<'_, f32, AllowTypeChange>>()
-        .map_err(|e| input(format!("{name}: expected a numeric array of shape ({frames}, {joints}): {e}")))?;
+        .map_err(|e| {
+            input(format!(
+                "{name}: expected a numeric array of shape ({frames}, {joints}): {e}"
+            ))
+        })?;
     let view = arr.as_array();
     if view.shape() != [frames, joints] {
-        return Err(input(format!("{name}: expected shape ({frames}, {joints}), got {:?}", view.shape())));
+        return Err(input(format!(
+            "{name}: expected shape ({frames}, {joints}), got {:?}",
+            view.shape()
+        )));
     }
     let flat: Vec<f32> = view.iter().copied().collect();
     if let Some(i) = flat.iter().position(|v| !v.is_finite()) {
-        return Err(input(format!("{name}: non-finite value at frame {}, joint {}", i / joints, i % joints)));
+        return Err(input(format!(
+            "{name}: non-finite value at frame {}, joint {}",
+            i / joints,
+            i % joints
+        )));
     }
     Ok(flat)
 }
 
 /// `[F * C]` values → `(F, C)` float32.
-pub fn table_to_py<'py>(py: Python<'py>, frames: usize, values: &[f32]) -> Bound<'py, PyArray2<f32>> {
-    let c = if frames == 0 { 0 } else { values.len() / frames };
+pub fn table_to_py<'py>(
+    py: Python<'py>,
+    frames: usize,
+    values: &[f32],
+) -> Bound<'py, PyArray2<f32>> {
+    let c = if frames == 0 {
+        0
+    } else {
+        values.len() / frames
+    };
     Array2::from_shape_vec((frames, c), values.to_vec())
         .expect("length is frames * columns")
         .into_pyarray(py)
@@ -90,7 +139,11 @@ pub fn vec3s_2d(obj: &Bound<'_, PyAny>, name: &str) -> Result<Vec<Vec3>> {
 /// `(F, J, 3)` → `(F, J, [F * J] vectors)`.
 pub fn vec3s_3d(obj: &Bound<'_, PyAny>, name: &str) -> Result<(usize, usize, Vec<Vec3>)> {
     let (lead, flat) = read_f32(obj, name, 2, 3)?;
-    Ok((lead[0], lead[1], flat.chunks_exact(3).map(Vec3::from_slice).collect()))
+    Ok((
+        lead[0],
+        lead[1],
+        flat.chunks_exact(3).map(Vec3::from_slice).collect(),
+    ))
 }
 
 /// `(F, J, 4)` quaternions `(w, x, y, z)` → `(F, J, [F * J] unit quaternions)`.
@@ -118,7 +171,11 @@ pub fn quats_3d(obj: &Bound<'_, PyAny>, name: &str) -> Result<(usize, usize, Vec
 pub fn mask(obj: &Bound<'_, PyAny>, name: &str, frames: usize) -> Result<Vec<bool>> {
     let arr = obj
         .extract::<PyArrayLikeDyn<'_, bool, AllowTypeChange>>()
-        .map_err(|e| input(format!("{name}: expected a boolean array of shape ({frames},): {e}")))?;
+        .map_err(|e| {
+            input(format!(
+                "{name}: expected a boolean array of shape ({frames},): {e}"
+            ))
+        })?;
     let view = arr.as_array();
     if view.shape() != [frames] {
         return Err(input(format!(
@@ -130,7 +187,12 @@ pub fn mask(obj: &Bound<'_, PyAny>, name: &str, frames: usize) -> Result<Vec<boo
 }
 
 /// `[F * J]` vectors → `(F, J, 3)` float32.
-pub fn vec3s_to_py<'py>(py: Python<'py>, frames: usize, joints: usize, v: &[Vec3]) -> Bound<'py, PyArray3<f32>> {
+pub fn vec3s_to_py<'py>(
+    py: Python<'py>,
+    frames: usize,
+    joints: usize,
+    v: &[Vec3],
+) -> Bound<'py, PyArray3<f32>> {
     let flat: Vec<f32> = v.iter().flat_map(|p| p.to_array()).collect();
     Array3::from_shape_vec((frames, joints, 3), flat)
         .expect("length is frames * joints * 3")
@@ -138,7 +200,12 @@ pub fn vec3s_to_py<'py>(py: Python<'py>, frames: usize, joints: usize, v: &[Vec3
 }
 
 /// `[F * J]` quaternions → `(F, J, 4)` float32 in `(w, x, y, z)` order.
-pub fn quats_to_py<'py>(py: Python<'py>, frames: usize, joints: usize, q: &[Quat]) -> Bound<'py, PyArray3<f32>> {
+pub fn quats_to_py<'py>(
+    py: Python<'py>,
+    frames: usize,
+    joints: usize,
+    q: &[Quat],
+) -> Bound<'py, PyArray3<f32>> {
     let flat: Vec<f32> = q.iter().flat_map(|q| [q.w, q.x, q.y, q.z]).collect();
     Array3::from_shape_vec((frames, joints, 4), flat)
         .expect("length is frames * joints * 4")
@@ -154,6 +221,9 @@ pub fn offsets_to_py<'py>(py: Python<'py>, v: &[Vec3]) -> Bound<'py, PyArray2<f3
 }
 
 /// Parent indices → `(J,)` int32, −1 for the root.
-pub fn parents_to_py<'py>(py: Python<'py>, parents: impl Iterator<Item = Option<usize>>) -> Bound<'py, PyArray1<i32>> {
+pub fn parents_to_py<'py>(
+    py: Python<'py>,
+    parents: impl Iterator<Item = Option<usize>>,
+) -> Bound<'py, PyArray1<i32>> {
     Array1::from_iter(parents.map(|p| p.map_or(-1, |p| p as i32))).into_pyarray(py)
 }

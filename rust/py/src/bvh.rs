@@ -11,14 +11,18 @@ use crate::motion::PyMotion;
 
 fn read_opts(scale: f32) -> Result<ReadOptions> {
     if !(scale.is_finite() && scale != 0.0) {
-        return Err(input(format!("scale must be finite and non-zero, got {scale}")));
+        return Err(input(format!(
+            "scale must be finite and non-zero, got {scale}"
+        )));
     }
     Ok(ReadOptions { scale })
 }
 
 fn write_opts(scale: f32, precision: usize) -> Result<WriteOptions> {
     if !(scale.is_finite() && scale != 0.0) {
-        return Err(input(format!("scale must be finite and non-zero, got {scale}")));
+        return Err(input(format!(
+            "scale must be finite and non-zero, got {scale}"
+        )));
     }
     Ok(WriteOptions { scale, precision })
 }
@@ -27,7 +31,9 @@ fn write_opts(scale: f32, precision: usize) -> Result<WriteOptions> {
 #[pyfunction]
 #[pyo3(signature = (path, scale = 0.01))]
 pub fn load_bvh(py: Python<'_>, path: PathBuf, scale: f32) -> PyResult<PyMotion> {
-    run(py, || Ok(PyMotion::wrap(bvh::read_file(&path, &read_opts(scale)?)?)))
+    run(py, || {
+        Ok(PyMotion::wrap(bvh::read_file(&path, &read_opts(scale)?)?))
+    })
 }
 
 /// Parses BVH text (`str`, or UTF-8 `bytes`).
@@ -41,22 +47,42 @@ pub fn parse_bvh(py: Python<'_>, data: &Bound<'_, PyAny>, scale: f32) -> PyResul
     } else {
         return Err(input("data: expected str or bytes").into());
     };
-    run(py, || Ok(PyMotion::wrap(bvh::parse_bytes(&bytes, &read_opts(scale)?)?)))
+    run(py, || {
+        Ok(PyMotion::wrap(bvh::parse_bytes(
+            &bytes,
+            &read_opts(scale)?,
+        )?))
+    })
 }
 
 /// Writes a motion as BVH (gzip when the name ends in `.gz`); lengths ×
 /// `scale` (file units per metre), `precision` decimals.
 #[pyfunction]
 #[pyo3(signature = (motion, path, scale = 100.0, precision = 6))]
-pub fn save_bvh(py: Python<'_>, motion: &Bound<'_, PyMotion>, path: PathBuf, scale: f32, precision: usize) -> PyResult<()> {
+pub fn save_bvh(
+    py: Python<'_>,
+    motion: &Bound<'_, PyMotion>,
+    path: PathBuf,
+    scale: f32,
+    precision: usize,
+) -> PyResult<()> {
     let m = &motion.get().inner;
-    run(py, || Ok(bvh::write_file(&path, m, &write_opts(scale, precision)?)?))
+    run(py, || {
+        Ok(bvh::write_file(&path, m, &write_opts(scale, precision)?)?)
+    })
 }
 
 /// The BVH text of a motion.
 #[pyfunction]
 #[pyo3(signature = (motion, scale = 100.0, precision = 6))]
-pub fn bvh_string(py: Python<'_>, motion: &Bound<'_, PyMotion>, scale: f32, precision: usize) -> PyResult<String> {
+pub fn bvh_string(
+    py: Python<'_>,
+    motion: &Bound<'_, PyMotion>,
+    scale: f32,
+    precision: usize,
+) -> PyResult<String> {
     let m = &motion.get().inner;
-    run(py, || Ok(bvh::write_string(m, &write_opts(scale, precision)?)))
+    run(py, || {
+        Ok(bvh::write_string(m, &write_opts(scale, precision)?))
+    })
 }

@@ -25,15 +25,25 @@ pub struct PyCamera {
 impl PyCamera {
     #[new]
     #[pyo3(signature = (focal = 1000.0, principal = (960.0, 540.0), size = (1920, 1080), position = (0.0, 1.2, 8.0), rotation = (1.0, 0.0, 0.0, 0.0)))]
-    fn new(focal: f32, principal: (f32, f32), size: (u32, u32), position: (f32, f32, f32), rotation: (f32, f32, f32, f32)) -> PyResult<Self> {
+    fn new(
+        focal: f32,
+        principal: (f32, f32),
+        size: (u32, u32),
+        position: (f32, f32, f32),
+        rotation: (f32, f32, f32, f32),
+    ) -> PyResult<Self> {
         guard(|| {
             let q = Quat::from_xyzw(rotation.1, rotation.2, rotation.3, rotation.0);
             let n = q.length();
             if !(focal.is_finite() && focal > 0.0) {
-                return Err(input(format!("camera: focal length {focal} px (must be positive)")));
+                return Err(input(format!(
+                    "camera: focal length {focal} px (must be positive)"
+                )));
             }
             if !(n.is_finite() && n > 1e-6) {
-                return Err(input("camera: the rotation must be a non-zero quaternion (w, x, y, z)"));
+                return Err(input(
+                    "camera: the rotation must be a non-zero quaternion (w, x, y, z)",
+                ));
             }
             let position = Vec3::new(position.0, position.1, position.2);
             let principal = Vec2::new(principal.0, principal.1);
@@ -80,6 +90,9 @@ impl PyCamera {
 
     fn __repr__(&self) -> String {
         let p = self.inner.position;
-        format!("Camera(focal={} px, size={}×{}, position=({}, {}, {}))", self.inner.focal, self.inner.size[0], self.inner.size[1], p.x, p.y, p.z)
+        format!(
+            "Camera(focal={} px, size={}×{}, position=({}, {}, {}))",
+            self.inner.focal, self.inner.size[0], self.inner.size[1], p.x, p.y, p.z
+        )
     }
 }

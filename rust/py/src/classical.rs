@@ -29,39 +29,77 @@ pub fn resample(py: Python<'_>, motion: &Bound<'_, PyMotion>, fps: f32) -> PyRes
 /// known frames come back bit-for-bit.
 #[pyfunction]
 #[pyo3(signature = (motion, known, *, progress = None, cancel = None))]
-pub fn interp(py: Python<'_>, motion: &Bound<'_, PyMotion>, known: &Bound<'_, PyAny>, progress: Option<Py<PyAny>>, cancel: Option<PyRef<'_, CancelToken>>) -> PyResult<PyMotion> {
+pub fn interp(
+    py: Python<'_>,
+    motion: &Bound<'_, PyMotion>,
+    known: &Bound<'_, PyAny>,
+    progress: Option<Py<PyAny>>,
+    cancel: Option<PyRef<'_, CancelToken>>,
+) -> PyResult<PyMotion> {
     let m = &motion.get().inner;
     let known = arrays::mask(known, "known", m.frames())?;
     let p = Progress::new(progress, cancel.as_deref());
-    run(py, || p.step(|| Ok(PyMotion::wrap(baselines::interp_motion(m, &known)?))))
+    run(py, || {
+        p.step(|| Ok(PyMotion::wrap(baselines::interp_motion(m, &known)?)))
+    })
 }
 
 /// Per-channel Bézier through the known frames with Blender's auto-clamped
 /// handles; known frames come back bit-for-bit.
 #[pyfunction]
 #[pyo3(signature = (motion, known, *, progress = None, cancel = None))]
-pub fn bezier(py: Python<'_>, motion: &Bound<'_, PyMotion>, known: &Bound<'_, PyAny>, progress: Option<Py<PyAny>>, cancel: Option<PyRef<'_, CancelToken>>) -> PyResult<PyMotion> {
+pub fn bezier(
+    py: Python<'_>,
+    motion: &Bound<'_, PyMotion>,
+    known: &Bound<'_, PyAny>,
+    progress: Option<Py<PyAny>>,
+    cancel: Option<PyRef<'_, CancelToken>>,
+) -> PyResult<PyMotion> {
     let m = &motion.get().inner;
     let known = arrays::mask(known, "known", m.frames())?;
     let p = Progress::new(progress, cancel.as_deref());
-    run(py, || p.step(|| Ok(PyMotion::wrap(baselines::bezier_motion(m, &known)?))))
+    run(py, || {
+        p.step(|| Ok(PyMotion::wrap(baselines::bezier_motion(m, &known)?)))
+    })
 }
 
 /// Zero-phase Butterworth low-pass of the root translation and the rotations.
 #[pyfunction]
 #[pyo3(signature = (motion, cutoff_hz = 3.0, order = 4, *, progress = None, cancel = None))]
-pub fn butterworth(py: Python<'_>, motion: &Bound<'_, PyMotion>, cutoff_hz: f32, order: usize, progress: Option<Py<PyAny>>, cancel: Option<PyRef<'_, CancelToken>>) -> PyResult<PyMotion> {
+pub fn butterworth(
+    py: Python<'_>,
+    motion: &Bound<'_, PyMotion>,
+    cutoff_hz: f32,
+    order: usize,
+    progress: Option<Py<PyAny>>,
+    cancel: Option<PyRef<'_, CancelToken>>,
+) -> PyResult<PyMotion> {
     let m = &motion.get().inner;
     let p = Progress::new(progress, cancel.as_deref());
-    run(py, || p.step(|| Ok(PyMotion::wrap(baselines::butterworth_motion(m, cutoff_hz, order)?))))
+    run(py, || {
+        p.step(|| {
+            Ok(PyMotion::wrap(baselines::butterworth_motion(
+                m, cutoff_hz, order,
+            )?))
+        })
+    })
 }
 
 /// Savitzky–Golay smoothing (odd `window`, polynomial `order` < window) of the
 /// root translation and the rotations.
 #[pyfunction]
 #[pyo3(signature = (motion, window = 9, order = 3, *, progress = None, cancel = None))]
-pub fn savgol(py: Python<'_>, motion: &Bound<'_, PyMotion>, window: usize, order: usize, progress: Option<Py<PyAny>>, cancel: Option<PyRef<'_, CancelToken>>) -> PyResult<PyMotion> {
+pub fn savgol(
+    py: Python<'_>,
+    motion: &Bound<'_, PyMotion>,
+    window: usize,
+    order: usize,
+    progress: Option<Py<PyAny>>,
+    cancel: Option<PyRef<'_, CancelToken>>,
+) -> PyResult<PyMotion> {
     let m = &motion.get().inner;
     let p = Progress::new(progress, cancel.as_deref());
-    run(py, || p.step(|| Ok(PyMotion::wrap(baselines::savgol_motion(m, window, order)?))))
+    run(py, || {
+        p.step(|| Ok(PyMotion::wrap(baselines::savgol_motion(m, window, order)?)))
+    })
 }

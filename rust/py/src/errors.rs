@@ -110,7 +110,9 @@ impl From<PriorError> for Error {
     /// values) are the caller's; the rest (files, records, configs) the model's.
     fn from(e: PriorError) -> Self {
         match e {
-            PriorError::Skeleton(_) | PriorError::Invalid(_) | PriorError::Data(_) => Error::Input(e.to_string()),
+            PriorError::Skeleton(_) | PriorError::Invalid(_) | PriorError::Data(_) => {
+                Error::Input(e.to_string())
+            }
             PriorError::Motion(m) => Error::Motion(m),
             PriorError::Pae(p) => p.into(),
             other => Error::Model(other.to_string()),
@@ -121,9 +123,11 @@ impl From<PriorError> for Error {
 impl From<PaeError> for Error {
     fn from(e: PaeError) -> Self {
         match e {
-            PaeError::MotionTooShort { .. } | PaeError::NonFinite { .. } | PaeError::MissingJoint(_) | PaeError::Invalid(_) | PaeError::Data(_) => {
-                Error::Input(e.to_string())
-            }
+            PaeError::MotionTooShort { .. }
+            | PaeError::NonFinite { .. }
+            | PaeError::MissingJoint(_)
+            | PaeError::Invalid(_)
+            | PaeError::Data(_) => Error::Input(e.to_string()),
             PaeError::Motion(m) => Error::Motion(m),
             other => Error::Model(other.to_string()),
         }
@@ -140,21 +144,27 @@ impl From<Error> for PyErr {
     fn from(e: Error) -> PyErr {
         match e {
             Error::Motion(m) => match m {
-                MotionError::Bvh { .. } | MotionError::Io { .. } => BvhError::new_err(m.to_string()),
+                MotionError::Bvh { .. } | MotionError::Io { .. } => {
+                    BvhError::new_err(m.to_string())
+                }
                 MotionError::BoneMap(_) => BoneMapError::new_err(m.to_string()),
-                MotionError::Invalid(_) | MotionError::Dataset(_) => InputError::new_err(m.to_string()),
+                MotionError::Invalid(_) | MotionError::Dataset(_) => {
+                    InputError::new_err(m.to_string())
+                }
             },
             Error::Eval(e) => match e {
-                EvalError::Unsupported { .. } | EvalError::Invalid(_) => InputError::new_err(e.to_string()),
+                EvalError::Unsupported { .. } | EvalError::Invalid(_) => {
+                    InputError::new_err(e.to_string())
+                }
                 other => PhaseMPError::new_err(other.to_string()),
             },
             Error::Input(msg) => InputError::new_err(msg),
             Error::Model(msg) => ModelError::new_err(msg),
             Error::Cancelled => Cancelled::new_err("cancelled"),
             Error::Python(e) => e,
-            Error::Panic(msg) => PhaseMPError::new_err(format!(
-                "internal error (please report it as a bug): {msg}"
-            )),
+            Error::Panic(msg) => {
+                PhaseMPError::new_err(format!("internal error (please report it as a bug): {msg}"))
+            }
         }
     }
 }

@@ -10,7 +10,9 @@ use glam::{Vec2, Vec3};
 use phasemp_fit::energy::{Keypoints, Observations};
 use phasemp_fit::formats::{coco17_to_canonical, COCO17};
 use phasemp_fit::stage3::ClipReport;
-use phasemp_fit::tasks::{self, DenoiseConfig, InbetweenConfig, KeyCurve, ObservedConfig, ObservedTask};
+use phasemp_fit::tasks::{
+    self, DenoiseConfig, InbetweenConfig, KeyCurve, ObservedConfig, ObservedTask,
+};
 use phasemp_fit::FitOutput;
 use phasemp_prior::state::JOINTS;
 use pyo3::prelude::*;
@@ -39,7 +41,10 @@ pub struct PyFit {
     out: FitOutput,
 }
 
-fn terms_dict<'py>(py: Python<'py>, t: &phasemp_fit::energy::Terms) -> PyResult<Bound<'py, PyDict>> {
+fn terms_dict<'py>(
+    py: Python<'py>,
+    t: &phasemp_fit::energy::Terms,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     for (k, v) in [
         ("observations", t.obs),
@@ -100,7 +105,11 @@ impl PyFit {
             "Fit({} frames, {} clip(s){})",
             self.out.motion.frames(),
             self.out.clips.len(),
-            if self.out.diverged() { ", diverged: best iterate kept" } else { "" }
+            if self.out.diverged() {
+                ", diverged: best iterate kept"
+            } else {
+                ""
+            }
         )
     }
 }
@@ -120,7 +129,12 @@ fn finished(py: Python<'_>, out: FitOutput) -> PyResult<PyFit> {
             clips.join(", ")
         ))
         .expect("no NUL in the message");
-        PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyRuntimeWarning>(), &msg, 1)?;
+        PyErr::warn(
+            py,
+            &py.get_type::<pyo3::exceptions::PyRuntimeWarning>(),
+            &msg,
+            1,
+        )?;
     }
     Ok(PyFit { out })
 }
@@ -129,7 +143,9 @@ fn curve(name: &str) -> Result<KeyCurve> {
     match name {
         "interp" => Ok(KeyCurve::Interp),
         "bezier" => Ok(KeyCurve::Bezier),
-        other => Err(input(format!("curve '{other}': 'interp' (root LERP, rotation SLERP) or 'bezier'"))),
+        other => Err(input(format!(
+            "curve '{other}': 'interp' (root LERP, rotation SLERP) or 'bezier'"
+        ))),
     }
 }
 
@@ -152,14 +168,21 @@ pub fn inbetween(
 ) -> PyResult<PyFit> {
     let m = &motion.get().inner;
     let known = arrays::mask(known, "known", m.frames())?;
-    let keys: Vec<usize> = known.iter().enumerate().filter(|(_, k)| **k).map(|(t, _)| t).collect();
+    let keys: Vec<usize> = known
+        .iter()
+        .enumerate()
+        .filter(|(_, k)| **k)
+        .map(|(t, _)| t)
+        .collect();
     let config = InbetweenConfig {
         stage1: self::curve(curve)?,
         ..InbetweenConfig::default()
     };
     let models = PyModel::models_or_default(py, model.as_deref())?;
     let p = Progress::new(progress, cancel.as_deref());
-    let out = run(py, || p.fit(|c| tasks::inbetween(&models, m, &keys, &config, c)))?;
+    let out = run(py, || {
+        p.fit(|c| tasks::inbetween(&models, m, &keys, &config, c))
+    })?;
     finished(py, out)
 }
 
@@ -178,7 +201,12 @@ pub fn denoise(
 ) -> PyResult<PyFit> {
     let m = &motion.get().inner;
     if !(cutoff_hz.is_finite() && cutoff_hz > 0.0 && cutoff_hz < m.fps / 2.0) {
-        return Err(input(format!("cutoff_hz {cutoff_hz}: must be in (0, {}) Hz for a {} fps motion", m.fps / 2.0, m.fps)).into());
+        return Err(input(format!(
+            "cutoff_hz {cutoff_hz}: must be in (0, {}) Hz for a {} fps motion",
+            m.fps / 2.0,
+            m.fps
+        ))
+        .into());
     }
     let config = DenoiseConfig {
         cutoff_hz,
@@ -194,7 +222,9 @@ fn observed_task(name: &str) -> Result<ObservedTask> {
     match name {
         "fill" => Ok(ObservedTask::Fill),
         "track" => Ok(ObservedTask::Track),
-        other => Err(input(format!("task '{other}': 'fill' (gaps, occlusions) or 'track' (sparse trackers)"))),
+        other => Err(input(format!(
+            "task '{other}': 'fill' (gaps, occlusions) or 'track' (sparse trackers)"
+        ))),
     }
 }
 
@@ -204,7 +234,11 @@ fn seen_weights(positions: &mut [Vec3], weights: Option<Vec<f32>>) -> Result<Vec
     let mut w = weights.unwrap_or_else(|| vec![1.0; positions.len()]);
     for (k, (p, w)) in positions.iter_mut().zip(w.iter_mut()).enumerate() {
         if *w < 0.0 {
-            return Err(input(format!("weights: {w} at frame {}, joint {} (must be ≥ 0)", k / JOINTS, k % JOINTS)));
+            return Err(input(format!(
+                "weights: {w} at frame {}, joint {} (must be ≥ 0)",
+                k / JOINTS,
+                k % JOINTS
+            )));
         }
         if !p.is_finite() {
             *p = Vec3::ZERO;
@@ -223,7 +257,9 @@ fn check_joints(j: usize, name: &str) -> Result<()> {
 
 fn check_fps(fps: f32) -> Result<()> {
     if (fps - 30.0).abs() > 1e-3 {
-        return Err(input(format!("fps {fps}: the prior works at 30 fps; resample the observations first")));
+        return Err(input(format!(
+            "fps {fps}: the prior works at 30 fps; resample the observations first"
+        )));
     }
     Ok(())
 }
@@ -292,10 +328,18 @@ pub fn lift2d(
     let want = match layout {
         "canonical" => JOINTS,
         "coco17" => COCO17.len(),
-        other => return Err(input(format!("layout '{other}': 'canonical' (21 joints) or 'coco17' (17 keypoints)")).into()),
+        other => {
+            return Err(input(format!(
+                "layout '{other}': 'canonical' (21 joints) or 'coco17' (17 keypoints)"
+            ))
+            .into())
+        }
     };
     if j != want {
-        return Err(input(format!("keypoints: {j} joints per frame; the '{layout}' layout has {want}")).into());
+        return Err(input(format!(
+            "keypoints: {j} joints per frame; the '{layout}' layout has {want}"
+        ))
+        .into());
     }
     check_fps(fps)?;
     let conf = match confidence {
@@ -303,7 +347,13 @@ pub fn lift2d(
         None => vec![1.0; f * j],
     };
     if let Some(k) = conf.iter().position(|c| !(0.0..=1.0).contains(c)) {
-        return Err(input(format!("confidence: {} at frame {}, joint {} (must be in [0, 1])", conf[k], k / j, k % j)).into());
+        return Err(input(format!(
+            "confidence: {} at frame {}, joint {} (must be in [0, 1])",
+            conf[k],
+            k / j,
+            k % j
+        ))
+        .into());
     }
     let seen: Vec<Option<(Vec2, f32)>> = points
         .iter()
@@ -319,7 +369,11 @@ pub fn lift2d(
         let frame = &seen[t * j..(t + 1) * j];
         let range = t * JOINTS..(t + 1) * JOINTS;
         if layout == "coco17" {
-            coco17_to_canonical(frame, &mut kp.points[range.clone()], &mut kp.confidence[range]);
+            coco17_to_canonical(
+                frame,
+                &mut kp.points[range.clone()],
+                &mut kp.confidence[range],
+            );
         } else {
             for (k, s) in frame.iter().enumerate() {
                 if let Some((p, c)) = s {
@@ -362,6 +416,8 @@ fn fit_observations(
         });
     }
     let models = PyModel::models_or_default(py, model.as_deref())?;
-    let out = run(py, || p.fit(|c| tasks::fit_observed(&models, &obs, fps, &config, c)))?;
+    let out = run(py, || {
+        p.fit(|c| tasks::fit_observed(&models, &obs, fps, &config, c))
+    })?;
     finished(py, out)
 }

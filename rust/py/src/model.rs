@@ -32,7 +32,9 @@ fn shipped(name: &str) -> Result<Shipped> {
     match name {
         "phase" => Ok(Shipped::Phase),
         "nophase" => Ok(Shipped::NoPhase),
-        other => Err(input(format!("unknown embedded model '{other}': 'phase' (the default) or 'nophase'"))),
+        other => Err(input(format!(
+            "unknown embedded model '{other}': 'phase' (the default) or 'nophase'"
+        ))),
     }
 }
 
@@ -75,11 +77,15 @@ impl PyModel {
     #[staticmethod]
     fn load(py: Python<'_>, directory: PathBuf) -> PyResult<Self> {
         let dir = directory.clone();
-        let inner = run(py, move || Ok(Arc::new(Models::load(&dir, None).map_err(|e| match Error::from(e) {
-            // A path the user gave that does not hold a model is the model's problem, not the arrays'.
-            Error::Input(msg) => Error::Model(msg),
-            other => other,
-        })?)))?;
+        let inner = run(py, move || {
+            Ok(Arc::new(Models::load(&dir, None).map_err(
+                |e| match Error::from(e) {
+                    // A path the user gave that does not hold a model is the model's problem, not the arrays'.
+                    Error::Input(msg) => Error::Model(msg),
+                    other => other,
+                },
+            )?))
+        })?;
         Ok(PyModel {
             inner,
             origin: directory.display().to_string(),
@@ -108,7 +114,11 @@ impl PyModel {
         format!(
             "Model({}, {}, {} fps)",
             self.origin,
-            if self.uses_phase() { "phase" } else { "no phase" },
+            if self.uses_phase() {
+                "phase"
+            } else {
+                "no phase"
+            },
             self.fps()
         )
     }

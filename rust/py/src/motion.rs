@@ -3,8 +3,8 @@
 
 use std::sync::Arc;
 
-use phasemp_motion::{Joint, Motion, Skeleton};
 use numpy::{PyArray1, PyArray2, PyArray3};
+use phasemp_motion::{Joint, Motion, Skeleton};
 use pyo3::prelude::*;
 
 use crate::arrays;
@@ -71,7 +71,12 @@ impl PySkeleton {
     /// Parent index of each joint, `(J,)` int32, −1 for the root.
     #[getter]
     fn parents<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<i32>>> {
-        guard(|| Ok(arrays::parents_to_py(py, self.inner.joints.iter().map(|j| j.parent))))
+        guard(|| {
+            Ok(arrays::parents_to_py(
+                py,
+                self.inner.joints.iter().map(|j| j.parent),
+            ))
+        })
     }
 
     /// Rest offset of each joint from its parent, `(J, 3)` float32, metres.
@@ -94,7 +99,11 @@ impl PySkeleton {
     }
 
     fn __repr__(&self) -> String {
-        format!("Skeleton({} joints, root '{}')", self.inner.len(), self.inner.joints[0].name)
+        format!(
+            "Skeleton({} joints, root '{}')",
+            self.inner.len(),
+            self.inner.joints[0].name
+        )
     }
 }
 
@@ -118,7 +127,12 @@ impl PyMotion {
 #[pymethods]
 impl PyMotion {
     #[new]
-    fn new(skeleton: &Bound<'_, PySkeleton>, translations: &Bound<'_, PyAny>, rotations: &Bound<'_, PyAny>, fps: f32) -> PyResult<Self> {
+    fn new(
+        skeleton: &Bound<'_, PySkeleton>,
+        translations: &Bound<'_, PyAny>,
+        rotations: &Bound<'_, PyAny>,
+        fps: f32,
+    ) -> PyResult<Self> {
         guard(|| {
             let skel = skeleton.get().inner.clone();
             let (f, j, t) = arrays::vec3s_3d(translations, "translations")?;
@@ -151,25 +165,49 @@ impl PyMotion {
     /// `(J,)` int32 parent indices, −1 for the root.
     #[getter]
     fn parents<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<i32>>> {
-        guard(|| Ok(arrays::parents_to_py(py, self.inner.skeleton.joints.iter().map(|j| j.parent))))
+        guard(|| {
+            Ok(arrays::parents_to_py(
+                py,
+                self.inner.skeleton.joints.iter().map(|j| j.parent),
+            ))
+        })
     }
 
     /// `(J, 3)` float32 rest offsets, metres.
     #[getter]
     fn offsets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        guard(|| Ok(arrays::offsets_to_py(py, &self.inner.skeleton.rest_translations())))
+        guard(|| {
+            Ok(arrays::offsets_to_py(
+                py,
+                &self.inner.skeleton.rest_translations(),
+            ))
+        })
     }
 
     /// `(F, J, 3)` float32 local translations, metres.
     #[getter]
     fn translations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f32>>> {
-        guard(|| Ok(arrays::vec3s_to_py(py, self.inner.frames(), self.inner.joints(), &self.inner.translations)))
+        guard(|| {
+            Ok(arrays::vec3s_to_py(
+                py,
+                self.inner.frames(),
+                self.inner.joints(),
+                &self.inner.translations,
+            ))
+        })
     }
 
     /// `(F, J, 4)` float32 local unit quaternions `(w, x, y, z)`.
     #[getter]
     fn rotations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f32>>> {
-        guard(|| Ok(arrays::quats_to_py(py, self.inner.frames(), self.inner.joints(), &self.inner.rotations)))
+        guard(|| {
+            Ok(arrays::quats_to_py(
+                py,
+                self.inner.frames(),
+                self.inner.joints(),
+                &self.inner.rotations,
+            ))
+        })
     }
 
     /// Frames per second.
@@ -193,13 +231,27 @@ impl PyMotion {
     /// Global joint positions by forward kinematics, `(F, J, 3)` float32, metres.
     fn global_positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f32>>> {
         let p = run(py, || Ok(self.inner.global_positions()))?;
-        guard(|| Ok(arrays::vec3s_to_py(py, self.inner.frames(), self.inner.joints(), &p)))
+        guard(|| {
+            Ok(arrays::vec3s_to_py(
+                py,
+                self.inner.frames(),
+                self.inner.joints(),
+                &p,
+            ))
+        })
     }
 
     /// Global joint rotations, `(F, J, 4)` float32 `(w, x, y, z)`.
     fn global_rotations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f32>>> {
         let q = run(py, || Ok(self.inner.global_rotations()))?;
-        guard(|| Ok(arrays::quats_to_py(py, self.inner.frames(), self.inner.joints(), &q)))
+        guard(|| {
+            Ok(arrays::quats_to_py(
+                py,
+                self.inner.frames(),
+                self.inner.joints(),
+                &q,
+            ))
+        })
     }
 
     /// Frames `start..end` (end excluded) as a new motion.

@@ -14,7 +14,12 @@ use crate::camera::PyCamera;
 use crate::errors::{run, Error};
 
 type Positions<'py> = (Bound<'py, PyArray3<f32>>, Bound<'py, PyArray2<f32>>, f32);
-type Keypoints2d<'py> = (Bound<'py, PyArray3<f32>>, Bound<'py, PyArray2<f32>>, PyCamera, f32);
+type Keypoints2d<'py> = (
+    Bound<'py, PyArray3<f32>>,
+    Bound<'py, PyArray2<f32>>,
+    PyCamera,
+    f32,
+);
 
 /// A 3D positions file → ``(positions, weights, fps)``: ``positions``
 /// ``(F, 21, 3)`` metres in canonical joint order, NaN where not seen;
@@ -27,10 +32,20 @@ pub fn load_positions(py: Python<'_>, path: PathBuf) -> PyResult<Positions<'_>> 
         .positions
         .iter()
         .zip(&obs.weights)
-        .flat_map(|(p, w)| if *w > 0.0 { p.to_array() } else { [f32::NAN; 3] })
+        .flat_map(|(p, w)| {
+            if *w > 0.0 {
+                p.to_array()
+            } else {
+                [f32::NAN; 3]
+            }
+        })
         .collect();
-    let positions = Array3::from_shape_vec((f, JOINTS, 3), flat).expect("F * J * 3").into_pyarray(py);
-    let weights = Array2::from_shape_vec((f, JOINTS), obs.weights).expect("F * J").into_pyarray(py);
+    let positions = Array3::from_shape_vec((f, JOINTS, 3), flat)
+        .expect("F * J * 3")
+        .into_pyarray(py);
+    let weights = Array2::from_shape_vec((f, JOINTS), obs.weights)
+        .expect("F * J")
+        .into_pyarray(py);
     Ok((positions, weights, fps))
 }
 
@@ -48,9 +63,19 @@ pub fn load_keypoints(py: Python<'_>, path: PathBuf) -> PyResult<Keypoints2d<'_>
         .points
         .iter()
         .zip(&kp.confidence)
-        .flat_map(|(p, c): (&Vec2, &f32)| if *c > 0.0 { p.to_array() } else { [f32::NAN; 2] })
+        .flat_map(|(p, c): (&Vec2, &f32)| {
+            if *c > 0.0 {
+                p.to_array()
+            } else {
+                [f32::NAN; 2]
+            }
+        })
         .collect();
-    let points = Array3::from_shape_vec((f, JOINTS, 2), flat).expect("F * J * 2").into_pyarray(py);
-    let confidence = Array2::from_shape_vec((f, JOINTS), kp.confidence).expect("F * J").into_pyarray(py);
+    let points = Array3::from_shape_vec((f, JOINTS, 2), flat)
+        .expect("F * J * 2")
+        .into_pyarray(py);
+    let confidence = Array2::from_shape_vec((f, JOINTS), kp.confidence)
+        .expect("F * J")
+        .into_pyarray(py);
     Ok((points, confidence, PyCamera { inner: kp.camera }, fps))
 }

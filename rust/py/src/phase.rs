@@ -57,7 +57,10 @@ impl PyPhaseTrack {
     }
 
     fn __repr__(&self) -> String {
-        format!("PhaseTrack({} frames, {} channels, {} fps)", self.frames, self.track.channels, self.track.fps)
+        format!(
+            "PhaseTrack({} frames, {} channels, {} fps)",
+            self.frames, self.track.channels, self.track.fps
+        )
     }
 }
 
@@ -66,7 +69,11 @@ impl PyPhaseTrack {
 /// through the PAE of ``model`` (default: the embedded one).
 #[pyfunction]
 #[pyo3(signature = (motion, *, model = None))]
-pub fn extract_phase(py: Python<'_>, motion: &Bound<'_, PyMotion>, model: Option<PyRef<'_, PyModel>>) -> PyResult<PyPhaseTrack> {
+pub fn extract_phase(
+    py: Python<'_>,
+    motion: &Bound<'_, PyMotion>,
+    model: Option<PyRef<'_, PyModel>>,
+) -> PyResult<PyPhaseTrack> {
     let m = &motion.get().inner;
     let models = match model.as_deref() {
         Some(model) if !model.inner.uses_phase() => PyModel::models_or_default(py, None)?,
@@ -74,7 +81,10 @@ pub fn extract_phase(py: Python<'_>, motion: &Bound<'_, PyMotion>, model: Option
     };
     let frames = m.frames();
     run(py, || {
-        let pae = models.pae.as_ref().ok_or_else(|| input("the model has no phase network"))?;
+        let pae = models
+            .pae
+            .as_ref()
+            .ok_or_else(|| input("the model has no phase network"))?;
         Ok(PyPhaseTrack {
             track: pae.extract_phase(m)?,
             frames,

@@ -39,7 +39,10 @@ impl CancelToken {
     }
 
     fn __repr__(&self) -> String {
-        format!("CancelToken(cancelled={})", if self.cancelled() { "True" } else { "False" })
+        format!(
+            "CancelToken(cancelled={})",
+            if self.cancelled() { "True" } else { "False" }
+        )
     }
 }
 
@@ -91,7 +94,10 @@ impl Progress {
     /// fit's `(done, total)` iterations are reported as a fraction, the
     /// caller's token (checked at each report) cancels the fit, and an
     /// exception raised by the callback stops the fit and is what the caller gets.
-    pub fn fit<T>(&self, f: impl FnOnce(&mut phasemp_fit::Control) -> phasemp_fit::Result<T>) -> Result<T> {
+    pub fn fit<T>(
+        &self,
+        f: impl FnOnce(&mut phasemp_fit::Control) -> phasemp_fit::Result<T>,
+    ) -> Result<T> {
         self.report(0.0)?;
         let token = phasemp_fit::CancelToken::new();
         let mut failure: Option<Error> = None;

@@ -48,7 +48,10 @@ fn to_bone_map(map: &BTreeMap<String, String>, target: Option<&Skeleton>) -> Bon
 }
 
 fn from_bone_map(map: &BoneMap) -> BTreeMap<String, String> {
-    map.pairs().iter().map(|(s, t)| (t.clone(), s.clone())).collect()
+    map.pairs()
+        .iter()
+        .map(|(s, t)| (t.clone(), s.clone()))
+        .collect()
 }
 
 /// Names of the bone-map presets: `bandai`, `mixamo`, `lafan1`, `cmu`, `rigify`, `smpl`.
@@ -79,7 +82,10 @@ pub fn preset_scores(names: Vec<String>) -> PyResult<Vec<(&'static str, f32, Vec
 /// names are spelled as those joints spell them (namespace and case ignored).
 #[pyfunction]
 #[pyo3(signature = (preset, names = None))]
-pub fn preset_bone_map(preset: &str, names: Option<Vec<String>>) -> PyResult<BTreeMap<String, String>> {
+pub fn preset_bone_map(
+    preset: &str,
+    names: Option<Vec<String>>,
+) -> PyResult<BTreeMap<String, String>> {
     guard(|| {
         let p = parse_preset(preset)?;
         let map = match names {
@@ -113,7 +119,11 @@ pub fn canonical_required() -> Vec<&'static str> {
 /// Checks `bone_map` (`{target joint: source joint}`) against both skeletons;
 /// raises `BoneMapError` listing every problem at once.
 #[pyfunction]
-pub fn validate_bone_map(bone_map: BTreeMap<String, String>, source: &Bound<'_, PySkeleton>, target: &Bound<'_, PySkeleton>) -> PyResult<()> {
+pub fn validate_bone_map(
+    bone_map: BTreeMap<String, String>,
+    source: &Bound<'_, PySkeleton>,
+    target: &Bound<'_, PySkeleton>,
+) -> PyResult<()> {
     guard(|| {
         let t = &target.get().inner;
         Ok(to_bone_map(&bone_map, Some(t)).validate(&source.get().inner, t)?)
@@ -123,7 +133,12 @@ pub fn validate_bone_map(bone_map: BTreeMap<String, String>, source: &Bound<'_, 
 /// Retargets `motion` onto `target` by `bone_map` (`{target joint: source
 /// joint}`): global rotation transfer with a constant correction per joint.
 #[pyfunction]
-pub fn retarget(py: Python<'_>, motion: &Bound<'_, PyMotion>, bone_map: BTreeMap<String, String>, target: &Bound<'_, PySkeleton>) -> PyResult<PyMotion> {
+pub fn retarget(
+    py: Python<'_>,
+    motion: &Bound<'_, PyMotion>,
+    bone_map: BTreeMap<String, String>,
+    target: &Bound<'_, PySkeleton>,
+) -> PyResult<PyMotion> {
     let m = &motion.get().inner;
     let t: Arc<Skeleton> = target.get().inner.clone();
     run(py, move || {
@@ -136,7 +151,11 @@ pub fn retarget(py: Python<'_>, motion: &Bound<'_, PyMotion>, bone_map: BTreeMap
 /// (detected from the joint names when `None`).
 #[pyfunction]
 #[pyo3(signature = (motion, preset = None))]
-pub fn to_canonical(py: Python<'_>, motion: &Bound<'_, PyMotion>, preset: Option<&str>) -> PyResult<PyMotion> {
+pub fn to_canonical(
+    py: Python<'_>,
+    motion: &Bound<'_, PyMotion>,
+    preset: Option<&str>,
+) -> PyResult<PyMotion> {
     let m = &motion.get().inner;
     let preset = preset.map(parse_preset).transpose().map_err(PyErr::from)?;
     run(py, move || {

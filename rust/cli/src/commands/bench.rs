@@ -54,12 +54,20 @@ pub fn run(a: Args) -> Result<()> {
             list,
             parse_clips,
         } => io(data, list, parse_clips),
-        What::Fit { clip, runs, long_frames } => super::bench_fit::run(clip, runs.max(1), long_frames),
+        What::Fit {
+            clip,
+            runs,
+            long_frames,
+        } => super::bench_fit::run(clip, runs.max(1), long_frames),
     }
 }
 
 fn io(data: PathBuf, list: PathBuf, parse_clips: usize) -> Result<()> {
-    let list = if list.is_absolute() { list } else { data.join(list) };
+    let list = if list.is_absolute() {
+        list
+    } else {
+        data.join(list)
+    };
     let entries = dataset::read_split(&list)?;
     let threads = rayon::current_num_threads();
 
@@ -70,7 +78,8 @@ fn io(data: PathBuf, list: PathBuf, parse_clips: usize) -> Result<()> {
         let raw = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
         let text = if raw.starts_with(&[0x1f, 0x8b]) {
             let mut s = Vec::new();
-            flate2_read(&raw, &mut s).with_context(|| format!("decompressing {}", path.display()))?;
+            flate2_read(&raw, &mut s)
+                .with_context(|| format!("decompressing {}", path.display()))?;
             s
         } else {
             raw

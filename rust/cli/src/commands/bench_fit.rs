@@ -51,7 +51,8 @@ fn long_motion(clip: &Motion, frames: usize) -> Result<Motion> {
         let period = 2 * (clip.frames() - 1);
         let k = t % period;
         let s = if k < clip.frames() { k } else { period - k };
-        out.translations[t * n..(t + 1) * n].copy_from_slice(&clip.translations[s * n..(s + 1) * n]);
+        out.translations[t * n..(t + 1) * n]
+            .copy_from_slice(&clip.translations[s * n..(s + 1) * n]);
         out.rotations[t * n..(t + 1) * n].copy_from_slice(&clip.rotations[s * n..(s + 1) * n]);
     }
     Ok(out)
@@ -59,18 +60,38 @@ fn long_motion(clip: &Motion, frames: usize) -> Result<Motion> {
 
 pub fn run(clip: PathBuf, runs: usize, long_frames: usize) -> Result<()> {
     let (raw, _) = read_bvh(&clip, None)?;
-    let motion = phasemp_motion::retarget::to_canonical(&raw).context("mapping the clip onto the canonical skeleton")?;
-    anyhow::ensure!(motion.frames() >= 91, "{} has {} frames; the benchmark needs 91", clip.display(), motion.frames());
+    let motion = phasemp_motion::retarget::to_canonical(&raw)
+        .context("mapping the clip onto the canonical skeleton")?;
+    anyhow::ensure!(
+        motion.frames() >= 91,
+        "{} has {} frames; the benchmark needs 91",
+        clip.display(),
+        motion.frames()
+    );
     let window = motion.slice(0, 91)?;
     let models = Models::embedded(Shipped::Phase)?;
-    println!("{} threads; clip {} (91-frame window); median of {runs} runs", rayon::current_num_threads(), clip.display());
+    println!(
+        "{} threads; clip {} (91-frame window); median of {runs} runs",
+        rayon::current_num_threads(),
+        clip.display()
+    );
 
     let keys: Vec<usize> = (0..=90).step_by(30).collect();
     let cfg = InbetweenConfig::default();
-    let s = time(runs, || Ok(inbetween(&models, &window, &keys, &cfg, &mut Control::none())?))?;
+    let s = time(runs, || {
+        Ok(inbetween(
+            &models,
+            &window,
+            &keys,
+            &cfg,
+            &mut Control::none(),
+        )?)
+    })?;
     println!("in-betweening, 90 frames, keys every 30: {s:.3} s (aim ≤ 0.3 s)");
     let dcfg = DenoiseConfig::default();
-    let s = time(runs, || Ok(denoise(&models, &window, &dcfg, &mut Control::none())?))?;
+    let s = time(runs, || {
+        Ok(denoise(&models, &window, &dcfg, &mut Control::none())?)
+    })?;
     println!("denoising, 91 frames: {s:.3} s");
     for (task, name) in [
         (ObservedTask::Fill, "filling the occluded lower body"),
@@ -79,7 +100,15 @@ pub fn run(clip: PathBuf, runs: usize, long_frames: usize) -> Result<()> {
     ] {
         let obs = observations(&window, task);
         let cfg = ObservedConfig::for_task(task);
-        let s = time(runs, || Ok(fit_observed(&models, &obs, 30.0, &cfg, &mut Control::none())?))?;
+        let s = time(runs, || {
+            Ok(fit_observed(
+                &models,
+                &obs,
+                30.0,
+                &cfg,
+                &mut Control::none(),
+            )?)
+        })?;
         println!("{name}, 91 frames: {s:.3} s");
     }
 
@@ -100,20 +129,39 @@ pub fn run(clip: PathBuf, runs: usize, long_frames: usize) -> Result<()> {
     let iters = 20;
     let s = time(runs, || {
         for _ in 0..iters {
-            u.forward(net, stats, &x0, &z, &init.phase[..dp.len()], init.start, 30.0);
+            u.forward(
+                net,
+                stats,
+                &x0,
+                &z,
+                &init.phase[..dp.len()],
+                init.start,
+                30.0,
+            );
             u.backward(net, stats, &g, 30.0, 0.0, &mut dx, &mut dz, &mut dp);
         }
         Ok(())
     })? / iters as f64;
-    println!("stage-3 iteration, 90 frames, hand-written kernels: {:.2} ms", s * 1e3);
-    let s = time(runs.min(3), || burn_iteration(&models, &x0, &z, &init.phase, steps))?;
-    println!("stage-3 iteration, 90 frames, burn autodiff (same rollout): {:.2} ms", s * 1e3);
+    println!(
+        "stage-3 iteration, 90 frames, hand-written kernels: {:.2} ms",
+        s * 1e3
+    );
+    let s = time(runs.min(3), || {
+        burn_iteration(&models, &x0, &z, &init.phase, steps)
+    })?;
+    println!(
+        "stage-3 iteration, 90 frames, burn autodiff (same rollout): {:.2} ms",
+        s * 1e3
+    );
 
     let long = long_motion(&motion, long_frames)?;
     let started = Instant::now();
     denoise(&models, &long, &dcfg, &mut Control::none())?;
     let s = started.elapsed().as_secs_f64();
-    println!("denoising {long_frames} frames: {s:.2} s ({:.0} frames/s)", long_frames as f64 / s);
+    println!(
+        "denoising {long_frames} frames: {s:.2} s ({:.0} frames/s)",
+        long_frames as f64 / s
+    );
     if let Some(m) = peak_mib() {
         println!("peak memory: {m:.0} MiB");
     }
@@ -129,8 +177,12 @@ fn observations(window: &Motion, task: ObservedTask) -> Observations {
     let n = names.len();
     let mut obs = Observations::empty(window.frames());
     let seen = |j: usize| match task {
-        ObservedTask::Fill => !["UpperLeg", "LowerLeg", "Foot", "Toes"].iter().any(|p| names[j].starts_with(p)),
-        ObservedTask::Track => ["Hips", "Head", "Hand_L", "Hand_R", "Foot_L", "Foot_R"].contains(&names[j]),
+        ObservedTask::Fill => !["UpperLeg", "LowerLeg", "Foot", "Toes"]
+            .iter()
+            .any(|p| names[j].starts_with(p)),
+        ObservedTask::Track => {
+            ["Hips", "Head", "Hand_L", "Hand_R", "Foot_L", "Foot_R"].contains(&names[j])
+        }
         ObservedTask::Lift2d => false,
     };
     for (k, p) in world.iter().enumerate() {
@@ -141,22 +193,43 @@ fn observations(window: &Motion, task: ObservedTask) -> Observations {
     }
     if task == ObservedTask::Lift2d {
         let camera = Camera::benchmark();
-        let points: Vec<glam::Vec2> = world.iter().map(|p| camera.project(*p).unwrap_or(glam::Vec2::NAN)).collect();
-        let confidence = points.iter().map(|p| if p.is_finite() { 1.0 } else { 0.0 }).collect();
-        obs.keypoints = Some(Keypoints { points: points.iter().map(|p| if p.is_finite() { *p } else { glam::Vec2::ZERO }).collect(), confidence, camera });
+        let points: Vec<glam::Vec2> = world
+            .iter()
+            .map(|p| camera.project(*p).unwrap_or(glam::Vec2::NAN))
+            .collect();
+        let confidence = points
+            .iter()
+            .map(|p| if p.is_finite() { 1.0 } else { 0.0 })
+            .collect();
+        obs.keypoints = Some(Keypoints {
+            points: points
+                .iter()
+                .map(|p| if p.is_finite() { *p } else { glam::Vec2::ZERO })
+                .collect(),
+            confidence,
+            camera,
+        });
     }
     obs
 }
 
 /// The rollout of `steps` frames and its backward pass with burn's autodiff
 /// (gradients with respect to `x_0` and the latents), as a reference.
-fn burn_iteration(models: &Models, x0: &[f32], z: &[f32], phase: &[f32], steps: usize) -> Result<()> {
+fn burn_iteration(
+    models: &Models,
+    x0: &[f32],
+    z: &[f32],
+    phase: &[f32],
+    steps: usize,
+) -> Result<()> {
     let device = phasemp_prior::training::training_device();
     let module = models.prior.module().clone().to_device(&device);
     let (a, b) = models.prior.stats().delta_affine_tensors(&device);
     let l = models.net.latent();
     let p = models.net.phase_features();
-    let t2 = |v: &[f32], cols: usize| Tensor::<2>::from_data(TensorData::new(v.to_vec(), [v.len() / cols, cols]), &device);
+    let t2 = |v: &[f32], cols: usize| {
+        Tensor::<2>::from_data(TensorData::new(v.to_vec(), [v.len() / cols, cols]), &device)
+    };
     let x = t2(x0, STATE_DIM).require_grad();
     let zt = t2(z, l).require_grad();
     let mut prev = x.clone();
@@ -167,7 +240,11 @@ fn burn_iteration(models: &Models, x0: &[f32], z: &[f32], phase: &[f32], steps: 
         let (mean, log_var) = module.prior_dist(prev.clone(), &ph);
         let step = module.decode(prev, zi.clone(), &ph, &a, &b);
         let d = zi - mean;
-        energy = energy + (d.clone() * d * log_var.clone().neg().exp() + log_var).sum().mul_scalar(5e-4) + step.next.clone().powi_scalar(2).sum().mul_scalar(1e-3);
+        energy = energy
+            + (d.clone() * d * log_var.clone().neg().exp() + log_var)
+                .sum()
+                .mul_scalar(5e-4)
+            + step.next.clone().powi_scalar(2).sum().mul_scalar(1e-3);
         prev = step.next;
     }
     let grads = energy.backward();

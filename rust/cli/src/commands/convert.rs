@@ -40,7 +40,11 @@ pub struct Args {
 }
 
 /// The input's bone map onto the canonical skeleton: `--map` or the detected preset.
-fn source_map(a: &Args, detected: Option<Preset>, motion: &phasemp_motion::Motion) -> Result<BoneMap> {
+fn source_map(
+    a: &Args,
+    detected: Option<Preset>,
+    motion: &phasemp_motion::Motion,
+) -> Result<BoneMap> {
     Ok(match a.map.as_deref() {
         Some(name) => match Preset::parse(name) {
             Some(p) => p.bone_map_for(&motion.skeleton),
@@ -75,7 +79,11 @@ pub fn run(a: Args) -> Result<()> {
             out_unit = unit_of(a.scale, detected);
             motion
         }
-        "canonical" => retarget::retarget(&motion, &source_map(&a, detected, &motion)?, canonical::skeleton())?,
+        "canonical" => retarget::retarget(
+            &motion,
+            &source_map(&a, detected, &motion)?,
+            canonical::skeleton(),
+        )?,
         path => {
             let (rig, rig_preset) = read_bvh(path.as_ref(), None)
                 .with_context(|| format!("reading the target skeleton from {path}"))?;
@@ -92,7 +100,11 @@ pub fn run(a: Args) -> Result<()> {
                 let Some(rig_preset) = rig_preset else {
                     bail!("no bone-map preset matches the target {path}; pass --map with a JSON map from the input's bones to the target's joints");
                 };
-                let canon = retarget::retarget(&motion, &source_map(&a, detected, &motion)?, canonical::skeleton())?;
+                let canon = retarget::retarget(
+                    &motion,
+                    &source_map(&a, detected, &motion)?,
+                    canonical::skeleton(),
+                )?;
                 let back = rig_preset.bone_map_for(&target).inverse();
                 retarget::retarget(&canon, &back, target)?
             }

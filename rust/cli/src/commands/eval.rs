@@ -4,14 +4,14 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use phasemp_eval::baselines;
-use phasemp_fit::method::{FitMethod, Stage1Method};
-use phasemp_fit::Models;
-use phasemp_prior::embedded::Shipped;
 use phasemp_eval::metrics::PositionStats;
 use phasemp_eval::protocol::{self, Protocol, Variant};
 use phasemp_eval::report::{self, TaskResult};
 use phasemp_eval::task::{Method, TaskKind};
+use phasemp_fit::method::{FitMethod, Stage1Method};
+use phasemp_fit::Models;
 use phasemp_motion::dataset::{self, default_cache_dir, Clip, LoadOptions};
+use phasemp_prior::embedded::Shipped;
 
 use crate::progress;
 
@@ -59,26 +59,43 @@ pub struct Args {
     /// Multiplies each task's λ_prior (the latents under the prior) by this factor.
     #[arg(long)]
     pub prior_scale: Option<f32>,
+    /// A prior folder from `phasemp train prior` for the `phasemp` method
+    /// (default: the embedded one).
+    #[arg(long, value_name = "DIR")]
+    pub prior: Option<PathBuf>,
+    /// A no-phase prior folder for the `nophase` method (default: the embedded one).
+    #[arg(long, value_name = "DIR")]
+    pub nophase_prior: Option<PathBuf>,
 }
 
 /// How the learned methods' stage 3 is set up (tuning on val.txt).
 #[derive(Clone, Copy)]
-struct FitTuning {
+struct FitTuning<'a> {
     shooting: bool,
     dynamics: Option<f32>,
     prior_scale: Option<f32>,
+    /// Trained prior folders replacing the embedded `phasemp` / `nophase` priors.
+    prior: Option<&'a Path>,
+    nophase_prior: Option<&'a Path>,
 }
 
-impl FitTuning {
+impl FitTuning<'_> {
     fn apply(&self, m: &mut FitMethod) {
         use phasemp_fit::stage3::Formulation;
-        for s in [&mut m.inbetween.stage3, &mut m.denoise.stage3, &mut m.positions.stage3, &mut m.keypoints.stage3] {
+        for s in [
+            &mut m.inbetween.stage3,
+            &mut m.denoise.stage3,
+            &mut m.positions.stage3,
+            &mut m.keypoints.stage3,
+        ] {
             if let Some(k) = self.prior_scale {
                 s.weights.prior *= k;
             }
             if self.shooting {
                 s.formulation = Formulation::Shooting;
-            } else if let (Some(rho), Formulation::Collocation { dynamics }) = (self.dynamics, &mut s.formulation) {
+            } else if let (Some(rho), Formulation::Collocation { dynamics }) =
+                (self.dynamics, &mut s.formulation)
+            {
                 *dynamics = rho;
             }
         }
@@ -125,7 +142,8 @@ fn l2p_stats(data: &Path, train: &Path, no_cache: bool) -> Result<Option<Positio
         "{:016x}",
         text.iter()
             .chain(data.to_string_lossy().as_bytes())
-            .fold(0xcbf29ce484222325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x100000001b3))
+            .fold(0xcbf29ce484222325u64, |h, b| (h ^ *b as u64)
+                .wrapping_mul(0x100000001b3))
     );
     let cache = default_cache_dir().join(format!("l2p-stats-{key}.json"));
     if !no_cache {
@@ -149,29 +167,56 @@ fn l2p_stats(data: &Path, train: &Path, no_cache: bool) -> Result<Option<Positio
 /// phase prior and with the no-phase ablation.
 const LEARNED: [&str; 3] = ["stage1", "phasemp", "nophase"];
 
-fn learned(name: &str, tuning: FitTuning) -> Result<Option<Box<dyn Method>>> {
+fn learned(name: &str, tuning: FitTuning<'_>) -> Result<Option<Box<dyn Method>>> {
     let which = match name {
         "stage1" => return Ok(Some(Box::new(Stage1Method::new()))),
         "phasemp" => Shipped::Phase,
         "nophase" => Shipped::NoPhase,
         _ => return Ok(None),
     };
-    let models = Models::embedded(which).with_context(|| format!("loading the {} prior", which.name()))?;
+    let dir = match which {
+        Shipped::Phase => tuning.prior,
+        Shipped::NoPhase => tuning.nophase_prior,
+    };
+    let models = match dir {
+        Some(dir) => {
+            let models = Models::load(dir, None)
+                .with_context(|| format!("loading the prior from {}", dir.display()))?;
+            if models.uses_phase() != (which == Shipped::Phase) {
+                bail!(
+                    "{} holds a {} prior; the `{name}` method needs a {} one",
+                    dir.display(),
+                    if models.uses_phase() {
+                        "phase"
+                    } else {
+                        "no-phase"
+                    },
+                    which.name()
+                );
+            }
+            models
+        }
+        None => Models::embedded(which)
+            .with_context(|| format!("loading the {} prior", which.name()))?,
+    };
     let mut method = FitMethod::new(name, models);
     tuning.apply(&mut method);
     Ok(Some(Box::new(method)))
 }
 
-fn by_name(name: &str, tuning: FitTuning) -> Result<Option<Box<dyn Method>>> {
+fn by_name(name: &str, tuning: FitTuning<'_>) -> Result<Option<Box<dyn Method>>> {
     Ok(match baselines::by_name(name) {
         Some(m) => Some(m),
         None => learned(name, tuning)?,
     })
 }
 
-fn methods_for(task: TaskKind, spec: &str, tuning: FitTuning) -> Result<Vec<Box<dyn Method>>> {
+fn methods_for(task: TaskKind, spec: &str, tuning: FitTuning<'_>) -> Result<Vec<Box<dyn Method>>> {
     if spec == "all" {
-        let mut all: Vec<Box<dyn Method>> = baselines::all().into_iter().filter(|m| m.supports(task)).collect();
+        let mut all: Vec<Box<dyn Method>> = baselines::all()
+            .into_iter()
+            .filter(|m| m.supports(task))
+            .collect();
         for name in LEARNED {
             if let Some(m) = learned(name, tuning)?.filter(|m| m.supports(task)) {
                 all.push(m);
@@ -182,7 +227,10 @@ fn methods_for(task: TaskKind, spec: &str, tuning: FitTuning) -> Result<Vec<Box<
     let mut out = Vec::new();
     for name in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let Some(m) = by_name(name, tuning)? else {
-            let mut known: Vec<String> = baselines::all().iter().map(|m| m.name().to_string()).collect();
+            let mut known: Vec<String> = baselines::all()
+                .iter()
+                .map(|m| m.name().to_string())
+                .collect();
             known.extend(LEARNED.iter().map(|s| s.to_string()));
             bail!("unknown method '{name}' (known: {})", known.join(", "));
         };
@@ -234,6 +282,8 @@ pub fn run(a: Args) -> Result<()> {
             },
             dynamics: a.dynamics,
             prior_scale: a.prior_scale,
+            prior: a.prior.as_deref(),
+            nophase_prior: a.nophase_prior.as_deref(),
         };
         let methods = methods_for(task, &a.method, tuning)?;
         if methods.is_empty() {
@@ -254,8 +304,9 @@ pub fn run(a: Args) -> Result<()> {
                     keep_dump: a.dump.is_some(),
                     progress: Some(&cb),
                 };
-                let r = protocol::run(&p, variant, method.as_ref())
-                    .with_context(|| format!("{} / {} / {}", task.name(), variant.name(), method.name()))?;
+                let r = protocol::run(&p, variant, method.as_ref()).with_context(|| {
+                    format!("{} / {} / {}", task.name(), variant.name(), method.name())
+                })?;
                 pb.finish_and_clear();
                 if let Some(dir) = &a.dump {
                     report::write_dump(dir, &r)?;

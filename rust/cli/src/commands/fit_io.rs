@@ -42,10 +42,14 @@ pub struct Input {
 
 pub fn read(a: &FitArgs) -> Result<Input> {
     if a.out == a.input {
-        bail!("--out must not be the input file ({}): the input is never overwritten", a.input.display());
+        bail!(
+            "--out must not be the input file ({}): the input is never overwritten",
+            a.input.display()
+        );
     }
     let (original, preset) = read_bvh(&a.input, a.scale)?;
-    let canonical = retarget::to_canonical(&original).with_context(|| format!("mapping {} onto the canonical skeleton", a.input.display()))?;
+    let canonical = retarget::to_canonical(&original)
+        .with_context(|| format!("mapping {} onto the canonical skeleton", a.input.display()))?;
     if (canonical.fps - 30.0).abs() > 1e-3 {
         bail!(
             "{} runs at {} fps; the prior works at 30 fps: resample it first (phasemp convert {} --fps 30 -o clip30.bvh)",
@@ -54,8 +58,14 @@ pub fn read(a: &FitArgs) -> Result<Input> {
             a.input.display()
         );
     }
-    let unit = a.scale.unwrap_or_else(|| preset.map_or(0.01, |p| p.default_scale()));
-    Ok(Input { original, canonical, unit })
+    let unit = a
+        .scale
+        .unwrap_or_else(|| preset.map_or(0.01, |p| p.default_scale()));
+    Ok(Input {
+        original,
+        canonical,
+        unit,
+    })
 }
 
 /// Which prior a fitting subcommand uses.
@@ -72,8 +82,13 @@ pub struct PriorArgs {
 impl PriorArgs {
     pub fn models(&self) -> Result<Models> {
         Ok(match &self.model {
-            Some(dir) => Models::load(dir, None).with_context(|| format!("loading the prior from {}", dir.display()))?,
-            None => Models::embedded(if self.nophase { Shipped::NoPhase } else { Shipped::Phase })?,
+            Some(dir) => Models::load(dir, None)
+                .with_context(|| format!("loading the prior from {}", dir.display()))?,
+            None => Models::embedded(if self.nophase {
+                Shipped::NoPhase
+            } else {
+                Shipped::Phase
+            })?,
         })
     }
 }
@@ -94,8 +109,21 @@ pub fn bar(what: &str) -> impl FnMut(usize, usize) {
 /// Writes `fitted` (canonical) onto the input's skeleton, in the input's unit.
 pub fn write(fitted: &Motion, input: &Input, path: &Path) -> Result<()> {
     let out = retarget::from_canonical(fitted, input.original.skeleton.clone())?;
-    bvh::write_file(path, &out, &WriteOptions { scale: 1.0 / input.unit, ..WriteOptions::default() })?;
-    println!("wrote {} ({} frames at {} fps, {} joints)", path.display(), out.frames(), out.fps, out.joints());
+    bvh::write_file(
+        path,
+        &out,
+        &WriteOptions {
+            scale: 1.0 / input.unit,
+            ..WriteOptions::default()
+        },
+    )?;
+    println!(
+        "wrote {} ({} frames at {} fps, {} joints)",
+        path.display(),
+        out.frames(),
+        out.fps,
+        out.joints()
+    );
     Ok(())
 }
 
@@ -135,7 +163,8 @@ pub fn report(out: &FitOutput, json: Option<&Path>, seconds: f64) -> Result<()> 
             "contacts": out.contacts.chunks(2).collect::<Vec<_>>(),
             "clips": clips,
         });
-        std::fs::write(path, serde_json::to_string_pretty(&v)?).with_context(|| format!("writing {}", path.display()))?;
+        std::fs::write(path, serde_json::to_string_pretty(&v)?)
+            .with_context(|| format!("writing {}", path.display()))?;
         println!("wrote {}", path.display());
     }
     Ok(())

@@ -49,9 +49,21 @@ pub fn run(a: Args) -> Result<()> {
         &input.canonical,
         &keys,
         &InbetweenConfig::default(),
-        &mut Control { cancel: Some(&cancel), progress: Some(&mut bar) },
+        &mut Control {
+            cancel: Some(&cancel),
+            progress: Some(&mut bar),
+        },
     )?;
-    println!("{} keys over {} frames ({} prior)", keys.len(), input.canonical.frames(), if models.uses_phase() { "phase" } else { "no-phase" });
+    println!(
+        "{} keys over {} frames ({} prior)",
+        keys.len(),
+        input.canonical.frames(),
+        if models.uses_phase() {
+            "phase"
+        } else {
+            "no-phase"
+        }
+    );
     fit_io::report(&out, a.fit.json.as_deref(), started.elapsed().as_secs_f64())?;
     fit_io::write(&out.motion, &input, &a.fit.out)
 }

@@ -2,8 +2,8 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
 use crate::input::read_bvh;
+use anyhow::Result;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -27,7 +27,9 @@ pub fn run(a: Args) -> Result<()> {
         s.len()
     );
     let rest = s.rest_positions();
-    let (lo, hi) = rest.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| (lo.min(p.y), hi.max(p.y)));
+    let (lo, hi) = rest.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| {
+        (lo.min(p.y), hi.max(p.y))
+    });
     println!("  rest pose height span: {:.3} m", hi - lo);
     match preset {
         Some(p) => println!("  bone-map preset: {}", p.name()),

@@ -46,7 +46,10 @@ pub fn run(a: Args, task: ObservedTask) -> Result<()> {
         ObservedTask::Fill | ObservedTask::Track => read_positions(&a.input)?,
     };
     if (fps - 30.0).abs() > 1e-3 {
-        bail!("{} runs at {fps} fps; the prior works at 30 fps: resample the observations first", a.input.display());
+        bail!(
+            "{} runs at {fps} fps; the prior works at 30 fps: resample the observations first",
+            a.input.display()
+        );
     }
     let target = match &a.skeleton {
         Some(path) => Some(read_bvh(path, None)?),
@@ -60,26 +63,57 @@ pub fn run(a: Args, task: ObservedTask) -> Result<()> {
         ObservedTask::Lift2d => "lifting",
     });
     let started = Instant::now();
-    let mut control = Control { cancel: Some(&cancel), progress: Some(&mut bar) };
+    let mut control = Control {
+        cancel: Some(&cancel),
+        progress: Some(&mut bar),
+    };
     let motion = if a.stage1 {
         let m = stage1_only(&obs, fps, &config.stage1, &mut control)?;
-        println!("{} frames, stage 1 only, in {:.2} s", m.frames(), started.elapsed().as_secs_f64());
+        println!(
+            "{} frames, stage 1 only, in {:.2} s",
+            m.frames(),
+            started.elapsed().as_secs_f64()
+        );
         m
     } else {
         let models = a.prior.models()?;
         let out = fit_observed(&models, &obs, fps, &config, &mut control)?;
-        println!("{} frames ({} prior)", out.motion.frames(), if models.uses_phase() { "phase" } else { "no-phase" });
+        println!(
+            "{} frames ({} prior)",
+            out.motion.frames(),
+            if models.uses_phase() {
+                "phase"
+            } else {
+                "no-phase"
+            }
+        );
         fit_io::report(&out, a.json.as_deref(), started.elapsed().as_secs_f64())?;
         out.motion
     };
     let (written, scale) = match target {
         Some((reference, preset)) => {
             let unit = preset.map_or(0.01, |p| p.default_scale());
-            (retarget::from_canonical(&motion, reference.skeleton.clone())?, 1.0 / unit)
+            (
+                retarget::from_canonical(&motion, reference.skeleton.clone())?,
+                1.0 / unit,
+            )
         }
         None => (motion, 100.0),
     };
-    bvh::write_file(&a.out, &written, &WriteOptions { scale, ..WriteOptions::default() })?;
-    println!("wrote {} ({} frames at {} fps, {} joints)", a.out.display(), written.frames(), written.fps, written.joints());
+    bvh::write_file(
+        &a.out,
+        &written,
+        &WriteOptions {
+            scale,
+            ..WriteOptions::default()
+        },
+    )?;
+    println!(
+        "wrote {} ({} frames at {} fps, {} joints)",
+        a.out.display(),
+        written.frames(),
+        written.fps,
+        written.joints()
+    );
     Ok(())
 }

@@ -4,7 +4,9 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use phasemp_motion::retarget;
-use phasemp_pae::{embedded, plots, smooth_phase, PhaseModel, PhaseTrack, SMOOTH_BLEND, SMOOTH_PASSES};
+use phasemp_pae::{
+    embedded, plots, smooth_phase, PhaseModel, PhaseTrack, SMOOTH_BLEND, SMOOTH_PASSES,
+};
 
 use crate::input::read_bvh;
 
@@ -42,7 +44,8 @@ pub fn run(a: Args) -> Result<()> {
     let motion = retarget::to_canonical(&motion)
         .with_context(|| format!("mapping {} onto the canonical skeleton", a.file.display()))?;
     let model = match &a.model {
-        Some(dir) => PhaseModel::load(dir).with_context(|| format!("loading the PAE model from {}", dir.display()))?,
+        Some(dir) => PhaseModel::load(dir)
+            .with_context(|| format!("loading the PAE model from {}", dir.display()))?,
         None => embedded::default_model()?,
     };
     let mut track: PhaseTrack = model
@@ -58,12 +61,23 @@ pub fn run(a: Args) -> Result<()> {
         track.fps,
         if a.smooth { " (smoothed)" } else { "" }
     );
-    let mean = |values: &[f32], c: usize| rows(values, channels).iter().map(|r| r[c]).sum::<f32>() / frames.max(1) as f32;
-    let line = |values: &[f32]| (0..channels).map(|c| format!("{:.2}", mean(values, c))).collect::<Vec<_>>().join(" ");
+    let mean = |values: &[f32], c: usize| {
+        rows(values, channels).iter().map(|r| r[c]).sum::<f32>() / frames.max(1) as f32
+    };
+    let line = |values: &[f32]| {
+        (0..channels)
+            .map(|c| format!("{:.2}", mean(values, c)))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
     println!("  mean frequency (Hz): {}", line(&track.frequency));
     println!("  mean amplitude:      {}", line(&track.amplitude));
     if let Some(path) = &a.plot {
-        let title = a.file.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let title = a
+            .file
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
         plots::plot_channels(&track, &title, path)?;
         println!("wrote {}", path.display());
     }
@@ -80,7 +94,8 @@ pub fn run(a: Args) -> Result<()> {
             "amplitude": rows(&track.amplitude, channels),
             "offset": rows(&track.offset, channels),
         });
-        std::fs::write(path, serde_json::to_vec(&v)?).with_context(|| format!("writing {}", path.display()))?;
+        std::fs::write(path, serde_json::to_vec(&v)?)
+            .with_context(|| format!("writing {}", path.display()))?;
         println!("wrote {}", path.display());
     }
     Ok(())

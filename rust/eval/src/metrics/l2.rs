@@ -84,7 +84,9 @@ impl PositionStatsBuilder {
 
     pub fn merge(&mut self, other: &PositionStatsBuilder) -> Result<()> {
         if other.joints != self.joints {
-            return Err(EvalError::Invalid("position stats: joint counts differ".into()));
+            return Err(EvalError::Invalid(
+                "position stats: joint counts differ".into(),
+            ));
         }
         self.count += other.count;
         for j in 0..self.joints {
@@ -164,12 +166,7 @@ pub(crate) fn aligned(q: Quat, reference: Quat) -> Quat {
 ///
 /// `pred`, `gt`: `[frames * joints]` global rotations; `frames`: frame mask
 /// `[frames]` (`None`: all). Item: one frame. Unitless.
-pub fn l2q(
-    pred: &[Quat],
-    gt: &[Quat],
-    joints: usize,
-    frames: Option<&[bool]>,
-) -> Result<Mean> {
+pub fn l2q(pred: &[Quat], gt: &[Quat], joints: usize, frames: Option<&[bool]>) -> Result<Mean> {
     let n = check_pair(pred, gt, joints, "l2q")?;
     check_mask(frames, n, "l2q")?;
     let mut m = Mean::EMPTY;

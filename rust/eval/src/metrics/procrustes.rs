@@ -31,7 +31,11 @@ impl Similarity {
 /// (or all points coincide) the scale is 0 and the map sends everything to the
 /// target centroid.
 pub fn similarity_procrustes(source: &[Vec3], target: &[Vec3]) -> Similarity {
-    assert_eq!(source.len(), target.len(), "similarity_procrustes: lengths differ");
+    assert_eq!(
+        source.len(),
+        target.len(),
+        "similarity_procrustes: lengths differ"
+    );
     let n = source.len().max(1) as f64;
     let mx = source.iter().map(|p| p.as_dvec3()).sum::<DVec3>() / n;
     let my = target.iter().map(|p| p.as_dvec3()).sum::<DVec3>() / n;
@@ -53,7 +57,11 @@ pub fn similarity_procrustes(source: &[Vec3], target: &[Vec3]) -> Similarity {
         s[d.imin()] = -1.0;
     }
     let r = u * Matrix3::from_diagonal(&s) * v_t;
-    let scale = if var_x > 1e-20 { d.dot(&s) / var_x } else { 0.0 };
+    let scale = if var_x > 1e-20 {
+        d.dot(&s) / var_x
+    } else {
+        0.0
+    };
     let rotation = DMat3::from_cols_array(&[
         r[(0, 0)],
         r[(1, 0)],

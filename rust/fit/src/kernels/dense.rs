@@ -3,7 +3,6 @@
 
 use burn::nn::Linear;
 
-
 /// Weights stored one row per output (`[outputs][inputs]`, row-major), so
 /// that the forward pass is a dot product per output and the backward pass
 /// an `axpy` per output, both over contiguous memory.
@@ -20,7 +19,11 @@ impl Dense {
     pub fn from_linear(layer: &Linear) -> Dense {
         let w = layer.weight.val();
         let [inputs, outputs] = w.dims();
-        let data: Vec<f32> = w.into_data().convert::<f32>().try_into_vec::<f32>().expect("f32 weights");
+        let data: Vec<f32> = w
+            .into_data()
+            .convert::<f32>()
+            .try_into_vec::<f32>()
+            .expect("f32 weights");
         let mut weight = vec![0.0; inputs * outputs];
         for i in 0..inputs {
             for o in 0..outputs {
@@ -28,10 +31,20 @@ impl Dense {
             }
         }
         let bias = match &layer.bias {
-            Some(b) => b.val().into_data().convert::<f32>().try_into_vec::<f32>().expect("f32 bias"),
+            Some(b) => b
+                .val()
+                .into_data()
+                .convert::<f32>()
+                .try_into_vec::<f32>()
+                .expect("f32 bias"),
             None => vec![0.0; outputs],
         };
-        Dense { inputs, outputs, weight, bias }
+        Dense {
+            inputs,
+            outputs,
+            weight,
+            bias,
+        }
     }
 
     /// `y = W·u + b`. # Shapes: `u` `[inputs]`, `y` `[outputs]`.
@@ -98,7 +111,10 @@ mod tests {
         let dense = Dense::from_linear(&layer);
         let u: Vec<f32> = (0..13).map(|i| (i as f32 * 0.37).sin()).collect();
         let reference: Vec<f32> = layer
-            .forward(Tensor::<2>::from_data(TensorData::new(u.clone(), [1, 13]), &device))
+            .forward(Tensor::<2>::from_data(
+                TensorData::new(u.clone(), [1, 13]),
+                &device,
+            ))
             .into_data()
             .try_into_vec::<f32>()
             .unwrap();
@@ -116,8 +132,18 @@ mod tests {
             up[i] += 1e-2;
             let mut y2 = vec![0.0; 7];
             dense.forward(&up, &mut y2);
-            let fd: f32 = y2.iter().zip(&y).zip(&dy).map(|((a, b), g)| (a - b) * g).sum::<f32>() / 1e-2;
-            assert!((fd - du[i]).abs() < 1e-3 * (1.0 + fd.abs()), "input {i}: {fd} vs {}", du[i]);
+            let fd: f32 = y2
+                .iter()
+                .zip(&y)
+                .zip(&dy)
+                .map(|((a, b), g)| (a - b) * g)
+                .sum::<f32>()
+                / 1e-2;
+            assert!(
+                (fd - du[i]).abs() < 1e-3 * (1.0 + fd.abs()),
+                "input {i}: {fd} vs {}",
+                du[i]
+            );
         }
     }
 }

@@ -32,7 +32,12 @@ struct Norm {
 impl Norm {
     fn from_burn(n: &burn::nn::GroupNorm) -> Norm {
         let read = |p: &Option<burn::module::Param<burn::prelude::Tensor<1>>>, fill: f32| match p {
-            Some(p) => p.val().into_data().convert::<f32>().try_into_vec::<f32>().expect("f32"),
+            Some(p) => p
+                .val()
+                .into_data()
+                .convert::<f32>()
+                .try_into_vec::<f32>()
+                .expect("f32"),
             None => vec![fill; n.num_channels],
         };
         Norm {
@@ -50,7 +55,11 @@ impl Norm {
         for g in 0..self.groups {
             let r = g * m..(g + 1) * m;
             let mean = h[r.clone()].iter().sum::<f32>() / m as f32;
-            let var = h[r.clone()].iter().map(|v| (v - mean) * (v - mean)).sum::<f32>() / m as f32;
+            let var = h[r.clone()]
+                .iter()
+                .map(|v| (v - mean) * (v - mean))
+                .sum::<f32>()
+                / m as f32;
             let s = 1.0 / (var + self.epsilon).sqrt();
             inv_std[g] = s;
             for i in r {
@@ -163,11 +172,21 @@ impl FrozenPrior {
     }
 
     /// Copies the weights of a burn module (`a`, `b`: `[state_dim]`).
-    pub fn from_module(module: &Prior, config: PriorConfig, a: Vec<f32>, b: Vec<f32>) -> FrozenPrior {
+    pub fn from_module(
+        module: &Prior,
+        config: PriorConfig,
+        a: Vec<f32>,
+        b: Vec<f32>,
+    ) -> FrozenPrior {
         FrozenPrior {
             mlp: module.prior.layers.iter().map(Dense::from_linear).collect(),
             norms: module.prior.norms.iter().map(Norm::from_burn).collect(),
-            sines: module.decoder.sines.iter().map(Dense::from_linear).collect(),
+            sines: module
+                .decoder
+                .sines
+                .iter()
+                .map(Dense::from_linear)
+                .collect(),
             output: Dense::from_linear(&module.decoder.output),
             a,
             b,
@@ -238,14 +257,31 @@ impl FrozenPrior {
     /// into `cache` (the decoder and the prior MLP side by side).
     /// # Shapes: `x_prev` `[state_dim]`, `z` `[latent]`, `phase`
     /// `[phase_features]` (empty without phase).
-    pub fn forward(&self, x_prev: &[f32], z: &[f32], phase: &[f32], cache: &mut StepCache, s: &mut Scratch) {
+    pub fn forward(
+        &self,
+        x_prev: &[f32],
+        z: &[f32],
+        phase: &[f32],
+        cache: &mut StepCache,
+        s: &mut Scratch,
+    ) {
         debug_assert_eq!(phase.len(), self.config.phase_features);
         let (dc, pc) = (&mut cache.decoder, &mut cache.prior);
         let (ds, ps) = (&mut s.decoder, &mut s.prior);
-        rayon::join(|| self.decoder_forward(x_prev, z, phase, dc, ds), || self.prior_forward(x_prev, phase, pc, ps));
+        rayon::join(
+            || self.decoder_forward(x_prev, z, phase, dc, ds),
+            || self.prior_forward(x_prev, phase, pc, ps),
+        );
     }
 
-    fn decoder_forward(&self, x_prev: &[f32], z: &[f32], phase: &[f32], cache: &mut DecoderCache, s: &mut Buffers) {
+    fn decoder_forward(
+        &self,
+        x_prev: &[f32],
+        z: &[f32],
+        phase: &[f32],
+        cache: &mut DecoderCache,
+        s: &mut Buffers,
+    ) {
         let c = &self.config;
         let (sd, l, h) = (c.state_dim, c.latent, c.hidden);
         cache.input[..sd].copy_from_slice(x_prev);
@@ -253,9 +289,17 @@ impl FrozenPrior {
         cache.input[sd + l..].copy_from_slice(phase);
         let pre = &mut s.a;
         for (k, layer) in self.sines.iter().enumerate() {
-            let input: &[f32] = if k == 0 { &cache.input } else { &cache.sine_inputs[k - 1] };
+            let input: &[f32] = if k == 0 {
+                &cache.input
+            } else {
+                &cache.sine_inputs[k - 1]
+            };
             layer.forward(input, &mut pre[..h]);
-            let target = if k + 1 < self.sines.len() { &mut cache.sine_inputs[k] } else { &mut cache.out_input };
+            let target = if k + 1 < self.sines.len() {
+                &mut cache.sine_inputs[k]
+            } else {
+                &mut cache.out_input
+            };
             let slope = &mut cache.sine_slopes[k];
             for i in 0..h {
                 let (sn, co) = (c.siren_omega * pre[i]).sin_cos();
@@ -265,28 +309,48 @@ impl FrozenPrior {
             target[h..].copy_from_slice(phase);
         }
         let out = &mut s.out;
-        self.output.forward(&cache.out_input, &mut out[..sd + c.contacts]);
+        self.output
+            .forward(&cache.out_input, &mut out[..sd + c.contacts]);
         for i in 0..sd {
             cache.next[i] = x_prev[i] + self.a[i] + self.b[i] * out[i];
         }
         cache.logits.copy_from_slice(&out[sd..sd + c.contacts]);
     }
 
-    fn prior_forward(&self, x_prev: &[f32], phase: &[f32], cache: &mut PriorCache, s: &mut Buffers) {
+    fn prior_forward(
+        &self,
+        x_prev: &[f32],
+        phase: &[f32],
+        cache: &mut PriorCache,
+        s: &mut Buffers,
+    ) {
         let c = &self.config;
         let (sd, l, h) = (c.state_dim, c.latent, c.hidden);
         cache.input[..sd].copy_from_slice(x_prev);
         cache.input[sd..].copy_from_slice(phase);
         let hidden_layers = self.mlp.len() - 1;
         for k in 0..hidden_layers {
-            let input: &[f32] = if k == 0 { &cache.input } else { &cache.active[k - 1] };
+            let input: &[f32] = if k == 0 {
+                &cache.input
+            } else {
+                &cache.active[k - 1]
+            };
             self.mlp[k].forward(input, &mut s.a[..h]);
-            self.norms[k].forward(&s.a[..h], &mut cache.normalised[k], &mut cache.inv_std[k], &mut s.b[..h]);
+            self.norms[k].forward(
+                &s.a[..h],
+                &mut cache.normalised[k],
+                &mut cache.inv_std[k],
+                &mut s.b[..h],
+            );
             for i in 0..h {
                 cache.active[k][i] = s.b[i].max(0.0);
             }
         }
-        let input: &[f32] = if hidden_layers == 0 { &cache.input } else { &cache.active[hidden_layers - 1] };
+        let input: &[f32] = if hidden_layers == 0 {
+            &cache.input
+        } else {
+            &cache.active[hidden_layers - 1]
+        };
         self.mlp[hidden_layers].forward(input, &mut s.out[..2 * l]);
         cache.mean.copy_from_slice(&s.out[..l]);
         for i in 0..l {
@@ -334,7 +398,14 @@ impl FrozenPrior {
     }
 
     /// The decoder's part: writes `s.d_prev`, `s.d_phase`, adds to `d_z`.
-    fn decoder_backward(&self, cache: &DecoderCache, d_next: &[f32], d_logits: &[f32], s: &mut Buffers, d_z: &mut [f32]) {
+    fn decoder_backward(
+        &self,
+        cache: &DecoderCache,
+        d_next: &[f32],
+        d_logits: &[f32],
+        s: &mut Buffers,
+        d_z: &mut [f32],
+    ) {
         let c = &self.config;
         let (sd, l, p, h) = (c.state_dim, c.latent, c.phase_features, c.hidden);
         s.d_phase.fill(0.0);
@@ -345,7 +416,8 @@ impl FrozenPrior {
         s.out[sd..sd + c.contacts].copy_from_slice(d_logits);
         // Output layer → d[h, P]; keep d h in `a`.
         s.a[..h + p].fill(0.0);
-        self.output.backward(&s.out[..sd + c.contacts], &mut s.a[..h + p]);
+        self.output
+            .backward(&s.out[..sd + c.contacts], &mut s.a[..h + p]);
         for i in 0..p {
             s.d_phase[i] += s.a[h + i];
         }
@@ -374,7 +446,13 @@ impl FrozenPrior {
     }
 
     /// The prior MLP's part: `d [μ, log σ²]` → `s.d_prev`, `s.d_phase`.
-    fn prior_backward(&self, cache: &PriorCache, d_mean: &[f32], d_log_var: &[f32], s: &mut Buffers) {
+    fn prior_backward(
+        &self,
+        cache: &PriorCache,
+        d_mean: &[f32],
+        d_log_var: &[f32],
+        s: &mut Buffers,
+    ) {
         let c = &self.config;
         let (sd, l, p, h) = (c.state_dim, c.latent, c.phase_features, c.hidden);
         s.d_prev.fill(0.0);
@@ -393,9 +471,18 @@ impl FrozenPrior {
         for k in (0..hidden_layers).rev() {
             // ReLU, then GroupNorm.
             for i in 0..h {
-                s.b[i] = if cache.active[k][i] > 0.0 { s.a[i] } else { 0.0 };
+                s.b[i] = if cache.active[k][i] > 0.0 {
+                    s.a[i]
+                } else {
+                    0.0
+                };
             }
-            self.norms[k].backward(&s.b[..h], &cache.normalised[k], &cache.inv_std[k], &mut s.c[..h]);
+            self.norms[k].backward(
+                &s.b[..h],
+                &cache.normalised[k],
+                &cache.inv_std[k],
+                &mut s.c[..h],
+            );
             let width = self.mlp[k].inputs;
             s.input[..width].fill(0.0);
             self.mlp[k].backward(&s.c[..h], &mut s.input[..width]);

@@ -128,20 +128,38 @@ impl Unroll {
 
     /// `μ_p`, `log σ²_p` of `p(z_t | x_{t−1}, P_t)`, frame `t ≥ 1`.
     pub fn prior(&self, t: usize) -> (&[f32], &[f32]) {
-        (&self.caches[t - 1].prior.mean, &self.caches[t - 1].prior.log_var)
+        (
+            &self.caches[t - 1].prior.mean,
+            &self.caches[t - 1].prior.log_var,
+        )
     }
 
     /// Runs the rollout. # Shapes: `x0` `[state_dim]` (normalised), `z`
     /// `[T * latent]`, `phase` `[(T+1) * phase_features]` (frame `t`'s
     /// normalised features at `t * P`; frame 0's is unused).
-    pub fn forward(&mut self, net: &FrozenPrior, stats: &NormStats, x0: &[f32], z: &[f32], phase: &[f32], start: Placement, fps: f32) {
+    pub fn forward(
+        &mut self,
+        net: &FrozenPrior,
+        stats: &NormStats,
+        x0: &[f32],
+        z: &[f32],
+        phase: &[f32],
+        start: Placement,
+        fps: f32,
+    ) {
         let (sd, l, p) = (net.state_dim(), net.latent(), net.phase_features());
         self.states[..sd].copy_from_slice(x0);
         for t in 1..=self.steps {
             let (before, after) = self.states.split_at_mut(t * sd);
             let prev = &before[(t - 1) * sd..];
             let cache = &mut self.caches[t - 1];
-            net.forward(prev, &z[(t - 1) * l..t * l], &phase[t * p..(t + 1) * p], cache, &mut self.scratch);
+            net.forward(
+                prev,
+                &z[(t - 1) * l..t * l],
+                &phase[t * p..(t + 1) * p],
+                cache,
+                &mut self.scratch,
+            );
             after[..sd].copy_from_slice(&cache.decoder.next);
         }
         self.integrate(stats, start, fps, sd);
@@ -152,12 +170,27 @@ impl Unroll {
     /// frame `t − 1` ([`Unroll::predicted`]), and the energy scores the
     /// difference. Shapes of `z` and `phase` as in [`Unroll::forward`].
     #[allow(clippy::too_many_arguments)]
-    pub fn forward_free(&mut self, net: &FrozenPrior, stats: &NormStats, states: &[f32], z: &[f32], phase: &[f32], start: Placement, fps: f32) {
+    pub fn forward_free(
+        &mut self,
+        net: &FrozenPrior,
+        stats: &NormStats,
+        states: &[f32],
+        z: &[f32],
+        phase: &[f32],
+        start: Placement,
+        fps: f32,
+    ) {
         let (sd, l, p) = (net.state_dim(), net.latent(), net.phase_features());
         self.states.copy_from_slice(states);
         for t in 1..=self.steps {
             let prev = &self.states[(t - 1) * sd..t * sd];
-            net.forward(prev, &z[(t - 1) * l..t * l], &phase[t * p..(t + 1) * p], &mut self.caches[t - 1], &mut self.scratch);
+            net.forward(
+                prev,
+                &z[(t - 1) * l..t * l],
+                &phase[t * p..(t + 1) * p],
+                &mut self.caches[t - 1],
+                &mut self.scratch,
+            );
         }
         self.integrate(stats, start, fps, sd);
     }
@@ -258,7 +291,12 @@ impl Unroll {
         d_z: &mut [f32],
         d_phase: &mut [f32],
     ) {
-        let (sd, l, c, p) = (net.state_dim(), net.latent(), net.contacts(), net.phase_features());
+        let (sd, l, c, p) = (
+            net.state_dim(),
+            net.latent(),
+            net.contacts(),
+            net.phase_features(),
+        );
         self.states_gradient(stats, g, fps, sd);
         d_z.copy_from_slice(&g.z);
         d_phase.copy_from_slice(&g.phase);

@@ -46,20 +46,40 @@ impl Default for DenoiseConfig {
 }
 
 /// Denoises `motion` (canonical skeleton at the prior's frame rate, ≥ 2 frames).
-pub fn denoise(models: &Models, motion: &Motion, config: &DenoiseConfig, control: &mut Control) -> Result<FitOutput> {
+pub fn denoise(
+    models: &Models,
+    motion: &Motion,
+    config: &DenoiseConfig,
+    control: &mut Control,
+) -> Result<FitOutput> {
     phasemp_prior::state::check_skeleton(&motion.skeleton)?;
     let fps = models.prior.config().fps;
     if (motion.fps - fps).abs() > 1e-3 {
-        return Err(FitError::Input(format!("the motion runs at {} fps; the prior works at {fps} fps (resample first)", motion.fps)));
+        return Err(FitError::Input(format!(
+            "the motion runs at {} fps; the prior works at {fps} fps (resample first)",
+            motion.fps
+        )));
     }
     if motion.frames() < 2 {
-        return Err(FitError::Input(format!("denoising needs at least 2 frames, the motion has {}", motion.frames())));
+        return Err(FitError::Input(format!(
+            "denoising needs at least 2 frames, the motion has {}",
+            motion.frames()
+        )));
     }
     let obs = full_poses(motion, &vec![1.0; motion.frames()])?;
-    let stage1 = butterworth_motion(motion, config.cutoff_hz, 4).map_err(|e| FitError::Input(e.to_string()))?;
+    let stage1 = butterworth_motion(motion, config.cutoff_hz, 4)
+        .map_err(|e| FitError::Input(e.to_string()))?;
     let init = initialise(&models.prior, models.pae.as_ref(), &stage1)?;
-    let result = stage3::run(&models.net, models.prior.stats(), &init, &obs, &config.stage3, control)?;
-    let decoded = phasemp_prior::state::decode(&result.states, result.start, motion.skeleton.clone())?;
+    let result = stage3::run(
+        &models.net,
+        models.prior.stats(),
+        &init,
+        &obs,
+        &config.stage3,
+        control,
+    )?;
+    let decoded =
+        phasemp_prior::state::decode(&result.states, result.start, motion.skeleton.clone())?;
     let fitted = super::follow_positions(&decoded, &result.world, super::FOLLOW_ITERATIONS)?;
     Ok(FitOutput {
         motion: fitted,

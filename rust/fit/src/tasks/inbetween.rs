@@ -60,12 +60,21 @@ impl Default for InbetweenConfig {
 /// Fills the frames between `keys` of `motion` (canonical skeleton at the
 /// prior's frame rate; only the key frames are read). The keys come back
 /// exactly.
-pub fn inbetween(models: &Models, motion: &Motion, keys: &[usize], config: &InbetweenConfig, control: &mut Control) -> Result<FitOutput> {
+pub fn inbetween(
+    models: &Models,
+    motion: &Motion,
+    keys: &[usize],
+    config: &InbetweenConfig,
+    control: &mut Control,
+) -> Result<FitOutput> {
     phasemp_prior::state::check_skeleton(&motion.skeleton)?;
     check_keys(keys, motion.frames())?;
     let fps = models.prior.config().fps;
     if (motion.fps - fps).abs() > 1e-3 {
-        return Err(FitError::Input(format!("the motion runs at {} fps; the prior works at {fps} fps (resample first)", motion.fps)));
+        return Err(FitError::Input(format!(
+            "the motion runs at {} fps; the prior works at {fps} fps (resample first)",
+            motion.fps
+        )));
     }
     let mut known = vec![false; motion.frames()];
     for &k in keys {
@@ -76,7 +85,10 @@ pub fn inbetween(models: &Models, motion: &Motion, keys: &[usize], config: &Inbe
     let span = motion.slice(first, last + 1)?;
     let span_keys: Vec<usize> = keys.iter().map(|k| k - first).collect();
     let span_known: Vec<bool> = known[first..=last].to_vec();
-    let weight: Vec<f32> = span_known.iter().map(|k| if *k { 1.0 } else { 0.0 }).collect();
+    let weight: Vec<f32> = span_known
+        .iter()
+        .map(|k| if *k { 1.0 } else { 0.0 })
+        .collect();
     let obs = full_poses(&span, &weight)?;
     let stage1 = match config.stage1 {
         KeyCurve::Interp => interp_motion(&span, &span_known),
@@ -84,8 +96,16 @@ pub fn inbetween(models: &Models, motion: &Motion, keys: &[usize], config: &Inbe
     }
     .map_err(|e| FitError::Input(e.to_string()))?;
     let init = initialise(&models.prior, models.pae.as_ref(), &stage1)?;
-    let result = stage3::run(&models.net, models.prior.stats(), &init, &obs, &config.stage3, control)?;
-    let decoded = phasemp_prior::state::decode(&result.states, result.start, span.skeleton.clone())?;
+    let result = stage3::run(
+        &models.net,
+        models.prior.stats(),
+        &init,
+        &obs,
+        &config.stage3,
+        control,
+    )?;
+    let decoded =
+        phasemp_prior::state::decode(&result.states, result.start, span.skeleton.clone())?;
     let mut fitted = super::follow_positions(&decoded, &result.world, super::FOLLOW_ITERATIONS)?;
     enforce_keys(&mut fitted, &span, &span_keys)?;
     // Put the span back into the whole motion; outside it, hold the end keys.
@@ -103,8 +123,12 @@ pub fn inbetween(models: &Models, motion: &Motion, keys: &[usize], config: &Inbe
     let frame_of = |t: usize| t.clamp(first, last) - first;
     Ok(FitOutput {
         motion: out,
-        contacts: (0..motion.frames()).flat_map(|t| result.contacts[frame_of(t) * c..(frame_of(t) + 1) * c].to_vec()).collect(),
-        phase: (0..motion.frames()).flat_map(|t| result.phase[frame_of(t) * p..(frame_of(t) + 1) * p].to_vec()).collect(),
+        contacts: (0..motion.frames())
+            .flat_map(|t| result.contacts[frame_of(t) * c..(frame_of(t) + 1) * c].to_vec())
+            .collect(),
+        phase: (0..motion.frames())
+            .flat_map(|t| result.phase[frame_of(t) * p..(frame_of(t) + 1) * p].to_vec())
+            .collect(),
         clips: result.clips,
     })
 }

@@ -14,13 +14,21 @@ use crate::error::{FitError, Result};
 /// inside the motion, strictly increasing.
 pub fn check_keys(keys: &[usize], frames: usize) -> Result<()> {
     if keys.len() < 2 {
-        return Err(FitError::Input(format!("in-betweening needs at least 2 keys, got {}", keys.len())));
+        return Err(FitError::Input(format!(
+            "in-betweening needs at least 2 keys, got {}",
+            keys.len()
+        )));
     }
     if let Some(k) = keys.iter().find(|k| **k >= frames) {
-        return Err(FitError::Input(format!("key frame {k} is outside the motion (frames 0–{})", frames - 1)));
+        return Err(FitError::Input(format!(
+            "key frame {k} is outside the motion (frames 0–{})",
+            frames - 1
+        )));
     }
     if keys.windows(2).any(|w| w[1] <= w[0]) {
-        return Err(FitError::Input(format!("keys must be strictly increasing: {keys:?}")));
+        return Err(FitError::Input(format!(
+            "keys must be strictly increasing: {keys:?}"
+        )));
     }
     Ok(())
 }
@@ -30,7 +38,9 @@ pub fn check_keys(keys: &[usize], frames: usize) -> Result<()> {
 pub fn enforce_keys(fitted: &mut Motion, keyed: &Motion, keys: &[usize]) -> Result<()> {
     check_keys(keys, keyed.frames())?;
     if fitted.frames() != keyed.frames() || fitted.joints() != keyed.joints() {
-        return Err(FitError::Input("the fitted motion and the keys differ in frames or joints".into()));
+        return Err(FitError::Input(
+            "the fitted motion and the keys differ in frames or joints".into(),
+        ));
     }
     let n = keyed.joints();
     // Corrections at the keys.
@@ -38,7 +48,9 @@ pub fn enforce_keys(fitted: &mut Motion, keyed: &Motion, keys: &[usize]) -> Resu
         .iter()
         .map(|&k| {
             let dt = keyed.translations[k * n] - fitted.translations[k * n];
-            let dq = (0..n).map(|j| keyed.rotations[k * n + j] * fitted.rotations[k * n + j].inverse()).collect();
+            let dq = (0..n)
+                .map(|j| keyed.rotations[k * n + j] * fitted.rotations[k * n + j].inverse())
+                .collect();
             (dt, dq)
         })
         .collect();
@@ -102,7 +114,10 @@ mod tests {
         for &k in &keys {
             for j in 0..21 {
                 assert_eq!(fitted.rotations[k * 21 + j], keyed.rotations[k * 21 + j]);
-                assert_eq!(fitted.translations[k * 21 + j], keyed.translations[k * 21 + j]);
+                assert_eq!(
+                    fitted.translations[k * 21 + j],
+                    keyed.translations[k * 21 + j]
+                );
             }
         }
         // Both neighbouring keys pull every in-between frame by the same 0.2 rad

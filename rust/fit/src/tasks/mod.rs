@@ -46,7 +46,11 @@ impl FitOutput {
 /// side, the energies act on the positions, and a motion is written from the
 /// rotations, so this inverse-kinematics pass (stage 1's solver, every joint
 /// observed, stage 1's light smoothness) makes the written motion the one that was fitted.
-pub fn follow_positions(fitted: &Motion, world: &[glam::Vec3], iterations: usize) -> crate::Result<Motion> {
+pub fn follow_positions(
+    fitted: &Motion,
+    world: &[glam::Vec3],
+    iterations: usize,
+) -> crate::Result<Motion> {
     let frames = fitted.frames();
     let mut obs = crate::energy::Observations::empty(frames);
     obs.positions.copy_from_slice(world);

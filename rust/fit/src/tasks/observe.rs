@@ -12,7 +12,9 @@ pub fn full_poses(motion: &Motion, weight: &[f32]) -> Result<Observations> {
     let frames = motion.frames();
     let positions = motion.global_positions();
     if positions.iter().any(|p| !p.is_finite()) || motion.rotations.iter().any(|q| !q.is_finite()) {
-        return Err(FitError::Input("the observed poses contain NaN or infinite values".into()));
+        return Err(FitError::Input(
+            "the observed poses contain NaN or infinite values".into(),
+        ));
     }
     let (states, _) = encode(motion)?;
     let n = ROTATIONS.len();

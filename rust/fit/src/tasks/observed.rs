@@ -81,31 +81,60 @@ pub fn check_observations(obs: &Observations) -> Result<()> {
     }
     for (k, (p, w)) in obs.positions.iter().zip(&obs.weights).enumerate() {
         if !(w.is_finite() && *w >= 0.0) {
-            return Err(FitError::Input(format!("frame {} joint {}: weight {w} (must be ≥ 0)", k / JOINTS, canonical::JOINT_NAMES[k % JOINTS])));
+            return Err(FitError::Input(format!(
+                "frame {} joint {}: weight {w} (must be ≥ 0)",
+                k / JOINTS,
+                canonical::JOINT_NAMES[k % JOINTS]
+            )));
         }
         if *w > 0.0 && !p.is_finite() {
-            return Err(FitError::Input(format!("frame {} joint {}: the observed position is NaN or infinite", k / JOINTS, canonical::JOINT_NAMES[k % JOINTS])));
+            return Err(FitError::Input(format!(
+                "frame {} joint {}: the observed position is NaN or infinite",
+                k / JOINTS,
+                canonical::JOINT_NAMES[k % JOINTS]
+            )));
         }
     }
     if let Some(kp) = &obs.keypoints {
         if kp.points.len() != n || kp.confidence.len() != n {
-            return Err(FitError::Input(format!("keypoints: {} points and {} confidences for {n} joint-frames", kp.points.len(), kp.confidence.len())));
+            return Err(FitError::Input(format!(
+                "keypoints: {} points and {} confidences for {n} joint-frames",
+                kp.points.len(),
+                kp.confidence.len()
+            )));
         }
         let cam = &kp.camera;
-        if !(cam.focal.is_finite() && cam.focal > 0.0 && cam.position.is_finite() && cam.rotation.is_finite()) {
-            return Err(FitError::Input("the camera needs a positive focal length and a finite position and rotation".into()));
+        if !(cam.focal.is_finite()
+            && cam.focal > 0.0
+            && cam.position.is_finite()
+            && cam.rotation.is_finite())
+        {
+            return Err(FitError::Input(
+                "the camera needs a positive focal length and a finite position and rotation"
+                    .into(),
+            ));
         }
         for (k, (p, c)) in kp.points.iter().zip(&kp.confidence).enumerate() {
             if !(c.is_finite() && (0.0..=1.0).contains(c)) {
-                return Err(FitError::Input(format!("frame {} joint {}: confidence {c} (must be in [0, 1])", k / JOINTS, canonical::JOINT_NAMES[k % JOINTS])));
+                return Err(FitError::Input(format!(
+                    "frame {} joint {}: confidence {c} (must be in [0, 1])",
+                    k / JOINTS,
+                    canonical::JOINT_NAMES[k % JOINTS]
+                )));
             }
             if *c > 0.0 && !p.is_finite() {
-                return Err(FitError::Input(format!("frame {} joint {}: the keypoint is NaN or infinite", k / JOINTS, canonical::JOINT_NAMES[k % JOINTS])));
+                return Err(FitError::Input(format!(
+                    "frame {} joint {}: the keypoint is NaN or infinite",
+                    k / JOINTS,
+                    canonical::JOINT_NAMES[k % JOINTS]
+                )));
             }
         }
     }
     if let Some(kp) = &obs.keypoints {
-        if let Some(k) = (0..n).find(|&k| obs.weights[k] > 0.0 && kp.camera.depth(obs.positions[k]) <= 0.0) {
+        if let Some(k) =
+            (0..n).find(|&k| obs.weights[k] > 0.0 && kp.camera.depth(obs.positions[k]) <= 0.0)
+        {
             return Err(FitError::Input(format!(
                 "frame {} joint {}: the observed position is behind the camera; check the camera's position and rotation",
                 k / JOINTS,
@@ -114,14 +143,22 @@ pub fn check_observations(obs: &Observations) -> Result<()> {
         }
     }
     if !stage1::observed_frames(obs).iter().any(|o| *o) {
-        return Err(FitError::Input("nothing is observed: every weight and confidence is 0".into()));
+        return Err(FitError::Input(
+            "nothing is observed: every weight and confidence is 0".into(),
+        ));
     }
     Ok(())
 }
 
 /// Fits a motion to `obs` (canonical joints, `fps` frames per second, which
 /// must be the prior's).
-pub fn fit_observed(models: &Models, obs: &Observations, fps: f32, config: &ObservedConfig, control: &mut Control) -> Result<FitOutput> {
+pub fn fit_observed(
+    models: &Models,
+    obs: &Observations,
+    fps: f32,
+    config: &ObservedConfig,
+    control: &mut Control,
+) -> Result<FitOutput> {
     check_observations(obs)?;
     let prior_fps = models.prior.config().fps;
     if (fps - prior_fps).abs() > 1e-3 {
@@ -130,8 +167,16 @@ pub fn fit_observed(models: &Models, obs: &Observations, fps: f32, config: &Obse
     let guess = stage1::initial_guess(obs, fps)?;
     let (fitted1, _) = stage1::fit(&guess, obs, &config.stage1, control)?;
     let init = initialise(&models.prior, models.pae.as_ref(), &fitted1)?;
-    let result = stage3::run(&models.net, models.prior.stats(), &init, obs, &config.stage3, control)?;
-    let decoded = phasemp_prior::state::decode(&result.states, result.start, canonical::skeleton())?;
+    let result = stage3::run(
+        &models.net,
+        models.prior.stats(),
+        &init,
+        obs,
+        &config.stage3,
+        control,
+    )?;
+    let decoded =
+        phasemp_prior::state::decode(&result.states, result.start, canonical::skeleton())?;
     let motion = super::follow_positions(&decoded, &result.world, super::FOLLOW_ITERATIONS)?;
     Ok(FitOutput {
         motion,
@@ -142,7 +187,12 @@ pub fn fit_observed(models: &Models, obs: &Observations, fps: f32, config: &Obse
 }
 
 /// Stage 1 alone on `obs`: the `stage1` baseline, no networks needed.
-pub fn stage1_only(obs: &Observations, fps: f32, config: &Stage1Config, control: &mut Control) -> Result<Motion> {
+pub fn stage1_only(
+    obs: &Observations,
+    fps: f32,
+    config: &Stage1Config,
+    control: &mut Control,
+) -> Result<Motion> {
     check_observations(obs)?;
     let guess = stage1::initial_guess(obs, fps)?;
     Ok(stage1::fit(&guess, obs, config, control)?.0)

@@ -53,7 +53,12 @@ struct CachedSet {
 }
 
 /// The cache file for these clips, or an error if a clip file is missing.
-pub(super) fn cache_path(cache_dir: &Path, data_dir: &Path, entries: &[PathBuf], tag: &str) -> Result<PathBuf> {
+pub(super) fn cache_path(
+    cache_dir: &Path,
+    data_dir: &Path,
+    entries: &[PathBuf],
+    tag: &str,
+) -> Result<PathBuf> {
     let mut h = std::collections::hash_map::DefaultHasher::new();
     CACHE_VERSION.hash(&mut h);
     tag.hash(&mut h);

@@ -89,7 +89,8 @@ mod tests {
 
     #[test]
     fn labels_from_bandai_names() {
-        let l = Labels::from_file_name("dataset-2/dataset-2_walk-turn-left_active_002.bvh.gz").unwrap();
+        let l =
+            Labels::from_file_name("dataset-2/dataset-2_walk-turn-left_active_002.bvh.gz").unwrap();
         assert_eq!(l.content, "walk-turn-left");
         assert_eq!(l.style, "active");
         assert!(Labels::from_file_name("cmu_01_01.bvh").is_none());

@@ -53,7 +53,10 @@ impl FeatureStats {
     /// Population standard deviation per feature, floored at `min_std`.
     pub fn std(&self, min_std: f64) -> Vec<f64> {
         let n = self.count.max(1) as f64;
-        self.m2.iter().map(|s| (s / n).sqrt().max(min_std)).collect()
+        self.m2
+            .iter()
+            .map(|s| (s / n).sqrt().max(min_std))
+            .collect()
     }
 }
 

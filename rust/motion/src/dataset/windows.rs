@@ -13,7 +13,12 @@ pub struct WindowRef {
 /// Cuts windows of `frames` frames every `step` frames from frame 0 of each
 /// clip, keeping a window only if it fits, in list order. `limit` keeps the
 /// first N windows.
-pub fn cut_windows(clips: &[Clip], frames: usize, step: usize, limit: Option<usize>) -> Vec<WindowRef> {
+pub fn cut_windows(
+    clips: &[Clip],
+    frames: usize,
+    step: usize,
+    limit: Option<usize>,
+) -> Vec<WindowRef> {
     let step = step.max(1);
     let mut out = Vec::new();
     for (ci, clip) in clips.iter().enumerate() {

@@ -64,7 +64,10 @@ impl BoneMap {
         T: Into<String>,
     {
         BoneMap {
-            pairs: pairs.into_iter().map(|(s, t)| (s.into(), t.into())).collect(),
+            pairs: pairs
+                .into_iter()
+                .map(|(s, t)| (s.into(), t.into()))
+                .collect(),
         }
     }
 
@@ -94,7 +97,10 @@ impl BoneMap {
 
     /// The source joint that drives `target`, if any.
     pub fn source_of(&self, target: &str) -> Option<&str> {
-        self.pairs.iter().find(|(_, t)| t == target).map(|(s, _)| s.as_str())
+        self.pairs
+            .iter()
+            .find(|(_, t)| t == target)
+            .map(|(s, _)| s.as_str())
     }
 
     /// Checks the map against both skeletons and reports every problem at once as
@@ -143,18 +149,26 @@ impl BoneMap {
             }
         }
         if !repeated.is_empty() {
-            problems.push(format!("target joint(s) {} mapped more than once", quoted(&repeated)));
+            problems.push(format!(
+                "target joint(s) {} mapped more than once",
+                quoted(&repeated)
+            ));
         }
 
         // Required joints are enforced on targets that use canonical names.
-        let canonical_target = canonical::REQUIRED.iter().all(|n| target.index_of(n).is_some());
+        let canonical_target = canonical::REQUIRED
+            .iter()
+            .all(|n| target.index_of(n).is_some());
         let missing: Vec<&str> = canonical::REQUIRED
             .iter()
             .copied()
             .filter(|name| canonical_target && self.source_of(name).is_none())
             .collect();
         if !missing.is_empty() {
-            problems.push(format!("required target joint(s) {} not mapped", quoted(&missing)));
+            problems.push(format!(
+                "required target joint(s) {} not mapped",
+                quoted(&missing)
+            ));
         }
 
         if self.pairs.is_empty() {
@@ -162,7 +176,10 @@ impl BoneMap {
         } else if unknown_tgt.is_empty() {
             let tops = self.top_targets(target);
             if tops.len() > 1 {
-                let names: Vec<&str> = tops.iter().map(|&j| target.joints[j].name.as_str()).collect();
+                let names: Vec<&str> = tops
+                    .iter()
+                    .map(|&j| target.joints[j].name.as_str())
+                    .collect();
                 problems.push(format!(
                     "mapped target joints must descend from one mapped joint, but {} have no mapped ancestor",
                     quoted(&names)
@@ -180,7 +197,10 @@ impl BoneMap {
     /// Mapped target joints with no mapped proper ancestor (indices into `target`;
     /// names `target` lacks are skipped).
     pub(crate) fn top_targets(&self, target: &Skeleton) -> Vec<usize> {
-        let mapped: Vec<bool> = target.names().map(|n| self.pairs.iter().any(|(_, t)| t == n)).collect();
+        let mapped: Vec<bool> = target
+            .names()
+            .map(|n| self.pairs.iter().any(|(_, t)| t == n))
+            .collect();
         (0..target.len())
             .filter(|&j| {
                 if !mapped[j] {
@@ -205,7 +225,8 @@ impl BoneMap {
 
     /// Reads the JSON form; malformed text is a [`MotionError::BoneMap`].
     pub fn from_json(text: &str) -> Result<BoneMap> {
-        serde_json::from_str(text).map_err(|e| MotionError::BoneMap(format!("invalid bone map JSON: {e}")))
+        serde_json::from_str(text)
+            .map_err(|e| MotionError::BoneMap(format!("invalid bone map JSON: {e}")))
     }
 }
 
@@ -223,7 +244,11 @@ fn dedup(mut v: Vec<&str>) -> Vec<&str> {
 }
 
 fn quoted(names: &[&str]) -> String {
-    names.iter().map(|n| format!("'{n}'")).collect::<Vec<_>>().join(", ")
+    names
+        .iter()
+        .map(|n| format!("'{n}'"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 #[cfg(test)]

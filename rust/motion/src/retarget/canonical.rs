@@ -218,7 +218,11 @@ pub fn skeleton() -> Arc<Skeleton> {
                 .map(|(j, name)| {
                     let mut channels = Vec::with_capacity(6);
                     if j == 0 {
-                        channels.extend([Channel::Xposition, Channel::Yposition, Channel::Zposition]);
+                        channels.extend([
+                            Channel::Xposition,
+                            Channel::Yposition,
+                            Channel::Zposition,
+                        ]);
                     }
                     channels.extend(rot);
                     Joint {
@@ -282,7 +286,8 @@ pub fn bandai_corrections() -> [Quat; 21] {
         let target = skeleton();
         let source = bandai_skeleton();
         let map = super::Preset::Bandai.bone_map();
-        let plan = super::RetargetPlan::new(source, &map, target).expect("the Bandai preset fits the Bandai skeleton");
+        let plan = super::RetargetPlan::new(source, &map, target)
+            .expect("the Bandai preset fits the Bandai skeleton");
         let mut out = [Quat::IDENTITY; 21];
         out.copy_from_slice(plan.corrections());
         out

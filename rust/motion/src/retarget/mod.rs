@@ -34,7 +34,10 @@ pub fn to_canonical(source: &Motion) -> Result<Motion> {
     match Preset::detect(&source.skeleton) {
         Some(p) => to_canonical_with(source, p),
         None => {
-            let tried: Vec<String> = Preset::scores(&source.skeleton).iter().map(|s| s.to_string()).collect();
+            let tried: Vec<String> = Preset::scores(&source.skeleton)
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
             Err(MotionError::BoneMap(format!(
                 "no preset fits the skeleton (root '{}', {} joints); tried {}",
                 source.skeleton.joints[0].name,

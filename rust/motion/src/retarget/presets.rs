@@ -306,20 +306,22 @@ impl Preset {
     /// `skeleton` lacks is dropped when its target is optional and kept as it is
     /// when required, so that [`BoneMap::validate`] names it.
     pub fn bone_map_for(self, skeleton: &Skeleton) -> BoneMap {
-        BoneMap::new(
-            self.table()
-                .iter()
-                .filter_map(|&(src, tgt)| match find_joint(skeleton, src) {
-                    Some(name) => Some((name.to_string(), tgt.to_string())),
-                    None if canonical::is_required(tgt) => Some((src.to_string(), tgt.to_string())),
-                    None => None,
-                }),
-        )
+        BoneMap::new(self.table().iter().filter_map(|&(src, tgt)| {
+            match find_joint(skeleton, src) {
+                Some(name) => Some((name.to_string(), tgt.to_string())),
+                None if canonical::is_required(tgt) => Some((src.to_string(), tgt.to_string())),
+                None => None,
+            }
+        }))
     }
 
     /// How well `skeleton` fits this preset.
     pub fn score(self, skeleton: &Skeleton) -> PresetScore {
-        let names = self.table().iter().map(|p| p.0).chain(self.extra().iter().copied());
+        let names = self
+            .table()
+            .iter()
+            .map(|p| p.0)
+            .chain(self.extra().iter().copied());
         let (mut found, mut total) = (0, 0);
         for n in names {
             total += 1;
@@ -409,7 +411,13 @@ impl PresetScore {
 
 impl fmt::Display for PresetScore {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: {}/{} names", self.preset.name(), self.found, self.total)?;
+        write!(
+            f,
+            "{}: {}/{} names",
+            self.preset.name(),
+            self.found,
+            self.total
+        )?;
         if !self.missing_required.is_empty() {
             write!(f, ", lacks {}", self.missing_required.join(", "))?;
         }
@@ -429,7 +437,10 @@ impl FromStr for Preset {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Preset::parse(s).ok_or_else(|| {
             let known: Vec<&str> = Preset::ALL.iter().map(|p| p.name()).collect();
-            MotionError::BoneMap(format!("unknown preset '{s}' (known: {})", known.join(", ")))
+            MotionError::BoneMap(format!(
+                "unknown preset '{s}' (known: {})",
+                known.join(", ")
+            ))
         })
     }
 }
@@ -446,8 +457,9 @@ pub(crate) fn strip_namespace(name: &str) -> &str {
 /// The skeleton's spelling of preset name `wanted` (see the module doc).
 fn find_joint<'a>(skeleton: &'a Skeleton, wanted: &str) -> Option<&'a str> {
     let w = strip_namespace(wanted);
-    skeleton
-        .names()
-        .find(|n| *n == wanted)
-        .or_else(|| skeleton.names().find(|n| strip_namespace(n).eq_ignore_ascii_case(w)))
+    skeleton.names().find(|n| *n == wanted).or_else(|| {
+        skeleton
+            .names()
+            .find(|n| strip_namespace(n).eq_ignore_ascii_case(w))
+    })
 }

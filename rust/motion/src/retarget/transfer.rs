@@ -66,7 +66,11 @@ pub struct RetargetPlan {
 impl RetargetPlan {
     /// Validates `map` ([`BoneMap::validate`]) and computes the corrections and
     /// the translation scale.
-    pub fn new(source: Arc<Skeleton>, map: &BoneMap, target: Arc<Skeleton>) -> Result<RetargetPlan> {
+    pub fn new(
+        source: Arc<Skeleton>,
+        map: &BoneMap,
+        target: Arc<Skeleton>,
+    ) -> Result<RetargetPlan> {
         map.validate(&source, &target)?;
         let n = target.len();
         let mut source_of = vec![None; n];
@@ -92,7 +96,8 @@ impl RetargetPlan {
             } else if let Some(c) = end_site_arc(&target, &source, j, sj, size_t, size_s) {
                 c
             } else {
-                nearest_mapped_ancestor(&target, &source_of, j).map_or(Quat::IDENTITY, |a| corrections[a])
+                nearest_mapped_ancestor(&target, &source_of, j)
+                    .map_or(Quat::IDENTITY, |a| corrections[a])
             };
         }
 
@@ -140,7 +145,8 @@ impl RetargetPlan {
     /// source frame rate and frame count, and sign-continuous rotations.
     pub fn apply(&self, motion: &Motion) -> Result<Motion> {
         let same = Arc::ptr_eq(&motion.skeleton, &self.source)
-            || (motion.skeleton.len() == self.source.len() && motion.skeleton.names().eq(self.source.names()));
+            || (motion.skeleton.len() == self.source.len()
+                && motion.skeleton.names().eq(self.source.names()));
         if !same {
             return Err(MotionError::Invalid(format!(
                 "the motion's skeleton ({} joints, root '{}') is not the one this retargeting was prepared for ({} joints, root '{}')",
@@ -158,7 +164,13 @@ impl RetargetPlan {
         let per_frame: Vec<(Vec<Vec3>, Vec<Quat>)> = (0..frames)
             .into_par_iter()
             .map_init(
-                || (vec![Vec3::ZERO; ns], vec![Quat::IDENTITY; ns], vec![Quat::IDENTITY; n]),
+                || {
+                    (
+                        vec![Vec3::ZERO; ns],
+                        vec![Quat::IDENTITY; ns],
+                        vec![Quat::IDENTITY; n],
+                    )
+                },
                 |(ps, gs, gt), f| {
                     fk::forward_into(
                         &motion.skeleton,
@@ -225,7 +237,9 @@ fn rest_positions_f64(s: &Skeleton) -> Vec<DVec3> {
 
 /// Largest distance of a rest joint from the root: the skeleton's size.
 fn extent(rest: &[DVec3]) -> f64 {
-    rest.iter().map(|p| (*p - rest[0]).length()).fold(0.0, f64::max)
+    rest.iter()
+        .map(|p| (*p - rest[0]).length())
+        .fold(0.0, f64::max)
 }
 
 /// Relative length below which a bone vector counts as zero.
@@ -255,7 +269,9 @@ fn collect_pairs(
                 continue;
             }
         }
-        collect_pairs(target, source_of, rest_t, rest_s, size_t, size_s, j, sj, c, out);
+        collect_pairs(
+            target, source_of, rest_t, rest_s, size_t, size_s, j, sj, c, out,
+        );
     }
 }
 
@@ -288,7 +304,8 @@ fn align(pairs: &[(DVec3, DVec3)]) -> Option<Quat> {
     }
     let v = v_t.transpose();
     let d = (v * u.transpose()).determinant().signum();
-    let c = v * nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 1.0, d)) * u.transpose();
+    let c =
+        v * nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 1.0, d)) * u.transpose();
     let m = DMat3::from_cols(
         DVec3::new(c[(0, 0)], c[(1, 0)], c[(2, 0)]),
         DVec3::new(c[(0, 1)], c[(1, 1)], c[(2, 1)]),
@@ -299,7 +316,14 @@ fn align(pairs: &[(DVec3, DVec3)]) -> Option<Quat> {
 
 /// Shortest arc between the end sites of target joint `j` and source joint `sj`
 /// when both are non-degenerate.
-fn end_site_arc(target: &Skeleton, source: &Skeleton, j: usize, sj: usize, size_t: f64, size_s: f64) -> Option<Quat> {
+fn end_site_arc(
+    target: &Skeleton,
+    source: &Skeleton,
+    j: usize,
+    sj: usize,
+    size_t: f64,
+    size_s: f64,
+) -> Option<Quat> {
     let et = target.joints[j].end_site?.as_dvec3();
     let es = source.joints[sj].end_site?.as_dvec3();
     if et.length() > DEGENERATE * size_t && es.length() > DEGENERATE * size_s {
@@ -309,7 +333,11 @@ fn end_site_arc(target: &Skeleton, source: &Skeleton, j: usize, sj: usize, size_
     }
 }
 
-fn nearest_mapped_ancestor(target: &Skeleton, source_of: &[Option<usize>], j: usize) -> Option<usize> {
+fn nearest_mapped_ancestor(
+    target: &Skeleton,
+    source_of: &[Option<usize>],
+    j: usize,
+) -> Option<usize> {
     let mut p = target.parent(j);
     while let Some(a) = p {
         if source_of[a].is_some() {
@@ -348,8 +376,9 @@ fn leg_ratio(
             })
             .collect();
         let Some(idx) = idx else { continue };
-        let bones =
-            |rest: &[DVec3], a: usize, b: usize, c: usize| (rest[b] - rest[a]).length() + (rest[c] - rest[b]).length();
+        let bones = |rest: &[DVec3], a: usize, b: usize, c: usize| {
+            (rest[b] - rest[a]).length() + (rest[c] - rest[b]).length()
+        };
         lt += bones(rest_t, idx[0].0, idx[1].0, idx[2].0);
         ls += bones(rest_s, idx[0].1, idx[1].1, idx[2].1);
         if let Some((hips, ut, us)) = up {

@@ -32,7 +32,10 @@ pub fn run(a: Args) -> Result<()> {
 /// This process's command line as `phasemp …`, quoted for a POSIX shell.
 pub(crate) fn command_line(args: impl Iterator<Item = OsString>) -> String {
     let quote = |a: String| {
-        if !a.is_empty() && a.chars().all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c)) {
+        if !a.is_empty()
+            && a.chars()
+                .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c))
+        {
             a
         } else {
             format!("'{}'", a.replace('\'', r"'\''"))

@@ -131,10 +131,13 @@ impl Reporter {
                 loss,
                 learning_rate,
             } => {
-                let bar = self.bar.get_or_insert_with(|| progress::bar(*steps as u64, ""));
+                let bar = self
+                    .bar
+                    .get_or_insert_with(|| progress::bar(*steps as u64, ""));
                 bar.set_message(format!("epoch {epoch} loss {loss:.4}"));
                 bar.set_position(*step as u64 + 1);
-                if bar.is_hidden() && (*step == 0 || self.last_print.elapsed().as_secs_f64() > 30.0) {
+                if bar.is_hidden() && (*step == 0 || self.last_print.elapsed().as_secs_f64() > 30.0)
+                {
                     println!(
                         "  epoch {epoch} step {step}/{steps} loss {loss:.4} lr {learning_rate:.2e} ({:.0}s)",
                         self.started.elapsed().as_secs_f64()
@@ -195,8 +198,15 @@ pub fn run(a: Args) -> Result<()> {
         bar: None,
     };
     let max_epochs = a.max_epochs.unwrap_or(usize::MAX);
-    let report = train_for(&config, &data, &mut |p| reporter.on(p), &a.out, a.resume, max_epochs)
-        .with_context(|| format!("training into {}", a.out.display()))?;
+    let report = train_for(
+        &config,
+        &data,
+        &mut |p| reporter.on(p),
+        &a.out,
+        a.resume,
+        max_epochs,
+    )
+    .with_context(|| format!("training into {}", a.out.display()))?;
     println!(
         "best epoch {}: val mean {:.4} max {:.4} over {} windows; weights in {}",
         report.best_epoch,
@@ -228,7 +238,14 @@ pub fn run(a: Args) -> Result<()> {
     card_data.val_group = (a.val_group != Group::All).then(|| a.val_group.to_string());
     card_data.limit_clips = a.limit_clips;
     let command = super::command_line(std::env::args_os().skip(1));
-    let card = ModelCard::new(command, &config, card_data, &report, full, started.elapsed().as_secs_f64());
+    let card = ModelCard::new(
+        command,
+        &config,
+        card_data,
+        &report,
+        full,
+        started.elapsed().as_secs_f64(),
+    );
     let path = a.out.join(CARD_FILE);
     card.write(&path)?;
     println!("model card: {}", path.display());

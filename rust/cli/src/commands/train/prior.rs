@@ -61,6 +61,11 @@ pub struct Args {
     /// target) in place of x_t.
     #[arg(long)]
     pub encoder_reads_change: bool,
+    /// Gaussian noise (normalised state units) added to each previous state
+    /// the model reads in training, the target unchanged: teaches the model
+    /// to pull a drifting rollout back toward the data (0: none).
+    #[arg(long, default_value_t = defaults().input_noise)]
+    pub input_noise: f32,
     /// A PAE model folder for the phase (default: the embedded PAE).
     #[arg(long)]
     pub pae: Option<PathBuf>,
@@ -86,6 +91,7 @@ impl Args {
         c.learning_rate = self.lr;
         c.kl_weight = self.kl_weight;
         c.seed = self.seed;
+        c.input_noise = self.input_noise;
         c.model.hidden = self.hidden;
         c.model.siren_omega = self.siren_omega;
         c.model.encoder_reads_change = self.encoder_reads_change.then_some(true);
@@ -120,7 +126,10 @@ pub fn run(a: Args) -> Result<()> {
             b.set_message(format!("epoch {epoch} loss {loss:.4}"));
             b.set_position(step as u64 + 1);
             if b.is_hidden() && (step == 0 || last_print.elapsed().as_secs_f64() > 60.0) {
-                println!("  epoch {epoch} step {step}/{steps} loss {loss:.4} ({:.0}s)", started.elapsed().as_secs_f64());
+                println!(
+                    "  epoch {epoch} step {step}/{steps} loss {loss:.4} ({:.0}s)",
+                    started.elapsed().as_secs_f64()
+                );
                 last_print = Instant::now();
             }
         },
@@ -135,7 +144,11 @@ pub fn run(a: Args) -> Result<()> {
         report.best_dir.display()
     );
     if report.history.len() < req.config.epochs {
-        println!("stopped after {} of {} epochs; run again with --resume to go on", report.history.len(), req.config.epochs);
+        println!(
+            "stopped after {} of {} epochs; run again with --resume to go on",
+            report.history.len(),
+            req.config.epochs
+        );
     }
     Ok(())
 }
@@ -154,25 +167,50 @@ mod tests {
     #[test]
     fn the_shipped_models_commands_build_their_configs() {
         // The default command and its ablation.
-        let phase = Cli::parse_from(["x", "--data", "../shared/data/bandai", "--out", "/tmp/prior-train/phase"]);
+        let phase = Cli::parse_from([
+            "x",
+            "--data",
+            "../shared/data/bandai",
+            "--out",
+            "/tmp/prior-train/phase",
+        ]);
         let want = defaults();
         assert_eq!(phase.args.request(String::new()).effective_config(), want);
-        let ablation = Cli::parse_from(["x", "--data", "../shared/data/bandai", "--out", "/tmp/prior-train/nophase", "--no-phase"]);
+        let ablation = Cli::parse_from([
+            "x",
+            "--data",
+            "../shared/data/bandai",
+            "--out",
+            "/tmp/prior-train/nophase",
+            "--no-phase",
+        ]);
         let mut no_phase = want.clone();
         no_phase.model.phase_features = 0;
-        assert_eq!(ablation.args.request(String::new()).effective_config(), no_phase);
+        assert_eq!(
+            ablation.args.request(String::new()).effective_config(),
+            no_phase
+        );
         // Each shipped card's recorded command rebuilds the config it records,
         // and the two shipped models differ only by the phase inputs.
         let mut configs = Vec::new();
         for dir in ["phase", "nophase"] {
-            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../prior/model").join(dir).join("model_card.json");
-            let card: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../prior/model")
+                .join(dir)
+                .join("model_card.json");
+            let card: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
             let stored: TrainingConfig = serde_json::from_value(card["config"].clone()).unwrap();
             let command = card["command"].as_str().unwrap();
             let words: Vec<&str> = command.split_whitespace().collect();
             assert_eq!(&words[..3], ["phasemp", "train", "prior"], "{command}");
             let rebuilt = Cli::parse_from(std::iter::once("x").chain(words[3..].iter().copied()));
-            assert_eq!(rebuilt.args.request(String::new()).effective_config(), stored, "{}", path.display());
+            assert_eq!(
+                rebuilt.args.request(String::new()).effective_config(),
+                stored,
+                "{}",
+                path.display()
+            );
             configs.push(stored);
         }
         let mut without = configs[0].clone();
