@@ -116,7 +116,7 @@ def test_cancelled_run_leaves_nothing(walk: Any, addon: Any, monkeypatch: pytest
     token.cancel()
     jobs = addon.core.jobs
     run_now = jobs.run_now
-    monkeypatch.setattr(jobs, "run_now", lambda work, t=None: run_now(work, token))
+    monkeypatch.setattr(jobs, "run_now", lambda work, t=None, r=None: run_now(work, token, r))
     original = walk.animation_data.action
     before = snapshot(original)
     names = {a.name for a in bpy.data.actions}

@@ -166,6 +166,40 @@ def test_cancelled_job_returns_nothing() -> None:
     assert ok.error is None and ok.progress == 1.0 and "bone" in ok.result  # type: ignore[operator]
 
 
+def test_job_warnings_reach_the_caller() -> None:
+    def work(progress, cancel):  # type: ignore[no-untyped-def]
+        progress(0.5)
+        jobs.warn(progress, "clip 2 diverged")
+        return 7
+
+    job = jobs.Job(work).start()
+    job.wait(10)
+    assert job.result == 7 and job.progress == 0.5 and job.warnings == ["clip 2 diverged"]
+    reporter = jobs.Reporter()
+    assert jobs.run_now(work, None, reporter) == 7 and reporter.warnings == ["clip 2 diverged"]
+    jobs.warn(lambda f: None, "nowhere to go")  # a plain callback: no error
+    jobs.warn(None, "nowhere to go")
+
+
+def test_a_diverged_fit_warns_the_user() -> None:
+    from phasemp_blender.core import learned
+
+    class FakeFit:
+        motion = "the motion"
+        clips = [
+            {"first_frame": 0, "frames": 91, "diverged": False},
+            {"first_frame": 90, "frames": 91, "diverged": True},
+        ]
+
+    reporter = jobs.Reporter()
+    assert learned.fitted(FakeFit(), reporter) == "the motion"  # type: ignore[arg-type]
+    assert len(reporter.warnings) == 1 and "frames 90–180" in reporter.warnings[0]
+    FakeFit.clips[1]["diverged"] = False
+    quiet = jobs.Reporter()
+    learned.fitted(FakeFit(), quiet)  # type: ignore[arg-type]
+    assert quiet.warnings == []
+
+
 def test_bone_map_problems() -> None:
     src = phasemp.load_bvh(BANDAI[0])
     preset, mapping = bonemap.auto_map(src.names)

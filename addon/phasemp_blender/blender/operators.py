@@ -148,22 +148,26 @@ class _Runner:
             self.report({"ERROR"}, f"PhaseMP: unexpected error ({type(e).__name__}: {e})")  # type: ignore[attr-defined]
         return {"CANCELLED"}
 
-    def _done(self, context: Any, finish: Finish, result: Any) -> set[str]:
+    def _done(self, context: Any, finish: Finish, result: Any, warnings: list[str]) -> set[str]:
         try:
             msg = finish(context, result)
         except Exception as e:
             return self._fail(e)
-        self.report({"INFO"}, f"PhaseMP: {msg}")  # type: ignore[attr-defined]
+        if warnings:
+            self.report({"WARNING"}, f"PhaseMP: {msg}; " + "; ".join(warnings))  # type: ignore[attr-defined]
+        else:
+            self.report({"INFO"}, f"PhaseMP: {msg}")  # type: ignore[attr-defined]
         return {"FINISHED"}
 
     def run_sync(self, context: Any, token: phasemp.CancelToken | None = None) -> set[str]:
         """The whole run in the calling thread (``execute()``; scripts and tests)."""
+        reporter = jobs.Reporter()
         try:
             work, finish = self.prepare(context)
-            result = jobs.run_now(work, token)
+            result = jobs.run_now(work, token, reporter)
         except Exception as e:
             return self._fail(e)
-        return self._done(context, finish, result)
+        return self._done(context, finish, result, reporter.warnings)
 
     def execute(self, context: Any) -> set[str]:
         return self.run_sync(context)
@@ -217,7 +221,7 @@ class _Runner:
         if job.error is not None:
             return self._fail(job.error)
         assert self._finish is not None
-        return self._done(context, self._finish, job.result)
+        return self._done(context, self._finish, job.result, job.warnings)
 
     def cancel(self, context: Any) -> None:
         if self._job is not None:

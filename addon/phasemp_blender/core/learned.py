@@ -16,6 +16,8 @@ import numpy as np
 import numpy.typing as npt
 import phasemp
 
+from . import jobs
+
 PRIOR_FPS = 30.0
 
 _models: dict[str, phasemp.Model] = {}
@@ -29,6 +31,16 @@ def model(use_phase: bool = True) -> phasemp.Model:
         if name not in _models:
             _models[name] = phasemp.Model(name)
         return _models[name]
+
+
+def fitted(fit: phasemp.Fit, progress: Callable[[float], None] | None) -> phasemp.Motion:
+    """The motion of ``fit``; when a clip of it diverged (its best iterate was
+    kept), a warning for the user goes to ``progress`` (a :class:`jobs.Reporter`)."""
+    bad = [c for c in fit.clips if c["diverged"]]
+    if bad:
+        spans = ", ".join(f"frames {c['first_frame']}–{c['first_frame'] + c['frames'] - 1}" for c in bad)
+        jobs.warn(progress, f"the fit diverged at 30-fps {spans} (the best iterate was kept; check those frames)")
+    return fit.motion
 
 
 def _with_frames(m: phasemp.Motion, frames: int) -> phasemp.Motion:
@@ -73,7 +85,7 @@ def denoise(
 ) -> phasemp.Motion:
     return at_prior_rate(
         motion, np.ones(motion.frames, dtype=bool),
-        lambda m, k: phasemp.denoise(m, model=model(use_phase), progress=progress, cancel=cancel).motion,
+        lambda m, k: fitted(phasemp.denoise(m, model=model(use_phase), progress=progress, cancel=cancel), progress),
     )
 
 
@@ -86,7 +98,7 @@ def inbetween(
 ) -> phasemp.Motion:
     return at_prior_rate(
         motion, known,
-        lambda m, k: phasemp.inbetween(m, k, model=model(use_phase), progress=progress, cancel=cancel).motion,
+        lambda m, k: fitted(phasemp.inbetween(m, k, model=model(use_phase), progress=progress, cancel=cancel), progress),
     )
 
 
@@ -171,7 +183,7 @@ def track(
     few trackers) or ``"fill"`` (markers on most joints, with gaps and
     occlusions); it picks the fit's weights."""
     p30 = resample_positions(positions, fps)
-    out = phasemp.fit_positions(p30, task=task, model=model(use_phase), progress=progress, cancel=cancel).motion
+    out = fitted(phasemp.fit_positions(p30, task=task, model=model(use_phase), progress=progress, cancel=cancel), progress)
     if abs(fps - PRIOR_FPS) <= 1e-3:
         return out
     return _with_frames(phasemp.resample(out, fps), positions.shape[0])
@@ -192,7 +204,7 @@ def lift(
     ``out_fps`` over the same span."""
     k30 = resample_positions(keypoints, fps)
     c30 = np.nan_to_num(resample_positions(confidence.astype(np.float32), fps), nan=0.0)
-    out = phasemp.lift2d(k30, c30, camera=camera, model=model(use_phase), progress=progress, cancel=cancel).motion
+    out = fitted(phasemp.lift2d(k30, c30, camera=camera, model=model(use_phase), progress=progress, cancel=cancel), progress)
     if abs(out_fps - PRIOR_FPS) <= 1e-3:
         return out
     span = int(np.floor((keypoints.shape[0] - 1) * out_fps / fps + 1e-6)) + 1
