@@ -86,6 +86,12 @@ impl Stage3Config {
             formulation: Formulation::Collocation { dynamics: 10.0 },
         }
     }
+
+    /// The same with collocation's dynamics weight set to `dynamics`.
+    pub fn with_dynamics(mut self, dynamics: f32) -> Stage3Config {
+        self.formulation = Formulation::Collocation { dynamics };
+        self
+    }
 }
 
 /// How the motion is parameterised.

@@ -27,7 +27,9 @@ pub struct DenoiseConfig {
 
 impl Default for DenoiseConfig {
     /// The seed's Table 2 row for 3D denoising (λ_obs 0.5, λ_prior 1e-3,
-    /// λ_reg 1, λ_phase 0.2) as the start.
+    /// λ_reg 1, λ_phase 0.2) as the start; collocation's dynamics weight 30
+    /// (tuned on val, denoise jitter, first 10 windows, shipped priors: MPJPE
+    /// 17.06 / 16.97 / 16.70 / 16.33 mm at weights 1 / 3 / 10 / 30).
     fn default() -> DenoiseConfig {
         DenoiseConfig {
             stage3: Stage3Config::with_weights(Weights {
@@ -39,7 +41,8 @@ impl Default for DenoiseConfig {
                 phase: 0.2,
                 ground: 1.0,
                 keypoints: 0.0,
-            }),
+            })
+            .with_dynamics(30.0),
             cutoff_hz: 3.0,
         }
     }

@@ -39,7 +39,9 @@ pub struct InbetweenConfig {
 
 impl Default for InbetweenConfig {
     /// The seed's Table 2 row for in-betweening (λ_obs 1, λ_prior 1e-3,
-    /// λ_reg 0.1, λ_phase 0.2) as the start.
+    /// λ_reg 0.1, λ_phase 0.2) as the start; collocation's dynamics weight 1
+    /// (tuned on val, keys K = 30, first 10 windows, shipped priors: MPJPE
+    /// 62.7 / 63.8 / 65.6 / 67.1 mm at weights 1 / 3 / 10 / 30).
     fn default() -> InbetweenConfig {
         InbetweenConfig {
             stage1: KeyCurve::Interp,
@@ -52,7 +54,8 @@ impl Default for InbetweenConfig {
                 phase: 0.2,
                 ground: 0.1,
                 keypoints: 0.0,
-            }),
+            })
+            .with_dynamics(1.0),
         }
     }
 }

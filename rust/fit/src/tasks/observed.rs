@@ -41,6 +41,10 @@ impl ObservedConfig {
     /// The seed's Table 2 rows as the start: sparse 3D fitting (λ_obs 1,
     /// λ_prior 5e-4, λ_reg 0.1, λ_phase 0.1) for `Fill` and `Track`;
     /// Video2Motion (λ_2d 1e-3, λ_prior 0.05, λ_reg 2, λ_phase 0.4) for `Lift2d`.
+    /// Collocation's dynamics weight: 1 for `Track` (tuned on val, sparse, first
+    /// 10 windows, shipped priors: MPJPE 55.42 / 55.59 / 55.85 mm at weights
+    /// 1 / 3 / 10), 10 for `Fill` (occlusion lower body: occluded 168.7 mm at
+    /// 10 against 169.6 at 1) and `Lift2d`.
     pub fn for_task(task: ObservedTask) -> ObservedConfig {
         let (obs, keypoints, prior, reg, phase) = match task {
             ObservedTask::Fill | ObservedTask::Track => (1.0, 0.0, 5e-4, 0.1, 0.1),
@@ -62,7 +66,8 @@ impl ObservedConfig {
                 ground: reg,
                 phase,
                 keypoints,
-            }),
+            })
+            .with_dynamics(if task == ObservedTask::Track { 1.0 } else { 10.0 }),
         }
     }
 }
