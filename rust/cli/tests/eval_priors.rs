@@ -3,7 +3,10 @@
 //! prior on val before shipping it), and a folder of the wrong kind is refused.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
+
+mod common;
+use common::text;
 
 fn repo(path: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -25,18 +28,7 @@ fn eval(extra: &[&str]) -> Output {
     ];
     args.extend_from_slice(&["--limit", "1", "--no-cache"]);
     args.extend_from_slice(extra);
-    Command::new(env!("CARGO_BIN_EXE_phasemp"))
-        .args(&args)
-        .output()
-        .expect("phasemp runs")
-}
-
-fn text(out: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    )
+    common::phasemp(&args, None)
 }
 
 #[test]

@@ -2,7 +2,10 @@
 //! made from the bundled sample clip.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
+
+mod common;
+use common::text;
 
 use phasemp_eval::camera::Camera;
 use phasemp_motion::bvh::{self, ReadOptions};
@@ -16,18 +19,7 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn phasemp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_phasemp"))
-        .args(args)
-        .output()
-        .expect("phasemp runs")
-}
-
-fn text(out: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    )
+    common::phasemp(args, None)
 }
 
 /// World positions of the canonical joints of 45 frames of the walk sample.

@@ -1,7 +1,10 @@
 //! `phasemp phase` and `phasemp train pae`, run as a user runs them.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
+
+mod common;
+use common::text;
 
 use phasemp_motion::bvh::{self, ReadOptions, WriteOptions};
 
@@ -18,20 +21,8 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn phasemp(args: &[&str], cache: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_phasemp"))
-        .args(args)
-        // Keep the clip cache of training runs out of the user's cache.
-        .env("PHASEMP_CACHE", cache)
-        .output()
-        .expect("phasemp runs")
-}
-
-fn text(out: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    )
+    // Keep the clip cache of training runs out of the user's cache.
+    common::phasemp(args, Some(cache))
 }
 
 /// Each of `shift`, `frequency`, `amplitude`, `offset` as `[frames][channels]`.

@@ -67,7 +67,11 @@ impl ObservedConfig {
                 phase,
                 keypoints,
             })
-            .with_dynamics(if task == ObservedTask::Track { 1.0 } else { 10.0 }),
+            .with_dynamics(if task == ObservedTask::Track {
+                1.0
+            } else {
+                10.0
+            }),
         }
     }
 }
