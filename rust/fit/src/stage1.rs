@@ -16,6 +16,12 @@
 //! everything for `body_iterations` (70). Frames where nothing is observed
 //! are filled by interpolating their neighbours' fitted poses (root LERP,
 //! local SLERP) after each part, so a gap starts from the poses around it.
+//! Limbs that nothing observes in the whole window (no position, no keypoint
+//! on the joint or below it — the legs of `occlusion/lowerbody`) have no
+//! gradient but smoothness, so they would hang from whatever tilt the root
+//! takes to fit the spine; after each part they are set standing instead:
+//! the rest pose turned by the heading (yaw) of the joint they hang from,
+//! straight below it whatever its pitch and roll (see [`stand_unseen`]).
 //!
 //! The gradient of a joint's rotation is the torque of the position
 //! gradients of its descendants about it: for a world-axis rotation at joint
@@ -26,7 +32,7 @@ use glam::{Quat, Vec2, Vec3};
 use phasemp_eval::baselines::interp_motion;
 use phasemp_eval::camera::Camera;
 use phasemp_motion::retarget::canonical;
-use phasemp_motion::Motion;
+use phasemp_motion::{Motion, Skeleton};
 use phasemp_prior::state::JOINTS;
 
 use crate::adam::Adam;
@@ -122,7 +128,9 @@ pub fn fit(
             "nothing is observed: no position has a weight and no keypoint a confidence".into(),
         ));
     }
+    let unseen = unseen_joints(obs, &init.skeleton);
     let mut motion = fill_unobserved(init, &observed)?;
+    stand_unseen(&mut motion, &unseen);
     let mut solver = Solver::new(&motion, config);
     let total = config.root_iterations + config.body_iterations;
     for it in 0..total {
@@ -130,14 +138,79 @@ pub fn fit(
         let body = it >= config.root_iterations;
         if it == config.root_iterations {
             motion = fill_unobserved(&motion, &observed)?;
+            stand_unseen(&mut motion, &unseen);
             solver.reset();
         }
         solver.step(&mut motion, obs, config, body);
     }
-    let motion = fill_unobserved(&motion, &observed)?;
+    let mut motion = fill_unobserved(&motion, &observed)?;
+    stand_unseen(&mut motion, &unseen);
     let terms = Solver::new(&motion, config).energy(&motion, obs, config);
     control.tick(total, total)?;
     Ok((motion, terms))
+}
+
+/// Per joint: nothing observes it or any joint below it in any frame (no
+/// position weight, no keypoint confidence).
+pub fn unseen_joints(obs: &Observations, skeleton: &Skeleton) -> Vec<bool> {
+    let frames = obs.frames();
+    let mut seen: Vec<bool> = (0..JOINTS)
+        .map(|j| {
+            (0..frames).any(|t| {
+                let k = t * JOINTS + j;
+                obs.weights[k] > 0.0
+                    || obs
+                        .keypoints
+                        .as_ref()
+                        .is_some_and(|kp| kp.confidence[k] > 0.0)
+            })
+        })
+        .collect();
+    // Parents come before their children: a child's sight reaches its parent.
+    for j in (1..JOINTS).rev() {
+        if seen[j] {
+            if let Some(p) = skeleton.parent(j) {
+                seen[p] = true;
+            }
+        }
+    }
+    seen.iter().map(|s| !s).collect()
+}
+
+/// Puts every limb that `unseen` marks in the rest pose, turned by the heading
+/// of the joint it hangs from: at the top of such a limb the global rotation
+/// becomes the yaw part of the parent's (the rest pose faces +Z), below it
+/// every local rotation becomes the identity. The root is never changed.
+pub fn stand_unseen(motion: &mut Motion, unseen: &[bool]) {
+    if !unseen.iter().skip(1).any(|u| *u) {
+        return;
+    }
+    let n = motion.joints();
+    let parents: Vec<Option<usize>> = (0..n).map(|j| motion.skeleton.parent(j)).collect();
+    let mut globals = vec![Quat::IDENTITY; n];
+    for t in 0..motion.frames() {
+        let base = t * n;
+        for j in 0..n {
+            let Some(p) = parents[j] else {
+                globals[j] = motion.rotations[base];
+                continue;
+            };
+            if unseen[j] && j > 0 {
+                motion.rotations[base + j] = if unseen[p] && p > 0 {
+                    Quat::IDENTITY
+                } else {
+                    let forward = globals[p] * Vec3::Z;
+                    let heading = if forward.x.abs() + forward.z.abs() > 1e-6 {
+                        forward.x.atan2(forward.z)
+                    } else {
+                        0.0
+                    };
+                    (globals[p].inverse() * Quat::from_rotation_y(heading)).normalize()
+                };
+            }
+            globals[j] = globals[p] * motion.rotations[base + j];
+        }
+    }
 }
 
 /// Replaces the poses of unobserved frames by interpolation between the

@@ -81,6 +81,43 @@ fn stage1_fits_seen_positions_and_fills_a_gap_from_its_neighbours() {
 }
 
 #[test]
+fn stage1_stands_legs_that_nothing_observes_below_the_hips() {
+    let motion = sample(40);
+    let skeleton = motion.skeleton.clone();
+    let leg = |j: usize| {
+        let name = skeleton.joints[j].name.as_str();
+        name.contains("Leg") || name.starts_with("Foot") || name.starts_with("Toes")
+    };
+    let obs = positions_seen(&motion, |_, j| !leg(j));
+    let fitted = stage1_only(&obs, 30.0, &Stage1Config::default(), &mut Control::none()).unwrap();
+    let p = fitted.global_positions();
+    let index = |n: &str| skeleton.index_of(n).unwrap();
+    for t in 0..fitted.frames() {
+        for side in ["L", "R"] {
+            let hip = p[t * JOINTS + index(&format!("UpperLeg_{side}"))];
+            let ankle = p[t * JOINTS + index(&format!("Foot_{side}"))];
+            let toes = p[t * JOINTS + index(&format!("Toes_{side}"))];
+            let knee = p[t * JOINTS + index(&format!("LowerLeg_{side}"))];
+            // Straight down from the hip joint, whatever the tilt of the Hips…
+            let drop = hip - ankle;
+            assert!(
+                Vec2::new(drop.x, drop.z).length() < 1e-3 * drop.y,
+                "frame {t} {side}: ankle {ankle} not below hip {hip}"
+            );
+            assert!((knee.y - (hip.y + ankle.y) / 2.0).abs() < 0.1);
+            // …and the foot points where the body faces, level.
+            let foot = toes - ankle;
+            assert!(foot.y.abs() < 1e-3, "frame {t} {side}: foot {foot}");
+        }
+    }
+    // The seen part is still fitted.
+    assert!(error_where(&fitted, &motion, |_, j| !leg(j)) < 0.03);
+    // The sample walks: standing legs are within a stride of its swinging ones.
+    let legs_error = error_where(&fitted, &motion, |_, j| leg(j));
+    assert!(legs_error < 0.25, "legs: {legs_error} m");
+}
+
+#[test]
 fn stage1_lifts_keypoints_seen_by_a_camera() {
     let motion = sample(45);
     let camera = Camera::benchmark();
