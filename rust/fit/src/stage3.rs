@@ -48,6 +48,24 @@ impl Schedule {
     pub fn iterations_per_clip(&self) -> usize {
         self.warm_iterations + self.latent_iterations + self.joint_iterations
     }
+
+    /// This schedule with `total` iterations per clip (≥ 1), split between its
+    /// three parts in its own proportions (the seed's 30 : 25 : 15); the last
+    /// part gets what rounding leaves. Collocation moves every variable in
+    /// every iteration, so there only the total counts.
+    pub fn with_iterations(self, total: usize) -> Schedule {
+        let total = total.max(1);
+        let own = self.iterations_per_clip().max(1);
+        let part = |n: usize| (n * total + own / 2) / own;
+        let warm_iterations = part(self.warm_iterations).min(total);
+        let latent_iterations = part(self.latent_iterations).min(total - warm_iterations);
+        Schedule {
+            warm_iterations,
+            latent_iterations,
+            joint_iterations: total - warm_iterations - latent_iterations,
+            ..self
+        }
+    }
 }
 
 /// Settings of stage 3.
@@ -378,4 +396,26 @@ pub fn run(
         clips: reports,
         world,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_schedule_scales_in_its_own_proportions() {
+        let seed = Schedule::default();
+        assert_eq!(seed.with_iterations(70), seed);
+        let half = seed.with_iterations(35);
+        assert_eq!(
+            (half.warm_iterations, half.latent_iterations, half.joint_iterations),
+            (15, 13, 7)
+        );
+        for total in [1, 2, 3, 10, 21, 140] {
+            let s = seed.with_iterations(total);
+            assert_eq!(s.iterations_per_clip(), total, "{total}");
+            assert_eq!((s.clip_frames, s.warm_frames), (90, 15));
+        }
+        assert_eq!(seed.with_iterations(0).iterations_per_clip(), 1);
+    }
 }

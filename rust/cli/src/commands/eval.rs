@@ -59,6 +59,9 @@ pub struct Args {
     /// Multiplies each task's λ_prior (the latents under the prior) by this factor.
     #[arg(long)]
     pub prior_scale: Option<f32>,
+    /// Stage-3 iterations per clip of the learned methods (default: the seed's 70).
+    #[arg(long)]
+    pub iterations: Option<usize>,
     /// A prior folder from `phasemp train prior` for the `phasemp` method
     /// (default: the embedded one).
     #[arg(long, value_name = "DIR")]
@@ -74,6 +77,7 @@ struct FitTuning<'a> {
     shooting: bool,
     dynamics: Option<f32>,
     prior_scale: Option<f32>,
+    iterations: Option<usize>,
     /// Trained prior folders replacing the embedded `phasemp` / `nophase` priors.
     prior: Option<&'a Path>,
     nophase_prior: Option<&'a Path>,
@@ -90,6 +94,9 @@ impl FitTuning<'_> {
         ] {
             if let Some(k) = self.prior_scale {
                 s.weights.prior *= k;
+            }
+            if let Some(n) = self.iterations {
+                s.schedule = s.schedule.with_iterations(n);
             }
             if self.shooting {
                 s.formulation = Formulation::Shooting;
@@ -256,6 +263,9 @@ pub fn run(a: Args) -> Result<()> {
     if a.variant.is_some() && tasks.len() > 1 {
         bail!("--variant needs a single task");
     }
+    if a.iterations == Some(0) {
+        bail!("--iterations must be at least 1");
+    }
     let list = resolve(&a.data, &a.list);
     let clips = load(&a.data, &list, a.no_cache, "clips")?;
     let split = list
@@ -282,6 +292,7 @@ pub fn run(a: Args) -> Result<()> {
             },
             dynamics: a.dynamics,
             prior_scale: a.prior_scale,
+            iterations: a.iterations,
             prior: a.prior.as_deref(),
             nophase_prior: a.nophase_prior.as_deref(),
         };
