@@ -86,6 +86,23 @@ def test_inbetween_rejects_bad_input(walk: phasemp.Motion, model: phasemp.Model)
         phasemp.inbetween(raw, _keys(FRAMES, 20), model=model)
 
 
+def test_iterations_set_how_long_stage3_runs(walk: phasemp.Motion, model: phasemp.Model) -> None:
+    known = _keys(walk.frames, 20)
+    reports: dict[int | None, int] = {}
+    for n in (None, 10):
+        seen: list[float] = []
+        fit = phasemp.inbetween(walk, known, model=model, iterations=n, progress=seen.append)
+        np.testing.assert_allclose(fit.motion.rotations[known], walk.rotations[known], atol=1e-6)
+        assert _positions_error(fit.motion, walk) < 0.15
+        reports[n] = len(seen)
+    # One report per iteration: 10 per clip run in fewer than the seed's 70.
+    assert reports[10] < reports[None] / 3
+    with pytest.raises(phasemp.InputError, match="iterations"):
+        phasemp.denoise(walk, model=model, iterations=0)
+    with pytest.raises(phasemp.InputError, match="iterations"):
+        phasemp.fit_positions(walk.global_positions(), iterations=-3)
+
+
 def test_denoise_lowers_the_noise(walk: phasemp.Motion, model: phasemp.Model) -> None:
     rng = np.random.default_rng(1)
     t = walk.translations.copy()

@@ -30,6 +30,7 @@ def test_registered(extension: Any) -> None:
     props = bpy.context.scene.phasemp.bl_rna.properties
     assert "PHASEMP_INBETWEEN" in {i.identifier for i in props["inbetween_method"].enum_items}
     assert "PHASEMP_DENOISE" in {i.identifier for i in props["smooth_method"].enum_items}
+    assert props["iterations"].default == 70 and props["iterations"].hard_min == 1
 
 
 def test_learned_inbetween_keeps_keys(walk: Any) -> None:
@@ -55,6 +56,22 @@ def test_learned_inbetween_keeps_keys(walk: Any) -> None:
         line = np.interp(k[:, 0], orig[:, 0], orig[:, 1])
         filled += int(np.abs(k[:, 1] - line).max() > 1e-4)
     assert filled > 10
+
+
+def test_learned_inbetween_takes_fewer_iterations(walk: Any) -> None:
+    original = walk.animation_data.action
+    keep_only_keys(original, KEY_FRAMES)
+    before = snapshot(original)
+    _range()
+    assert bpy.ops.phasemp.inbetween(inbetween_method="PHASEMP_INBETWEEN", iterations=3) == {"FINISHED"}
+    new = walk.animation_data.action
+    assert new != original
+    assert_same(snapshot(original), before)
+    for fc in _bone_curves(new):
+        k = keys(fc)
+        orig = before[(fc.data_path, fc.array_index)][0].reshape(-1, 2)
+        at = np.searchsorted(k[:, 0], orig[:, 0])
+        assert k[at, 1].tobytes() == orig[:, 1].tobytes(), fc.data_path
 
 
 @pytest.mark.parametrize("fps", [30, 24])

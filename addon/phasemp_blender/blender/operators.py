@@ -27,6 +27,7 @@ from .properties import (
     INBETWEEN_METHODS,
     SMOOTH_METHODS,
     cutoff_prop,
+    iterations_prop,
     order_prop,
     polyorder_prop,
     tracker_task_prop,
@@ -281,6 +282,7 @@ class PHASEMP_OT_smooth(_ActionTask, bpy.types.Operator):
     window: window_prop()  # type: ignore[valid-type]
     polyorder: polyorder_prop()  # type: ignore[valid-type]
     use_phase: use_phase_prop()  # type: ignore[valid-type]
+    iterations: iterations_prop()  # type: ignore[valid-type]
 
     def _method_id(self, context: Any) -> str:
         return str(self._setting(context, "smooth_method"))
@@ -295,6 +297,7 @@ class PHASEMP_OT_inbetween(_ActionTask, bpy.types.Operator):
 
     inbetween_method: EnumProperty(name="Method", items=INBETWEEN_METHODS)  # type: ignore[valid-type]
     use_phase: use_phase_prop()  # type: ignore[valid-type]
+    iterations: iterations_prop()  # type: ignore[valid-type]
 
     def _method_id(self, context: Any) -> str:
         return str(self._setting(context, "inbetween_method"))
@@ -427,6 +430,7 @@ class PHASEMP_OT_track(_BodyFit, bpy.types.Operator):
     bl_label = "Track Trackers"
 
     use_phase: use_phase_prop()  # type: ignore[valid-type]
+    iterations: iterations_prop()  # type: ignore[valid-type]
     tracker_task: tracker_task_prop()  # type: ignore[valid-type]
 
     def prepare(self, context: Any) -> tuple[Work, Finish]:
@@ -451,10 +455,13 @@ class PHASEMP_OT_track(_BodyFit, bpy.types.Operator):
             scene.frame_set(here)
         fps = scene_fps(scene)
         use_phase = bool(self._setting(context, "use_phase"))
+        iterations = int(self._setting(context, "iterations"))
         tracker_task = str(self._setting(context, "tracker_task")).lower()
 
         def work(progress: Callable[[float], None], cancel: phasemp.CancelToken) -> Any:
-            return target.pose(learned.track(positions, fps, use_phase, tracker_task, progress, cancel))
+            return target.pose(
+                learned.track(positions, fps, use_phase, tracker_task, progress, cancel, iterations=iterations)
+            )
 
         def finish(context: Any, pose: Any) -> str:
             new, old = target.write(frames, pose, "phasemp_track")
@@ -488,6 +495,7 @@ class PHASEMP_OT_lift2d(_BodyFit, bpy.types.Operator):
 
     filepath: StringProperty(name="Keypoints", subtype="FILE_PATH")  # type: ignore[valid-type]
     use_phase: use_phase_prop()  # type: ignore[valid-type]
+    iterations: iterations_prop()  # type: ignore[valid-type]
 
     def prepare(self, context: Any) -> tuple[Work, Finish]:
         target = BodyTarget(context)
@@ -500,11 +508,14 @@ class PHASEMP_OT_lift2d(_BodyFit, bpy.types.Operator):
         fps = scene_fps(context.scene)
         start = s.frame_start if s.range_mode == "CUSTOM" else context.scene.frame_start
         use_phase = bool(self._setting(context, "use_phase"))
+        iterations = int(self._setting(context, "iterations"))
         frames_out: list[Any] = []
 
         def work(progress: Callable[[float], None], cancel: phasemp.CancelToken) -> Any:
             points, confidence, file_camera, file_fps = phasemp.load_keypoints(path)
-            body = learned.lift(points, confidence, cam or file_camera, file_fps, fps, use_phase, progress, cancel)
+            body = learned.lift(
+                points, confidence, cam or file_camera, file_fps, fps, use_phase, progress, cancel, iterations=iterations
+            )
             frames_out.append(np.arange(start, start + body.frames))
             return target.pose(camera_mod.world_to_object(body, placement))
 

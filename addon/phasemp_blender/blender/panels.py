@@ -127,6 +127,7 @@ class PHASEMP_PT_trackers(_Panel, bpy.types.Panel):
         col.enabled = bool(empties) and not context.window_manager.phasemp_running
         col.prop(context.scene.phasemp, "tracker_task")
         col.prop(context.scene.phasemp, "use_phase")
+        col.prop(context.scene.phasemp, "iterations")
         col.operator("phasemp.track", icon="CON_TRACKTO")
 
 
@@ -151,6 +152,7 @@ class PHASEMP_PT_video(_Panel, bpy.types.Panel):
         col = layout.column()
         col.enabled = bool(s.keypoints_file) and not context.window_manager.phasemp_running
         col.prop(s, "use_phase")
+        col.prop(s, "iterations")
         col.operator("phasemp.lift2d", icon="CAMERA_DATA")
 
 

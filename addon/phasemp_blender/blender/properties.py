@@ -56,6 +56,16 @@ def polyorder_prop() -> Any:
     return IntProperty(name="Polynomial order", description="Savitzky–Golay polynomial order (less than the window)", default=3, min=0, max=10)
 
 
+def iterations_prop() -> Any:
+    return IntProperty(
+        name="Iterations", default=70, min=1, soft_max=200,
+        description=(
+            "Optimisation steps per 3-second clip of the learned fit: fewer is faster "
+            "(70 is the paper's schedule; 35 fits as well on the benchmarks)"
+        ),
+    )
+
+
 def use_phase_prop() -> Any:
     return BoolProperty(
         name="Phase", default=True,
@@ -119,6 +129,7 @@ class PHASEMP_PG_settings(bpy.types.PropertyGroup):
     window: window_prop()  # type: ignore[valid-type]
     polyorder: polyorder_prop()  # type: ignore[valid-type]
     use_phase: use_phase_prop()  # type: ignore[valid-type]
+    iterations: iterations_prop()  # type: ignore[valid-type]
     tracker_task: tracker_task_prop()  # type: ignore[valid-type]
     keypoints_file: StringProperty(  # type: ignore[valid-type]
         name="Keypoints", subtype="FILE_PATH",

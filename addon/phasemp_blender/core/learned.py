@@ -82,10 +82,14 @@ def denoise(
     use_phase: bool,
     progress: Callable[[float], None] | None,
     cancel: phasemp.CancelToken | None,
+    iterations: int | None = None,
 ) -> phasemp.Motion:
     return at_prior_rate(
         motion, np.ones(motion.frames, dtype=bool),
-        lambda m, k: fitted(phasemp.denoise(m, model=model(use_phase), progress=progress, cancel=cancel), progress),
+        lambda m, k: fitted(
+            phasemp.denoise(m, model=model(use_phase), iterations=iterations, progress=progress, cancel=cancel),
+            progress,
+        ),
     )
 
 
@@ -95,10 +99,14 @@ def inbetween(
     use_phase: bool,
     progress: Callable[[float], None] | None,
     cancel: phasemp.CancelToken | None,
+    iterations: int | None = None,
 ) -> phasemp.Motion:
     return at_prior_rate(
         motion, known,
-        lambda m, k: fitted(phasemp.inbetween(m, k, model=model(use_phase), progress=progress, cancel=cancel), progress),
+        lambda m, k: fitted(
+            phasemp.inbetween(m, k, model=model(use_phase), iterations=iterations, progress=progress, cancel=cancel),
+            progress,
+        ),
     )
 
 
@@ -176,6 +184,7 @@ def track(
     task: str,
     progress: Callable[[float], None] | None,
     cancel: phasemp.CancelToken | None,
+    iterations: int | None = None,
 ) -> phasemp.Motion:
     """A canonical body fitted to tracker positions (``(F, 21, 3)`` metres, Y
     up, NaN where a joint has no tracker or its tracker is not seen) at
@@ -183,7 +192,12 @@ def track(
     few trackers) or ``"fill"`` (markers on most joints, with gaps and
     occlusions); it picks the fit's weights."""
     p30 = resample_positions(positions, fps)
-    out = fitted(phasemp.fit_positions(p30, task=task, model=model(use_phase), progress=progress, cancel=cancel), progress)
+    out = fitted(
+        phasemp.fit_positions(
+            p30, task=task, model=model(use_phase), iterations=iterations, progress=progress, cancel=cancel
+        ),
+        progress,
+    )
     if abs(fps - PRIOR_FPS) <= 1e-3:
         return out
     return _with_frames(phasemp.resample(out, fps), positions.shape[0])
@@ -198,13 +212,19 @@ def lift(
     use_phase: bool,
     progress: Callable[[float], None] | None,
     cancel: phasemp.CancelToken | None,
+    iterations: int | None = None,
 ) -> phasemp.Motion:
     """A canonical body (PhaseMP world) lifted from ``(F, 21, 2)`` keypoints
     and ``(F, 21)`` confidences at ``fps`` seen by ``camera``, returned at
     ``out_fps`` over the same span."""
     k30 = resample_positions(keypoints, fps)
     c30 = np.nan_to_num(resample_positions(confidence.astype(np.float32), fps), nan=0.0)
-    out = fitted(phasemp.lift2d(k30, c30, camera=camera, model=model(use_phase), progress=progress, cancel=cancel), progress)
+    out = fitted(
+        phasemp.lift2d(
+            k30, c30, camera=camera, model=model(use_phase), iterations=iterations, progress=progress, cancel=cancel
+        ),
+        progress,
+    )
     if abs(out_fps - PRIOR_FPS) <= 1e-3:
         return out
     span = int(np.floor((keypoints.shape[0] - 1) * out_fps / fps + 1e-6)) + 1

@@ -62,8 +62,8 @@ METHODS: tuple[Method, ...] = (
     Method(
         "PHASEMP_DENOISE", "PhaseMP (learned)",
         "Denoise the whole body through PhaseMP's learned motion prior (needs the bone map)", "SMOOTH",
-        lambda m, k, s, p, c: learned.denoise(m, s["use_phase"], p, c),
-        ("use_phase",), per_bone=False,
+        lambda m, k, s, p, c: learned.denoise(m, s["use_phase"], p, c, iterations=s["iterations"]),
+        ("use_phase", "iterations"), per_bone=False,
     ),
     Method(
         "INTERP", "Linear / Slerp", "Location linear, rotation spherical interpolation between keys", "INBETWEEN",
@@ -76,8 +76,8 @@ METHODS: tuple[Method, ...] = (
     Method(
         "PHASEMP_INBETWEEN", "PhaseMP (learned)",
         "Fill between the keys through PhaseMP's learned motion prior, keys kept exactly (needs the bone map)", "INBETWEEN",
-        lambda m, k, s, p, c: learned.inbetween(m, k, s["use_phase"], p, c),
-        ("use_phase",), per_bone=False, min_keys=2,
+        lambda m, k, s, p, c: learned.inbetween(m, k, s["use_phase"], p, c, iterations=s["iterations"]),
+        ("use_phase", "iterations"), per_bone=False, min_keys=2,
     ),
 )
 

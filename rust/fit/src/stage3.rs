@@ -408,7 +408,11 @@ mod tests {
         assert_eq!(seed.with_iterations(70), seed);
         let half = seed.with_iterations(35);
         assert_eq!(
-            (half.warm_iterations, half.latent_iterations, half.joint_iterations),
+            (
+                half.warm_iterations,
+                half.latent_iterations,
+                half.joint_iterations
+            ),
             (15, 13, 7)
         );
         for total in [1, 2, 3, 10, 21, 140] {

@@ -9,7 +9,7 @@
 use glam::{Vec2, Vec3};
 use phasemp_fit::energy::{Keypoints, Observations};
 use phasemp_fit::formats::{coco17_to_canonical, COCO17};
-use phasemp_fit::stage3::ClipReport;
+use phasemp_fit::stage3::{ClipReport, Schedule};
 use phasemp_fit::tasks::{
     self, DenoiseConfig, InbetweenConfig, KeyCurve, ObservedConfig, ObservedTask,
 };
@@ -139,6 +139,17 @@ fn finished(py: Python<'_>, out: FitOutput) -> PyResult<PyFit> {
     Ok(PyFit { out })
 }
 
+/// `schedule` with ``iterations`` stage-3 iterations per clip (``None``: as it is).
+fn scheduled(schedule: Schedule, iterations: Option<i64>) -> Result<Schedule> {
+    match iterations {
+        None => Ok(schedule),
+        Some(n) if n >= 1 => Ok(schedule.with_iterations(n as usize)),
+        Some(n) => Err(input(format!(
+            "iterations: {n}; must be at least 1 (the seed's schedule has 70 per clip)"
+        ))),
+    }
+}
+
 fn curve(name: &str) -> Result<KeyCurve> {
     match name {
         "interp" => Ok(KeyCurve::Interp),
@@ -153,9 +164,10 @@ fn curve(name: &str) -> Result<KeyCurve> {
 /// 30 fps; only the frames where ``known`` is true are read) through the
 /// motion prior; the keys come back exactly, and frames before the first key
 /// or after the last hold it. ``curve``: the stage-1 curve through the keys
-/// (``"interp"`` or ``"bezier"``).
+/// (``"interp"`` or ``"bezier"``). ``iterations``: stage-3 iterations per
+/// 90-frame clip (default the seed's 70; fewer is faster).
 #[pyfunction]
-#[pyo3(signature = (motion, known, *, model = None, curve = "interp", progress = None, cancel = None))]
+#[pyo3(signature = (motion, known, *, model = None, curve = "interp", iterations = None, progress = None, cancel = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn inbetween(
     py: Python<'_>,
@@ -163,6 +175,7 @@ pub fn inbetween(
     known: &Bound<'_, PyAny>,
     model: Option<PyRef<'_, PyModel>>,
     curve: &str,
+    iterations: Option<i64>,
     progress: Option<Py<PyAny>>,
     cancel: Option<PyRef<'_, CancelToken>>,
 ) -> PyResult<PyFit> {
@@ -174,10 +187,11 @@ pub fn inbetween(
         .filter(|(_, k)| **k)
         .map(|(t, _)| t)
         .collect();
-    let config = InbetweenConfig {
+    let mut config = InbetweenConfig {
         stage1: self::curve(curve)?,
         ..InbetweenConfig::default()
     };
+    config.stage3.schedule = scheduled(config.stage3.schedule, iterations)?;
     let models = PyModel::models_or_default(py, model.as_deref())?;
     let p = Progress::new(progress, cancel.as_deref());
     let out = run(py, || {
@@ -188,14 +202,16 @@ pub fn inbetween(
 
 /// Denoises ``motion`` (canonical skeleton, 30 fps, at least 2 frames)
 /// through the motion prior; ``cutoff_hz``: the low-pass cut-off of the
-/// stage-1 guess.
+/// stage-1 guess; ``iterations``: stage-3 iterations per 90-frame clip
+/// (default the seed's 70).
 #[pyfunction]
-#[pyo3(signature = (motion, *, model = None, cutoff_hz = 3.0, progress = None, cancel = None))]
+#[pyo3(signature = (motion, *, model = None, cutoff_hz = 3.0, iterations = None, progress = None, cancel = None))]
 pub fn denoise(
     py: Python<'_>,
     motion: &Bound<'_, PyMotion>,
     model: Option<PyRef<'_, PyModel>>,
     cutoff_hz: f32,
+    iterations: Option<i64>,
     progress: Option<Py<PyAny>>,
     cancel: Option<PyRef<'_, CancelToken>>,
 ) -> PyResult<PyFit> {
@@ -208,10 +224,11 @@ pub fn denoise(
         ))
         .into());
     }
-    let config = DenoiseConfig {
+    let mut config = DenoiseConfig {
         cutoff_hz,
         ..DenoiseConfig::default()
     };
+    config.stage3.schedule = scheduled(config.stage3.schedule, iterations)?;
     let models = PyModel::models_or_default(py, model.as_deref())?;
     let p = Progress::new(progress, cancel.as_deref());
     let out = run(py, || p.fit(|c| tasks::denoise(&models, m, &config, c)))?;
@@ -272,8 +289,9 @@ fn check_fps(fps: f32) -> Result<()> {
 /// occlusions of an otherwise full capture) or ``"track"`` (a few trackers);
 /// it picks the default weights. ``stage1_only``: alignment and smoothness
 /// without the prior (the ``stage1`` baseline; ``model`` is then unused).
+/// ``iterations``: stage-3 iterations per 90-frame clip (default 70).
 #[pyfunction]
-#[pyo3(signature = (positions, weights = None, *, task = "fill", fps = 30.0, model = None, stage1_only = false, progress = None, cancel = None))]
+#[pyo3(signature = (positions, weights = None, *, task = "fill", fps = 30.0, model = None, stage1_only = false, iterations = None, progress = None, cancel = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn fit_positions(
     py: Python<'_>,
@@ -283,6 +301,7 @@ pub fn fit_positions(
     fps: f32,
     model: Option<PyRef<'_, PyModel>>,
     stage1_only: bool,
+    iterations: Option<i64>,
     progress: Option<Py<PyAny>>,
     cancel: Option<PyRef<'_, CancelToken>>,
 ) -> PyResult<PyFit> {
@@ -297,7 +316,8 @@ pub fn fit_positions(
     let mut obs = Observations::empty(f);
     obs.positions = points;
     obs.weights = weights;
-    let config = ObservedConfig::for_task(observed_task(task)?);
+    let mut config = ObservedConfig::for_task(observed_task(task)?);
+    config.stage3.schedule = scheduled(config.stage3.schedule, iterations)?;
     fit_observations(py, obs, fps, config, model, stage1_only, progress, cancel)
 }
 
@@ -309,8 +329,9 @@ pub fn fit_positions(
 /// the canonical joints). ``confidence``: optional ``(F, J)`` in ``[0, 1]``
 /// (default 1 where seen). ``camera``: default the benchmark's
 /// (:class:`Camera`). ``stage1_only``: no prior (the ``stage1`` baseline).
+/// ``iterations``: stage-3 iterations per 90-frame clip (default 70).
 #[pyfunction]
-#[pyo3(signature = (keypoints, confidence = None, *, camera = None, layout = "canonical", fps = 30.0, model = None, stage1_only = false, progress = None, cancel = None))]
+#[pyo3(signature = (keypoints, confidence = None, *, camera = None, layout = "canonical", fps = 30.0, model = None, stage1_only = false, iterations = None, progress = None, cancel = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn lift2d(
     py: Python<'_>,
@@ -321,6 +342,7 @@ pub fn lift2d(
     fps: f32,
     model: Option<PyRef<'_, PyModel>>,
     stage1_only: bool,
+    iterations: Option<i64>,
     progress: Option<Py<PyAny>>,
     cancel: Option<PyRef<'_, CancelToken>>,
 ) -> PyResult<PyFit> {
@@ -385,7 +407,8 @@ pub fn lift2d(
     }
     let mut obs = Observations::empty(f);
     obs.keypoints = Some(kp);
-    let config = ObservedConfig::for_task(ObservedTask::Lift2d);
+    let mut config = ObservedConfig::for_task(ObservedTask::Lift2d);
+    config.stage3.schedule = scheduled(config.stage3.schedule, iterations)?;
     fit_observations(py, obs, fps, config, model, stage1_only, progress, cancel)
 }
 

@@ -44,6 +44,9 @@ pub enum What {
         /// Frames of the long denoise.
         #[arg(long, default_value_t = 3000)]
         long_frames: usize,
+        /// Stage-3 iterations per clip of every fit (default: the seed's 70).
+        #[arg(long)]
+        iterations: Option<usize>,
     },
 }
 
@@ -58,7 +61,8 @@ pub fn run(a: Args) -> Result<()> {
             clip,
             runs,
             long_frames,
-        } => super::bench_fit::run(clip, runs.max(1), long_frames),
+            iterations,
+        } => super::bench_fit::run(clip, runs.max(1), long_frames, iterations),
     }
 }
 

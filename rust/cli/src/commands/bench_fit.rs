@@ -12,6 +12,7 @@ use burn::prelude::*;
 use phasemp_eval::camera::Camera;
 use phasemp_fit::energy::{Keypoints, Observations};
 use phasemp_fit::kernels::Unroll;
+use phasemp_fit::stage3::Schedule;
 use phasemp_fit::tasks::{fit_observed, ObservedConfig, ObservedTask};
 use phasemp_fit::{denoise, inbetween, Control, DenoiseConfig, InbetweenConfig, Models};
 use phasemp_motion::Motion;
@@ -58,7 +59,14 @@ fn long_motion(clip: &Motion, frames: usize) -> Result<Motion> {
     Ok(out)
 }
 
-pub fn run(clip: PathBuf, runs: usize, long_frames: usize) -> Result<()> {
+pub fn run(
+    clip: PathBuf,
+    runs: usize,
+    long_frames: usize,
+    iterations: Option<usize>,
+) -> Result<()> {
+    anyhow::ensure!(iterations != Some(0), "--iterations must be at least 1");
+    let schedule = |s: Schedule| iterations.map_or(s, |n| s.with_iterations(n));
     let (raw, _) = read_bvh(&clip, None)?;
     let motion = phasemp_motion::retarget::to_canonical(&raw)
         .context("mapping the clip onto the canonical skeleton")?;
@@ -71,13 +79,15 @@ pub fn run(clip: PathBuf, runs: usize, long_frames: usize) -> Result<()> {
     let window = motion.slice(0, 91)?;
     let models = Models::embedded(Shipped::Phase)?;
     println!(
-        "{} threads; clip {} (91-frame window); median of {runs} runs",
+        "{} threads; clip {} (91-frame window); median of {runs} runs; {} stage-3 iterations per clip",
         rayon::current_num_threads(),
-        clip.display()
+        clip.display(),
+        schedule(Schedule::default()).iterations_per_clip()
     );
 
     let keys: Vec<usize> = (0..=90).step_by(30).collect();
-    let cfg = InbetweenConfig::default();
+    let mut cfg = InbetweenConfig::default();
+    cfg.stage3.schedule = schedule(cfg.stage3.schedule);
     let s = time(runs, || {
         Ok(inbetween(
             &models,
@@ -88,7 +98,8 @@ pub fn run(clip: PathBuf, runs: usize, long_frames: usize) -> Result<()> {
         )?)
     })?;
     println!("in-betweening, 90 frames, keys every 30: {s:.3} s (aim ≤ 0.3 s)");
-    let dcfg = DenoiseConfig::default();
+    let mut dcfg = DenoiseConfig::default();
+    dcfg.stage3.schedule = schedule(dcfg.stage3.schedule);
     let s = time(runs, || {
         Ok(denoise(&models, &window, &dcfg, &mut Control::none())?)
     })?;
@@ -99,7 +110,8 @@ pub fn run(clip: PathBuf, runs: usize, long_frames: usize) -> Result<()> {
         (ObservedTask::Lift2d, "lifting 2D keypoints"),
     ] {
         let obs = observations(&window, task);
-        let cfg = ObservedConfig::for_task(task);
+        let mut cfg = ObservedConfig::for_task(task);
+        cfg.stage3.schedule = schedule(cfg.stage3.schedule);
         let s = time(runs, || {
             Ok(fit_observed(
                 &models,

@@ -17,13 +17,15 @@ pub struct Args {
 pub fn run(a: Args) -> Result<()> {
     let input = fit_io::read(&a.fit)?;
     let models = a.fit.prior.models()?;
+    let mut config = DenoiseConfig::default();
+    config.stage3.schedule = a.fit.prior.schedule(config.stage3.schedule)?;
     let cancel = CancelToken::new();
     let mut bar = fit_io::bar("denoising");
     let started = Instant::now();
     let out = denoise(
         &models,
         &input.canonical,
-        &DenoiseConfig::default(),
+        &config,
         &mut Control {
             cancel: Some(&cancel),
             progress: Some(&mut bar),

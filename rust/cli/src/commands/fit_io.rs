@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
+use phasemp_fit::stage3::Schedule;
 use phasemp_fit::tasks::FitOutput;
 use phasemp_fit::Models;
 use phasemp_motion::bvh::{self, WriteOptions};
@@ -68,7 +69,7 @@ pub fn read(a: &FitArgs) -> Result<Input> {
     })
 }
 
-/// Which prior a fitting subcommand uses.
+/// Which prior a fitting subcommand uses, and how long stage 3 runs.
 #[derive(clap::Args, Debug)]
 pub struct PriorArgs {
     /// Use the prior trained without phase (the ablation).
@@ -77,9 +78,22 @@ pub struct PriorArgs {
     /// A prior folder from `phasemp train prior` (OUT/best) instead of the embedded one.
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Stage-3 iterations per 90-frame clip (default: the seed's 70). Fewer is
+    /// faster: on val 35 fits as well as 70 (README, Test-time fit).
+    #[arg(long)]
+    pub iterations: Option<usize>,
 }
 
 impl PriorArgs {
+    /// `schedule` with `--iterations` applied.
+    pub fn schedule(&self, schedule: Schedule) -> Result<Schedule> {
+        match self.iterations {
+            None => Ok(schedule),
+            Some(0) => bail!("--iterations must be at least 1"),
+            Some(n) => Ok(schedule.with_iterations(n)),
+        }
+    }
+
     pub fn models(&self) -> Result<Models> {
         Ok(match &self.model {
             Some(dir) => Models::load(dir, None)

@@ -41,6 +41,8 @@ pub fn run(a: Args) -> Result<()> {
     let input = fit_io::read(&a.fit)?;
     let keys = key_frames(&a, input.canonical.frames())?;
     let models = a.fit.prior.models()?;
+    let mut config = InbetweenConfig::default();
+    config.stage3.schedule = a.fit.prior.schedule(config.stage3.schedule)?;
     let cancel = CancelToken::new();
     let mut bar = fit_io::bar("in-betweening");
     let started = Instant::now();
@@ -48,7 +50,7 @@ pub fn run(a: Args) -> Result<()> {
         &models,
         &input.canonical,
         &keys,
-        &InbetweenConfig::default(),
+        &config,
         &mut Control {
             cancel: Some(&cancel),
             progress: Some(&mut bar),

@@ -55,7 +55,8 @@ pub fn run(a: Args, task: ObservedTask) -> Result<()> {
         Some(path) => Some(read_bvh(path, None)?),
         None => None,
     };
-    let config = ObservedConfig::for_task(task);
+    let mut config = ObservedConfig::for_task(task);
+    config.stage3.schedule = a.prior.schedule(config.stage3.schedule)?;
     let cancel = CancelToken::new();
     let mut bar = fit_io::bar(match task {
         ObservedTask::Fill => "filling",

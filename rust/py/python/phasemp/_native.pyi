@@ -246,6 +246,7 @@ def inbetween(
     *,
     model: Model | None = None,
     curve: str = "interp",
+    iterations: int | None = None,
     progress: _Progress | None = None,
     cancel: CancelToken | None = None,
 ) -> Fit: ...
@@ -254,6 +255,7 @@ def denoise(
     *,
     model: Model | None = None,
     cutoff_hz: float = 3.0,
+    iterations: int | None = None,
     progress: _Progress | None = None,
     cancel: CancelToken | None = None,
 ) -> Fit: ...
@@ -265,6 +267,7 @@ def fit_positions(
     fps: float = 30.0,
     model: Model | None = None,
     stage1_only: bool = False,
+    iterations: int | None = None,
     progress: _Progress | None = None,
     cancel: CancelToken | None = None,
 ) -> Fit: ...
@@ -277,6 +280,7 @@ def lift2d(
     fps: float = 30.0,
     model: Model | None = None,
     stage1_only: bool = False,
+    iterations: int | None = None,
     progress: _Progress | None = None,
     cancel: CancelToken | None = None,
 ) -> Fit: ...
