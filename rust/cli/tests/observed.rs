@@ -74,6 +74,22 @@ fn track_fits_sparse_trackers_and_writes_a_bvh() {
         "{:?} vs {hips:?}",
         m.root_positions()[20]
     );
+    // Zero stage-3 iterations is refused before anything is fitted.
+    let none = phasemp(&[
+        "track",
+        obs.to_str().unwrap(),
+        "-o",
+        dir.join("none.bvh").to_str().unwrap(),
+        "--iterations",
+        "0",
+    ]);
+    assert!(!none.status.success());
+    assert!(
+        text(&none).contains("--iterations must be at least 1"),
+        "{}",
+        text(&none)
+    );
+    assert!(!dir.join("none.bvh").exists());
     // An unknown joint name is an error that names the known ones.
     std::fs::write(
         &obs,
