@@ -62,6 +62,10 @@ pub struct Args {
     /// Stage-3 iterations per clip of the learned methods (default: the seed's 70).
     #[arg(long)]
     pub iterations: Option<usize>,
+    /// Multiplies one stage-3 weight of every task, `TERM=K` (repeatable; terms:
+    /// obs, rotation, prior, smooth, contact, ground, phase, keypoints).
+    #[arg(long = "weight-scale", value_name = "TERM=K")]
+    pub weight_scale: Vec<String>,
     /// A prior folder from `phasemp train prior` for the `phasemp` method
     /// (default: the embedded one).
     #[arg(long, value_name = "DIR")]
@@ -78,6 +82,8 @@ struct FitTuning<'a> {
     dynamics: Option<f32>,
     prior_scale: Option<f32>,
     iterations: Option<usize>,
+    /// `(term, factor)` pairs from `--weight-scale`.
+    weight_scale: &'a [(String, f32)],
     /// Trained prior folders replacing the embedded `phasemp` / `nophase` priors.
     prior: Option<&'a Path>,
     nophase_prior: Option<&'a Path>,
@@ -98,6 +104,9 @@ impl FitTuning<'_> {
             if let Some(n) = self.iterations {
                 s.schedule = s.schedule.with_iterations(n);
             }
+            for (term, k) in self.weight_scale {
+                *weight_mut(&mut s.weights, term).expect("checked by parse_weight_scales") *= k;
+            }
             if self.shooting {
                 s.formulation = Formulation::Shooting;
             } else if let (Some(rho), Formulation::Collocation { dynamics }) =
@@ -107,6 +116,51 @@ impl FitTuning<'_> {
             }
         }
     }
+}
+
+/// The stage-3 weight called `term`.
+fn weight_mut<'w>(w: &'w mut phasemp_fit::energy::Weights, term: &str) -> Option<&'w mut f32> {
+    Some(match term {
+        "obs" => &mut w.obs,
+        "rotation" => &mut w.rotation,
+        "prior" => &mut w.prior,
+        "smooth" => &mut w.smooth,
+        "contact" => &mut w.contact,
+        "ground" => &mut w.ground,
+        "phase" => &mut w.phase,
+        "keypoints" => &mut w.keypoints,
+        _ => return None,
+    })
+}
+
+/// `--weight-scale TERM=K` arguments as `(term, k)`, each term known and `k ≥ 0`.
+fn parse_weight_scales(args: &[String]) -> Result<Vec<(String, f32)>> {
+    let mut probe = phasemp_fit::energy::Weights {
+        obs: 0.0,
+        rotation: 0.0,
+        prior: 0.0,
+        smooth: 0.0,
+        contact: 0.0,
+        ground: 0.0,
+        phase: 0.0,
+        keypoints: 0.0,
+    };
+    args.iter()
+        .map(|a| {
+            let (term, k) = a
+                .split_once('=')
+                .with_context(|| format!("--weight-scale {a}: expected TERM=K, e.g. smooth=3"))?;
+            if weight_mut(&mut probe, term).is_none() {
+                bail!("--weight-scale {a}: unknown term '{term}' (obs, rotation, prior, smooth, contact, ground, phase, keypoints)");
+            }
+            let k: f32 = k
+                .parse()
+                .ok()
+                .filter(|k: &f32| k.is_finite() && *k >= 0.0)
+                .with_context(|| format!("--weight-scale {a}: K must be a number ≥ 0"))?;
+            Ok((term.to_string(), k))
+        })
+        .collect()
 }
 
 fn resolve(data: &Path, list: &Path) -> PathBuf {
@@ -266,6 +320,7 @@ pub fn run(a: Args) -> Result<()> {
     if a.iterations == Some(0) {
         bail!("--iterations must be at least 1");
     }
+    let weight_scale = parse_weight_scales(&a.weight_scale)?;
     let list = resolve(&a.data, &a.list);
     let clips = load(&a.data, &list, a.no_cache, "clips")?;
     let split = list
@@ -293,6 +348,7 @@ pub fn run(a: Args) -> Result<()> {
             dynamics: a.dynamics,
             prior_scale: a.prior_scale,
             iterations: a.iterations,
+            weight_scale: &weight_scale,
             prior: a.prior.as_deref(),
             nophase_prior: a.nophase_prior.as_deref(),
         };
@@ -332,4 +388,29 @@ pub fn run(a: Args) -> Result<()> {
         println!("\nwrote {}", path.display());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weight_scales_name_a_term_and_a_factor() {
+        let args = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let ok = parse_weight_scales(&args(&["smooth=3", "obs=0.5"])).unwrap();
+        assert_eq!(ok, vec![("smooth".into(), 3.0), ("obs".into(), 0.5)]);
+        for (bad, says) in [
+            ("smooth", "TERM=K"),
+            ("velocity=2", "unknown term 'velocity'"),
+            ("smooth=-1", "≥ 0"),
+            ("smooth=lots", "≥ 0"),
+        ] {
+            let e = parse_weight_scales(&args(&[bad])).unwrap_err().to_string();
+            assert!(e.contains(says), "{bad}: {e}");
+        }
+        let mut m = phasemp_fit::DenoiseConfig::default().stage3.weights;
+        let before = m.smooth;
+        *weight_mut(&mut m, "smooth").unwrap() *= 3.0;
+        assert_eq!(m.smooth, 3.0 * before);
+    }
 }
