@@ -29,14 +29,17 @@ impl Default for DenoiseConfig {
     /// The seed's Table 2 row for 3D denoising (λ_obs 0.5, λ_prior 1e-3,
     /// λ_reg 1, λ_phase 0.2) as the start; collocation's dynamics weight 30
     /// (tuned on val, denoise jitter, first 10 windows, shipped priors: MPJPE
-    /// 17.06 / 16.97 / 16.70 / 16.33 mm at weights 1 / 3 / 10 / 30).
+    /// 17.06 / 16.97 / 16.70 / 16.33 mm at weights 1 / 3 / 10 / 30) and the
+    /// smoothness weight 10 (same windows, `phasemp eval … --weight-scale
+    /// smooth=k`: MPJPE 16.33 / 15.53 / 15.15 / 15.41 mm, accel 6.31 / 4.83 /
+    /// 4.17 / 4.05 at k = 1 / 3 / 10 / 30).
     fn default() -> DenoiseConfig {
         DenoiseConfig {
             stage3: Stage3Config::with_weights(Weights {
                 obs: 0.5,
                 rotation: 5.0,
                 prior: 1e-3,
-                smooth: 1.0,
+                smooth: 10.0,
                 contact: 1.0,
                 phase: 0.2,
                 ground: 1.0,
