@@ -182,7 +182,7 @@ pub fn unseen_joints(obs: &Observations, skeleton: &Skeleton) -> Vec<bool> {
 /// becomes the yaw part of the parent's (the rest pose faces +Z), below it
 /// every local rotation becomes the identity. The root is never changed.
 pub fn stand_unseen(motion: &mut Motion, unseen: &[bool]) {
-    if !unseen.iter().skip(1).any(|u| *u) {
+    if !unseen.iter().any(|u| *u) {
         return;
     }
     let n = motion.joints();
@@ -195,8 +195,8 @@ pub fn stand_unseen(motion: &mut Motion, unseen: &[bool]) {
                 globals[j] = motion.rotations[base];
                 continue;
             };
-            if unseen[j] && j > 0 {
-                motion.rotations[base + j] = if unseen[p] && p > 0 {
+            if unseen[j] {
+                motion.rotations[base + j] = if unseen[p] {
                     Quat::IDENTITY
                 } else {
                     let forward = globals[p] * Vec3::Z;

@@ -65,7 +65,7 @@ pub fn run(
     long_frames: usize,
     iterations: Option<usize>,
 ) -> Result<()> {
-    anyhow::ensure!(iterations != Some(0), "--iterations must be at least 1");
+    super::fit_io::with_iterations(Schedule::default(), iterations)?;
     let schedule = |s: Schedule| iterations.map_or(s, |n| s.with_iterations(n));
     let (raw, _) = read_bvh(&clip, None)?;
     let motion = phasemp_motion::retarget::to_canonical(&raw)

@@ -317,9 +317,7 @@ pub fn run(a: Args) -> Result<()> {
     if a.variant.is_some() && tasks.len() > 1 {
         bail!("--variant needs a single task");
     }
-    if a.iterations == Some(0) {
-        bail!("--iterations must be at least 1");
-    }
+    super::fit_io::with_iterations(phasemp_fit::stage3::Schedule::default(), a.iterations)?;
     let weight_scale = parse_weight_scales(&a.weight_scale)?;
     let list = resolve(&a.data, &a.list);
     let clips = load(&a.data, &list, a.no_cache, "clips")?;

@@ -84,14 +84,19 @@ pub struct PriorArgs {
     pub iterations: Option<usize>,
 }
 
+/// `schedule` with an `--iterations` option applied (every command that takes one).
+pub fn with_iterations(schedule: Schedule, iterations: Option<usize>) -> Result<Schedule> {
+    match iterations {
+        None => Ok(schedule),
+        Some(0) => bail!("--iterations must be at least 1"),
+        Some(n) => Ok(schedule.with_iterations(n)),
+    }
+}
+
 impl PriorArgs {
     /// `schedule` with `--iterations` applied.
     pub fn schedule(&self, schedule: Schedule) -> Result<Schedule> {
-        match self.iterations {
-            None => Ok(schedule),
-            Some(0) => bail!("--iterations must be at least 1"),
-            Some(n) => Ok(schedule.with_iterations(n)),
-        }
+        with_iterations(schedule, self.iterations)
     }
 
     pub fn models(&self) -> Result<Models> {
