@@ -490,3 +490,106 @@ fn energy_gradients_match_finite_differences() {
         check(dp[i], ea, eb, format!("collocation d phase[{i}]"));
     }
 }
+
+/// Collocation runs every step of a clip as one batch of matrix products;
+/// it must give what the one-step kernels give, step by step, forward and
+/// backward.
+fn batch_parity(phase: bool, through: f32) {
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let config = small(phase);
+    let device = phasemp_pae::default_device();
+    let module = network(&config, &device, &mut rng);
+    let (sd, l, p, c) = (
+        STATE_DIM,
+        config.latent,
+        config.phase_features,
+        config.contacts,
+    );
+    let b: Vec<f32> = random(sd, 1.0, &mut rng)
+        .iter()
+        .map(|v| 0.5 + 0.4 * v)
+        .collect();
+    let net = FrozenPrior::from_module(&module, config.clone(), random(sd, 0.05, &mut rng), b);
+    let stats = NormStats::identity(&config);
+    let steps = 7;
+    let states = random((steps + 1) * sd, 1.5, &mut rng);
+    let z = random(steps * l, 1.5, &mut rng);
+    let ph = random((steps + 1) * p, 1.0, &mut rng);
+    let start = Placement {
+        ground: Vec3::ZERO,
+        heading: 0.4,
+    };
+    let mut u = Unroll::new(&net, steps);
+    u.forward_free(&net, &stats, &states, &z, &ph, start, 30.0);
+    let mut g = u.gradients(&net);
+    g.clear();
+    g.predicted
+        .copy_from_slice(&random(steps * sd, 1.0, &mut rng));
+    g.logits.copy_from_slice(&random(steps * c, 1.0, &mut rng));
+    g.mean.copy_from_slice(&random(steps * l, 1.0, &mut rng));
+    g.log_var.copy_from_slice(&random(steps * l, 1.0, &mut rng));
+    g.z.copy_from_slice(&random(steps * l, 1.0, &mut rng));
+    let (mut dx, mut dz, mut dp) = (
+        vec![0.0; (steps + 1) * sd],
+        vec![0.0; steps * l],
+        vec![0.0; (steps + 1) * p],
+    );
+    u.backward_free(&net, &stats, &g, 30.0, through, &mut dx, &mut dz, &mut dp);
+
+    let (mut ex, mut ez, mut ep) = (vec![0.0; dx.len()], g.z.clone(), vec![0.0; dp.len()]);
+    let mut scratch = net.scratch();
+    for t in 1..=steps {
+        let mut cache = net.cache();
+        net.forward(
+            &states[(t - 1) * sd..t * sd],
+            &z[(t - 1) * l..t * l],
+            &ph[t * p..(t + 1) * p],
+            &mut cache,
+            &mut scratch,
+        );
+        close(u.predicted(t), &cache.decoder.next, &format!("x̂_{t}"));
+        close(u.logits(t), &cache.decoder.logits, &format!("logits_{t}"));
+        close(u.prior(t).0, &cache.prior.mean, &format!("μ_{t}"));
+        close(u.prior(t).1, &cache.prior.log_var, &format!("log σ²_{t}"));
+        let (before, _) = ex.split_at_mut(t * sd);
+        net.backward(
+            &cache,
+            through,
+            &g.predicted[(t - 1) * sd..t * sd],
+            &g.logits[(t - 1) * c..t * c],
+            &g.mean[(t - 1) * l..t * l],
+            &g.log_var[(t - 1) * l..t * l],
+            &mut scratch,
+            &mut before[(t - 1) * sd..],
+            &mut ez[(t - 1) * l..t * l],
+            &mut ep[t * p..(t + 1) * p],
+        );
+    }
+    close(&dx, &ex, "d states");
+    close(&dz, &ez, "d z");
+    close(&dp, &ep, "d phase");
+    assert!(dx[..sd].iter().any(|v| *v != 0.0), "frame 0 feeds step 1");
+    assert!(
+        dx[steps * sd..].iter().all(|v| *v == 0.0),
+        "the last frame feeds no step"
+    );
+}
+
+#[test]
+fn batched_free_steps_match_one_step_at_a_time_with_phase() {
+    batch_parity(true, 0.7);
+}
+
+#[test]
+fn batched_free_steps_match_one_step_at_a_time_without_phase() {
+    batch_parity(false, 0.7);
+}
+
+/// Stage 3's default passes nothing through the networks with respect to
+/// `x_{t−1}`; the batch then skips those columns (and, without phase, the
+/// prior MLP's backward pass) and must still agree.
+#[test]
+fn batched_free_steps_match_without_the_state_jacobian() {
+    batch_parity(true, 0.0);
+    batch_parity(false, 0.0);
+}

@@ -155,7 +155,35 @@ pub fn run(
         Ok(())
     })? / iters as f64;
     println!(
-        "stage-3 iteration, 90 frames, hand-written kernels: {:.2} ms",
+        "stage-3 iteration, 90 frames, hand-written kernels, one step at a time (shooting): {:.2} ms",
+        s * 1e3
+    );
+    // The default stage 3 (collocation): every state free, so the 90 steps
+    // run as one batch of matrix products.
+    let sd = net.state_dim();
+    let mut states = init.states.values[..(steps + 1) * sd].to_vec();
+    for frame in states.chunks_mut(sd) {
+        stats.normalise_state(frame);
+    }
+    g.predicted.fill(1e-3);
+    let mut d_states = vec![0.0; states.len()];
+    let s = time(runs, || {
+        for _ in 0..iters {
+            u.forward_free(
+                net,
+                stats,
+                &states,
+                &z,
+                &init.phase[..dp.len()],
+                init.start,
+                30.0,
+            );
+            u.backward_free(net, stats, &g, 30.0, 1.0, &mut d_states, &mut dz, &mut dp);
+        }
+        Ok(())
+    })? / iters as f64;
+    println!(
+        "stage-3 iteration, 90 frames, hand-written kernels, every step at once (collocation): {:.2} ms",
         s * 1e3
     );
     let s = time(runs.min(3), || {

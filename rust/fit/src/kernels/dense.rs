@@ -70,6 +70,101 @@ impl Dense {
     }
 }
 
+impl Dense {
+    /// `Y = U·Wᵀ + b` for `rows` inputs at once, as one matrix product (the
+    /// weights are read once, not once per row).
+    /// # Shapes: `u` `[rows][inputs]`, `y` `[rows][outputs]`, row-major; only
+    /// the first `rows` rows of each are used.
+    pub fn forward_rows(&self, rows: usize, u: &[f32], y: &mut [f32]) {
+        let (i, o) = (self.inputs, self.outputs);
+        let y = &mut y[..rows * o];
+        for row in y.chunks_exact_mut(o) {
+            row.copy_from_slice(&self.bias);
+        }
+        // Wᵀ[i][o] = W[o·I + i]: row stride 1, column stride I.
+        multiply_add(rows, i, o, &u[..rows * i], i, &self.weight, (1, i), y, o);
+    }
+
+    /// `dU += dY·W` for `rows` rows at once (accumulates).
+    /// # Shapes: `dy` `[rows][outputs]`, `du` `[rows][inputs]`, row-major.
+    pub fn backward_rows(&self, rows: usize, dy: &[f32], du: &mut [f32]) {
+        self.backward_rows_from(rows, 0, dy, du);
+    }
+
+    /// The same for the input columns `from..inputs` only (the others are
+    /// left alone): `dU[:, from..] += dY·W[:, from..]`.
+    pub fn backward_rows_from(&self, rows: usize, from: usize, dy: &[f32], du: &mut [f32]) {
+        let (i, o) = (self.inputs, self.outputs);
+        assert!(from <= i, "column {from} of {i}");
+        multiply_add(
+            rows,
+            o,
+            i - from,
+            &dy[..rows * o],
+            o,
+            &self.weight[from..],
+            (i, 1),
+            &mut du[from..rows * i],
+            i,
+        );
+    }
+}
+
+/// `C += A·B` with `A` `[m][k]` row-major (row stride `a_rows`), `B` a
+/// `k × n` view of `b` with strides `(row, column)`, `C` `m × n` row-major
+/// (row stride `c_rows`). Every index the product reads or writes lies
+/// inside the slices (checked).
+#[allow(clippy::too_many_arguments)]
+fn multiply_add(
+    m: usize,
+    k: usize,
+    n: usize,
+    a: &[f32],
+    a_rows: usize,
+    b: &[f32],
+    (b_row, b_col): (usize, usize),
+    c: &mut [f32],
+    c_rows: usize,
+) {
+    if m == 0 || n == 0 {
+        return;
+    }
+    assert!(
+        a.len() >= (m - 1) * a_rows + k && a_rows >= k,
+        "A is [m][k]"
+    );
+    assert!(
+        k == 0 || b.len() > (k - 1) * b_row + (n - 1) * b_col,
+        "B is k × n"
+    );
+    assert!(c.len() >= (m - 1) * c_rows + n && c_rows >= n, "C is m × n");
+    // SAFETY: the asserts above keep every element gemm touches inside `a`,
+    // `b` and `c`; `c` is borrowed mutably, so it aliases neither input.
+    unsafe {
+        gemm::gemm(
+            m,
+            n,
+            k,
+            c.as_mut_ptr(),
+            1,
+            c_rows as isize,
+            true,
+            a.as_ptr(),
+            1,
+            a_rows as isize,
+            b.as_ptr(),
+            b_col as isize,
+            b_row as isize,
+            1.0,
+            1.0,
+            false,
+            false,
+            false,
+            gemm::Parallelism::None,
+        );
+    }
+}
+
 /// Dot product with eight independent accumulators (vectorises).
 #[inline]
 pub fn dot(a: &[f32], b: &[f32]) -> f32 {
@@ -144,6 +239,43 @@ mod tests {
                 "input {i}: {fd} vs {}",
                 du[i]
             );
+        }
+    }
+
+    #[test]
+    fn rows_at_once_match_one_row_at_a_time() {
+        let device = phasemp_pae::default_device();
+        let dense = Dense::from_linear(&LinearConfig::new(13, 7).init(&device));
+        let rows = 5;
+        let u: Vec<f32> = (0..rows * 13).map(|i| (i as f32 * 0.37).sin()).collect();
+        let dy: Vec<f32> = (0..rows * 7).map(|i| (i as f32 * 0.11).cos()).collect();
+        // One spare row each, which the batch must leave alone.
+        let mut y = vec![9.0; (rows + 1) * 7];
+        dense.forward_rows(rows, &u, &mut y);
+        let mut du = vec![0.5; (rows + 1) * 13];
+        dense.backward_rows(rows, &dy, &mut du);
+        for r in 0..rows {
+            let mut y1 = vec![0.0; 7];
+            dense.forward(&u[r * 13..(r + 1) * 13], &mut y1);
+            let mut du1 = vec![0.5; 13];
+            dense.backward(&dy[r * 7..(r + 1) * 7], &mut du1);
+            for (a, b) in y[r * 7..(r + 1) * 7].iter().zip(&y1) {
+                assert!((a - b).abs() < 1e-5, "row {r}: {a} vs {b}");
+            }
+            for (a, b) in du[r * 13..(r + 1) * 13].iter().zip(&du1) {
+                assert!((a - b).abs() < 1e-5, "row {r}: {a} vs {b}");
+            }
+        }
+        assert!(y[rows * 7..].iter().all(|v| *v == 9.0));
+        assert!(du[rows * 13..].iter().all(|v| *v == 0.5));
+        // Columns 4.. only: the same values there, the first four untouched.
+        let mut part = vec![0.5; rows * 13];
+        dense.backward_rows_from(rows, 4, &dy, &mut part);
+        for r in 0..rows {
+            for i in 0..13 {
+                let want = if i < 4 { 0.5 } else { du[r * 13 + i] };
+                assert!((part[r * 13 + i] - want).abs() < 1e-6, "row {r} column {i}");
+            }
         }
     }
 }

@@ -18,12 +18,13 @@ use phasemp_prior::model::{Prior, LOG_VAR_RANGE};
 use phasemp_prior::rollout::PriorModel;
 
 use super::dense::Dense;
+use super::sine::sine_activation;
 
 /// A GroupNorm over the channels of one vector (burn's definition: biased
 /// variance, `ε` inside the square root, per-channel affine).
 #[derive(Clone, Debug)]
-struct Norm {
-    groups: usize,
+pub(super) struct Norm {
+    pub(super) groups: usize,
     gamma: Vec<f32>,
     beta: Vec<f32>,
     epsilon: f32,
@@ -50,7 +51,13 @@ impl Norm {
 
     /// `y = γ ⊙ n + β` with `n` the group-normalised `h`; stores `n` and the
     /// per-group `1/σ`.
-    fn forward(&self, h: &[f32], normalised: &mut [f32], inv_std: &mut [f32], y: &mut [f32]) {
+    pub(super) fn forward(
+        &self,
+        h: &[f32],
+        normalised: &mut [f32],
+        inv_std: &mut [f32],
+        y: &mut [f32],
+    ) {
         let m = h.len() / self.groups;
         for g in 0..self.groups {
             let r = g * m..(g + 1) * m;
@@ -70,7 +77,7 @@ impl Norm {
     }
 
     /// `dh` from `dy` (overwrites `dh`).
-    fn backward(&self, dy: &[f32], normalised: &[f32], inv_std: &[f32], dh: &mut [f32]) {
+    pub(super) fn backward(&self, dy: &[f32], normalised: &[f32], inv_std: &[f32], dh: &mut [f32]) {
         let m = dy.len() / self.groups;
         for g in 0..self.groups {
             let r = g * m..(g + 1) * m;
@@ -156,12 +163,12 @@ pub struct Scratch {
 #[derive(Clone, Debug)]
 pub struct FrozenPrior {
     pub config: PriorConfig,
-    mlp: Vec<Dense>,
-    norms: Vec<Norm>,
-    sines: Vec<Dense>,
-    output: Dense,
-    a: Vec<f32>,
-    b: Vec<f32>,
+    pub(super) mlp: Vec<Dense>,
+    pub(super) norms: Vec<Norm>,
+    pub(super) sines: Vec<Dense>,
+    pub(super) output: Dense,
+    pub(super) a: Vec<f32>,
+    pub(super) b: Vec<f32>,
 }
 
 impl FrozenPrior {
@@ -300,12 +307,12 @@ impl FrozenPrior {
             } else {
                 &mut cache.out_input
             };
-            let slope = &mut cache.sine_slopes[k];
-            for i in 0..h {
-                let (sn, co) = (c.siren_omega * pre[i]).sin_cos();
-                target[i] = sn;
-                slope[i] = c.siren_omega * co;
-            }
+            sine_activation(
+                c.siren_omega,
+                &pre[..h],
+                &mut target[..h],
+                &mut cache.sine_slopes[k],
+            );
             target[h..].copy_from_slice(phase);
         }
         let out = &mut s.out;

@@ -14,6 +14,7 @@ use glam::Vec3;
 use phasemp_prior::state::{Placement, JOINTS, POSITIONS, ROOT_VELOCITY, YAW_RATE};
 use phasemp_prior::stats::NormStats;
 
+use super::batch::{Batch, StepGradients};
 use super::network::{FrozenPrior, Scratch, StepCache};
 
 /// `R_y(θ)·v` (glam's `Quat::from_rotation_y`).
@@ -78,6 +79,14 @@ pub struct Unroll {
     pub steps: usize,
     caches: Vec<StepCache>,
     scratch: Scratch,
+    /// Every step at once, for free states ([`Unroll::forward_free`]).
+    batch: Batch,
+    /// Whether the last forward pass was [`Unroll::forward_free`].
+    free: bool,
+    /// Sizes of a step's outputs.
+    state_dim: usize,
+    latent: usize,
+    contacts: usize,
     /// `[(T+1) * state_dim]`: `x_0 … x_T`, normalised.
     pub states: Vec<f32>,
     /// `[(T+1) * state_dim]`: the same in state units (metres, m/s, …).
@@ -98,6 +107,11 @@ impl Unroll {
             steps,
             caches: (0..steps).map(|_| net.cache()).collect(),
             scratch: net.scratch(),
+            batch: Batch::new(net, steps),
+            free: false,
+            state_dim: sd,
+            latent: net.latent(),
+            contacts: net.contacts(),
             states: vec![0.0; (steps + 1) * sd],
             raw: vec![0.0; (steps + 1) * sd],
             world: vec![Vec3::ZERO; (steps + 1) * JOINTS],
@@ -123,15 +137,23 @@ impl Unroll {
 
     /// Contact logits of frame `t ≥ 1`.
     pub fn logits(&self, t: usize) -> &[f32] {
-        &self.caches[t - 1].decoder.logits
+        if self.free {
+            self.batch.logits(t, self.contacts)
+        } else {
+            &self.caches[t - 1].decoder.logits
+        }
     }
 
     /// `μ_p`, `log σ²_p` of `p(z_t | x_{t−1}, P_t)`, frame `t ≥ 1`.
     pub fn prior(&self, t: usize) -> (&[f32], &[f32]) {
-        (
-            &self.caches[t - 1].prior.mean,
-            &self.caches[t - 1].prior.log_var,
-        )
+        if self.free {
+            self.batch.prior(t, self.latent)
+        } else {
+            (
+                &self.caches[t - 1].prior.mean,
+                &self.caches[t - 1].prior.log_var,
+            )
+        }
     }
 
     /// Runs the rollout. # Shapes: `x0` `[state_dim]` (normalised), `z`
@@ -148,6 +170,7 @@ impl Unroll {
         fps: f32,
     ) {
         let (sd, l, p) = (net.state_dim(), net.latent(), net.phase_features());
+        self.free = false;
         self.states[..sd].copy_from_slice(x0);
         for t in 1..=self.steps {
             let (before, after) = self.states.split_at_mut(t * sd);
@@ -169,6 +192,9 @@ impl Unroll {
     /// are the motion; each step's decoder predicts frame `t` from the given
     /// frame `t − 1` ([`Unroll::predicted`]), and the energy scores the
     /// difference. Shapes of `z` and `phase` as in [`Unroll::forward`].
+    ///
+    /// The steps do not depend on each other here, so they run as one batch
+    /// (see [`super::batch`]).
     #[allow(clippy::too_many_arguments)]
     pub fn forward_free(
         &mut self,
@@ -180,24 +206,19 @@ impl Unroll {
         start: Placement,
         fps: f32,
     ) {
-        let (sd, l, p) = (net.state_dim(), net.latent(), net.phase_features());
+        self.free = true;
         self.states.copy_from_slice(states);
-        for t in 1..=self.steps {
-            let prev = &self.states[(t - 1) * sd..t * sd];
-            net.forward(
-                prev,
-                &z[(t - 1) * l..t * l],
-                &phase[t * p..(t + 1) * p],
-                &mut self.caches[t - 1],
-                &mut self.scratch,
-            );
-        }
-        self.integrate(stats, start, fps, sd);
+        self.batch.forward(net, &self.states, z, phase);
+        self.integrate(stats, start, fps, net.state_dim());
     }
 
     /// The decoder's prediction of frame `t ≥ 1` (normalised) in the last forward pass.
     pub fn predicted(&self, t: usize) -> &[f32] {
-        &self.caches[t - 1].decoder.next
+        if self.free {
+            self.batch.predicted(t, self.state_dim)
+        } else {
+            &self.caches[t - 1].decoder.next
+        }
     }
 
     /// Raw states, headings, ground points and world positions from `self.states`.
@@ -291,30 +312,24 @@ impl Unroll {
         d_z: &mut [f32],
         d_phase: &mut [f32],
     ) {
-        let (sd, l, c, p) = (
-            net.state_dim(),
-            net.latent(),
-            net.contacts(),
-            net.phase_features(),
-        );
-        self.states_gradient(stats, g, fps, sd);
+        debug_assert!(self.free, "backward_free follows forward_free");
+        self.states_gradient(stats, g, fps, net.state_dim());
         d_z.copy_from_slice(&g.z);
         d_phase.copy_from_slice(&g.phase);
-        for t in 1..=self.steps {
-            let d_prev = &mut self.d_states[(t - 1) * sd..t * sd];
-            net.backward(
-                &self.caches[t - 1],
-                through_network,
-                &g.predicted[(t - 1) * sd..t * sd],
-                &g.logits[(t - 1) * c..t * c],
-                &g.mean[(t - 1) * l..t * l],
-                &g.log_var[(t - 1) * l..t * l],
-                &mut self.scratch,
-                d_prev,
-                &mut d_z[(t - 1) * l..t * l],
-                &mut d_phase[t * p..(t + 1) * p],
-            );
-        }
+        let steps = StepGradients {
+            predicted: &g.predicted,
+            logits: &g.logits,
+            mean: &g.mean,
+            log_var: &g.log_var,
+        };
+        self.batch.backward(
+            net,
+            &steps,
+            through_network,
+            &mut self.d_states,
+            d_z,
+            d_phase,
+        );
         d_states.copy_from_slice(&self.d_states);
     }
 
