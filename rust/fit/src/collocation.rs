@@ -29,7 +29,7 @@ use crate::energy::{evaluate, Observations, Terms};
 use crate::error::{FitError, Result};
 use crate::kernels::{FrozenPrior, Gradients, Unroll};
 use crate::stage2::Initialisation;
-use crate::stage3::{write_contacts, ClipReport, Iterate, Stage3Config, Stage3Result};
+use crate::stage3::{write_contacts, ClipReport, Stage3Config, Stage3Result};
 
 /// Adds `ρ·Σ |x̂_t − x_t|²` of the last [`Unroll::forward_free`] to `terms` and its
 /// gradients to `g.states` (free states) and `g.predicted` (predictions).
@@ -118,7 +118,10 @@ pub fn run(
         let mut adam_p = Adam::new(phase.len(), cfg.phase_rate);
         let mut u = Unroll::new(net, steps);
         let mut g = u.gradients(net);
-        let mut best: Option<Iterate> = None;
+        // The best iterate's energy and terms, and its variables (copied in
+        // place: nothing is allocated per iteration).
+        let mut best: Option<(f64, Terms)> = None;
+        let (mut best_x, mut best_z, mut best_p) = (x.clone(), z.clone(), phase.clone());
         let (mut initial, mut diverged, mut reference) = (Terms::default(), false, f64::NAN);
         let score = |u: &mut Unroll, g: &mut Gradients, x: &[f32], z: &[f32], phase: &[f32]| {
             u.forward_free(net, stats, x, z, phase, start, fps);
@@ -144,7 +147,10 @@ pub fn run(
                 break;
             }
             if best.as_ref().is_none_or(|b| total < b.0) {
-                best = Some((total, terms, x.clone(), z.clone(), phase.clone()));
+                best = Some((total, terms));
+                best_x.copy_from_slice(&x);
+                best_z.copy_from_slice(&z);
+                best_p.copy_from_slice(&phase);
             }
             if it == iterations {
                 break;
@@ -165,14 +171,14 @@ pub fn run(
                 adam_p.step(&mut phase, &dp, None);
             }
         }
-        let (_, best_terms, bx, bz, bp) = best.ok_or_else(|| {
+        let (_, best_terms) = best.ok_or_else(|| {
             FitError::Input("the energy was not finite at the first iterate (NaN in the observations or the initialisation?)".into())
         })?;
-        score(&mut u, &mut g, &bx, &bz, &bp);
+        score(&mut u, &mut g, &best_x, &best_z, &best_p);
         out[first * sd..(last + 1) * sd].copy_from_slice(&u.raw);
         world[first * JOINTS..(last + 1) * JOINTS].copy_from_slice(&u.world);
-        normalised[first * sd..(last + 1) * sd].copy_from_slice(&bx);
-        out_phase[(first + 1) * p..(last + 1) * p].copy_from_slice(&bp[p..]);
+        normalised[first * sd..(last + 1) * sd].copy_from_slice(&best_x);
+        out_phase[(first + 1) * p..(last + 1) * p].copy_from_slice(&best_p[p..]);
         write_contacts(&u, first, steps, c, &mut contacts);
         reports.push(ClipReport {
             first_frame: first,

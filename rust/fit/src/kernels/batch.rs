@@ -410,9 +410,13 @@ fn decoder_backward(
             Some(next) => next.inputs,
             None => net.output.inputs,
         };
-        for r in 0..rows {
-            for i in 0..h {
-                d.pre[r * h + i] = d.d_a[r * above + i] * d.slopes[k][r * h + i];
+        for ((pre, slope), d_h) in d.pre[..rows * h]
+            .chunks_exact_mut(h)
+            .zip(d.slopes[k].chunks_exact(h))
+            .zip(d.d_a.chunks_exact(above))
+        {
+            for ((v, s), g) in pre.iter_mut().zip(slope).zip(&d_h[..h]) {
+                *v = g * s;
             }
         }
         d.d_b[..rows * inputs].fill(0.0);
@@ -475,12 +479,9 @@ fn prior_backward(
         // ReLU, then GroupNorm: d pre-activation into `m.pre`.
         for r in 0..rows {
             let span = r * h..(r + 1) * h;
-            for i in span.clone() {
-                m.affine[i] = if m.inputs[k + 1][i] > 0.0 {
-                    m.d_a[i]
-                } else {
-                    0.0
-                };
+            let (active, d_active) = (&m.inputs[k + 1][span.clone()], &m.d_a[span.clone()]);
+            for ((v, a), g) in m.affine[span.clone()].iter_mut().zip(active).zip(d_active) {
+                *v = if *a > 0.0 { *g } else { 0.0 };
             }
             net.norms[k].backward(
                 &m.affine[span.clone()],

@@ -69,9 +69,11 @@ impl Norm {
                 / m as f32;
             let s = 1.0 / (var + self.epsilon).sqrt();
             inv_std[g] = s;
-            for i in r {
-                normalised[i] = (h[i] - mean) * s;
-                y[i] = self.gamma[i] * normalised[i] + self.beta[i];
+            let (n, y) = (&mut normalised[r.clone()], &mut y[r.clone()]);
+            let (gamma, beta) = (&self.gamma[r.clone()], &self.beta[r.clone()]);
+            for i in 0..m {
+                n[i] = (h[r.start + i] - mean) * s;
+                y[i] = gamma[i] * n[i] + beta[i];
             }
         }
     }
@@ -81,17 +83,23 @@ impl Norm {
         let m = dy.len() / self.groups;
         for g in 0..self.groups {
             let r = g * m..(g + 1) * m;
+            let (gamma, dy, n) = (
+                &self.gamma[r.clone()],
+                &dy[r.clone()],
+                &normalised[r.clone()],
+            );
             let (mut mean_dn, mut mean_dn_n) = (0.0f32, 0.0f32);
-            for i in r.clone() {
-                let dn = self.gamma[i] * dy[i];
+            for i in 0..m {
+                let dn = gamma[i] * dy[i];
                 mean_dn += dn;
-                mean_dn_n += dn * normalised[i];
+                mean_dn_n += dn * n[i];
             }
             mean_dn /= m as f32;
             mean_dn_n /= m as f32;
-            for i in r {
-                let dn = self.gamma[i] * dy[i];
-                dh[i] = inv_std[g] * (dn - mean_dn - normalised[i] * mean_dn_n);
+            let dh = &mut dh[r];
+            for i in 0..m {
+                let dn = gamma[i] * dy[i];
+                dh[i] = inv_std[g] * (dn - mean_dn - n[i] * mean_dn_n);
             }
         }
     }
