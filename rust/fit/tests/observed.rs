@@ -232,3 +232,38 @@ fn bad_observations_are_typed_errors() {
         input_error(stage1_only(&obs, 30.0, &config, &mut Control::none())).contains("confidence")
     );
 }
+
+/// Video: stage 3 integrates the root from the states' velocities and 2D
+/// keypoints pin its depth least, so without the stage-1 root as a weak
+/// observation it drifts from the true root, which stage 1 fits directly.
+#[test]
+fn the_video_fit_keeps_the_root_where_stage1_put_it() {
+    let models = Models::embedded(Shipped::Phase).unwrap();
+    let motion = sample(91);
+    let camera = Camera::benchmark();
+    let truth = motion.global_positions();
+    let mut obs = Observations::empty(motion.frames());
+    obs.keypoints = Some(Keypoints {
+        points: truth.iter().map(|p| camera.project(*p).unwrap()).collect(),
+        confidence: vec![1.0; truth.len()],
+        camera,
+    });
+    let mut config = ObservedConfig::for_task(ObservedTask::Lift2d);
+    assert!(config.root_anchor > 0.0);
+    let root_error = |config: &ObservedConfig| {
+        let out = fit_observed(&models, &obs, 30.0, config, &mut Control::none()).unwrap();
+        let got = out.motion.global_positions();
+        (0..motion.frames())
+            .map(|t| (got[t * JOINTS] - truth[t * JOINTS]).length())
+            .sum::<f32>()
+            / motion.frames() as f32
+    };
+    let anchored = root_error(&config);
+    config.root_anchor = 0.0;
+    let free = root_error(&config);
+    println!("root error: anchored {anchored} m, free {free} m");
+    assert!(
+        anchored < 0.8 * free,
+        "anchored {anchored} m, free {free} m"
+    );
+}

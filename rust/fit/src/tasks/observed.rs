@@ -35,6 +35,11 @@ pub enum ObservedTask {
 pub struct ObservedConfig {
     pub stage1: Stage1Config,
     pub stage3: Stage3Config,
+    /// Weight of the stage-1 root (Hips) position as an observation in stage
+    /// 3 (0: none). Stage 3 integrates the root from the states' velocities,
+    /// and where the observations pin it weakly (depth, from 2D keypoints) it
+    /// drifts; stage 1 fits the root position itself.
+    pub root_anchor: f32,
 }
 
 impl ObservedConfig {
@@ -72,6 +77,11 @@ impl ObservedConfig {
             } else {
                 10.0
             }),
+            root_anchor: if task == ObservedTask::Lift2d {
+                0.1
+            } else {
+                0.0
+            },
         }
     }
 }
@@ -176,12 +186,19 @@ pub fn fit_observed(
     let guess = stage1::initial_guess(obs, fps)?;
     let (fitted1, _) = stage1::fit(&guess, obs, &config.stage1, control)?;
     let init = initialise(&models.prior, models.pae.as_ref(), &fitted1)?;
+    let (anchored, stage3_config);
+    let (obs3, config3) = if config.root_anchor > 0.0 {
+        (anchored, stage3_config) = anchor_root(obs, &fitted1, config);
+        (&anchored, &stage3_config)
+    } else {
+        (obs, &config.stage3)
+    };
     let result = stage3::run(
         &models.net,
         models.prior.stats(),
         &init,
-        obs,
-        &config.stage3,
+        obs3,
+        config3,
         control,
     )?;
     let decoded =
@@ -193,6 +210,40 @@ pub fn fit_observed(
         phase: result.phase,
         clips: result.clips,
     })
+}
+
+/// The root joint (Hips) in the canonical skeleton.
+const ROOT: usize = 0;
+
+/// `obs` with the stage-1 root (Hips) observed at every frame with weight
+/// `config.root_anchor` (added to what observes it already), and the stage-3
+/// config with a position weight that lets it count (1 where the task has
+/// none: video, whose other joints have no 3D observations).
+fn anchor_root(
+    obs: &Observations,
+    fitted1: &Motion,
+    config: &ObservedConfig,
+) -> (Observations, Stage3Config) {
+    let mut anchored = obs.clone();
+    let world = fitted1.global_positions();
+    let mut stage3 = config.stage3;
+    if stage3.weights.obs <= 0.0 {
+        stage3.weights.obs = 1.0;
+    }
+    let scale = config.root_anchor / stage3.weights.obs;
+    for t in 0..obs.frames() {
+        let k = t * JOINTS + ROOT;
+        let w = anchored.weights[k];
+        let p = world[t * JOINTS + ROOT];
+        // The weighted mean of what observed it and the anchor.
+        anchored.positions[k] = if w > 0.0 {
+            (anchored.positions[k] * w + p * scale) / (w + scale)
+        } else {
+            p
+        };
+        anchored.weights[k] = w + scale;
+    }
+    (anchored, stage3)
 }
 
 /// Stage 1 alone on `obs`: the `stage1` baseline, no networks needed.
