@@ -50,10 +50,16 @@ impl ObservedConfig {
     /// 10 windows, shipped priors: MPJPE 55.42 / 55.59 / 55.85 mm at weights
     /// 1 / 3 / 10), 10 for `Fill` (occlusion lower body: occluded 168.7 mm at
     /// 10 against 169.6 at 1) and `Lift2d`.
+    ///
+    /// The smoothness weight of `Fill` and `Track` is 10× the seed's λ_reg
+    /// (tuned on val with `phasemp eval --weight-scale smooth=k`, k = 1 / 10,
+    /// first 20 windows: gap 15 34.76 / 31.38 mm, gap 30 59.71 / 56.66, gap 60
+    /// 71.05 / 68.84, lower body 116.8 / 116.7; full sparse run 53.40 / 52.61);
+    /// video keeps the seed's (k = 3: 96.29 against 95.92 mm).
     pub fn for_task(task: ObservedTask) -> ObservedConfig {
-        let (obs, keypoints, prior, reg, phase) = match task {
-            ObservedTask::Fill | ObservedTask::Track => (1.0, 0.0, 5e-4, 0.1, 0.1),
-            ObservedTask::Lift2d => (0.0, 1e-3, 0.05, 2.0, 0.4),
+        let (obs, keypoints, prior, reg, smooth, phase) = match task {
+            ObservedTask::Fill | ObservedTask::Track => (1.0, 0.0, 5e-4, 0.1, 1.0, 0.1),
+            ObservedTask::Lift2d => (0.0, 1e-3, 0.05, 2.0, 2.0, 0.4),
         };
         let mut stage1 = Stage1Config::default();
         if task == ObservedTask::Lift2d {
@@ -66,7 +72,7 @@ impl ObservedConfig {
                 obs,
                 rotation: 0.0,
                 prior,
-                smooth: reg,
+                smooth,
                 contact: reg,
                 ground: reg,
                 phase,
