@@ -34,6 +34,18 @@ fn positions_seen(motion: &Motion, seen: impl Fn(usize, usize) -> bool) -> Obser
     obs
 }
 
+/// Every joint of `motion` as `camera` sees it, with confidence 1.
+fn keypoints_seen(motion: &Motion, camera: Camera) -> Observations {
+    let truth = motion.global_positions();
+    let mut obs = Observations::empty(motion.frames());
+    obs.keypoints = Some(Keypoints {
+        points: truth.iter().map(|p| camera.project(*p).unwrap()).collect(),
+        confidence: vec![1.0; truth.len()],
+        camera,
+    });
+    obs
+}
+
 /// Mean joint error (m) over the joint-frames where `which` holds.
 fn error_where(a: &Motion, b: &Motion, which: impl Fn(usize, usize) -> bool) -> f32 {
     let (pa, pb) = (a.global_positions(), b.global_positions());
@@ -122,12 +134,7 @@ fn stage1_lifts_keypoints_seen_by_a_camera() {
     let motion = sample(45);
     let camera = Camera::benchmark();
     let truth = motion.global_positions();
-    let mut obs = Observations::empty(motion.frames());
-    obs.keypoints = Some(Keypoints {
-        points: truth.iter().map(|p| camera.project(*p).unwrap()).collect(),
-        confidence: vec![1.0; truth.len()],
-        camera,
-    });
+    let obs = keypoints_seen(&motion, camera);
     let config = ObservedConfig::for_task(ObservedTask::Lift2d).stage1;
     let fitted = stage1_only(&obs, 30.0, &config, &mut Control::none()).unwrap();
     // Root-relative error, as the video benchmark scores it.
@@ -240,14 +247,8 @@ fn bad_observations_are_typed_errors() {
 fn the_video_fit_keeps_the_root_where_stage1_put_it() {
     let models = Models::embedded(Shipped::Phase).unwrap();
     let motion = sample(91);
-    let camera = Camera::benchmark();
     let truth = motion.global_positions();
-    let mut obs = Observations::empty(motion.frames());
-    obs.keypoints = Some(Keypoints {
-        points: truth.iter().map(|p| camera.project(*p).unwrap()).collect(),
-        confidence: vec![1.0; truth.len()],
-        camera,
-    });
+    let obs = keypoints_seen(&motion, Camera::benchmark());
     let mut config = ObservedConfig::for_task(ObservedTask::Lift2d);
     assert!(config.root_anchor > 0.0);
     let root_error = |config: &ObservedConfig| {

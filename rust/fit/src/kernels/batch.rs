@@ -33,12 +33,7 @@ struct DecoderRows {
     /// `x_t` (normalised) `[T][state_dim]` and contact logits `[T][contacts]`.
     next: Vec<f32>,
     logits: Vec<f32>,
-    /// Backward: a layer's input gradient and the next one's, `[T][widest]`.
-    d_a: Vec<f32>,
-    d_b: Vec<f32>,
-    /// Backward: with respect to `x_{t−1}` `[T][state_dim]` and `P_t` `[T][P]`.
-    d_prev: Vec<f32>,
-    d_phase: Vec<f32>,
+    grad: Gradient,
 }
 
 /// The prior MLP's values over a clip, with what its backward pass needs.
@@ -58,10 +53,29 @@ struct PriorRows {
     out: Vec<f32>,
     clamped: Vec<bool>,
     d_out: Vec<f32>,
-    d_a: Vec<f32>,
-    d_b: Vec<f32>,
-    d_prev: Vec<f32>,
-    d_phase: Vec<f32>,
+    grad: Gradient,
+}
+
+/// A branch's backward-pass buffers.
+#[derive(Clone, Debug)]
+struct Gradient {
+    /// A layer's input gradient and the next one's, `[T][widest input]`.
+    a: Vec<f32>,
+    b: Vec<f32>,
+    /// With respect to `x_{t−1}` `[T][state_dim]` and `P_t` `[T][P]`.
+    prev: Vec<f32>,
+    phase: Vec<f32>,
+}
+
+impl Gradient {
+    fn new(rows: usize, widest: usize, state_dim: usize, phase: usize) -> Gradient {
+        Gradient {
+            a: vec![0.0; rows * widest],
+            b: vec![0.0; rows * widest],
+            prev: vec![0.0; rows * state_dim],
+            phase: vec![0.0; rows * phase],
+        }
+    }
 }
 
 /// One run of consecutive steps (rows `first..first + rows` of the clip)
@@ -189,10 +203,7 @@ impl Part {
             out: zeros(sd + c.contacts),
             next: zeros(sd),
             logits: zeros(c.contacts),
-            d_a: zeros(widest),
-            d_b: zeros(widest),
-            d_prev: zeros(sd),
-            d_phase: zeros(p),
+            grad: Gradient::new(rows, widest, sd, p),
         };
         let hidden_layers = net.mlp.len() - 1;
         let mlp_widest = net.mlp.iter().map(|d| d.inputs).max().unwrap_or(0);
@@ -205,10 +216,7 @@ impl Part {
             out: zeros(2 * l),
             clamped: vec![false; rows * l],
             d_out: zeros(2 * l),
-            d_a: zeros(mlp_widest),
-            d_b: zeros(mlp_widest),
-            d_prev: zeros(sd),
-            d_phase: zeros(p),
+            grad: Gradient::new(rows, mlp_widest, sd, p),
         };
         Part {
             first,
@@ -274,7 +282,7 @@ impl Part {
         for r in 0..rows {
             let span = r * sd..(r + 1) * sd;
             let (d_prev, direct) = (&mut d_states[span.clone()], &predicted[span.clone()]);
-            let (dd, dp) = (&dec.d_prev[span.clone()], &pri.d_prev[span]);
+            let (dd, dp) = (&dec.grad.prev[span.clone()], &pri.grad.prev[span]);
             if through_state {
                 for i in 0..sd {
                     d_prev[i] += direct[i] + through_network * (dd[i] + dp[i]);
@@ -285,7 +293,7 @@ impl Part {
                 }
             }
             for i in r * p..(r + 1) * p {
-                d_phase[i] += dec.d_phase[i] + pri.d_phase[i];
+                d_phase[i] += dec.grad.phase[i] + pri.grad.phase[i];
             }
         }
     }
@@ -373,11 +381,11 @@ fn prior_forward(net: &FrozenPrior, rows: usize, states: &[f32], phase: &[f32], 
     }
 }
 
-/// The decoder's part: writes `d.d_prev`, `d.d_phase`, adds to `d_z`.
+/// The decoder's part: writes `d.grad.prev`, `d.grad.phase`, adds to `d_z`.
 ///
 /// Without `through_state` (the gradient through the network with respect
 /// to `x_{t−1}` is not wanted) the first layer's backward pass computes the
-/// `z_t` and `P_t` columns only, and `d.d_prev` is left as it was.
+/// `z_t` and `P_t` columns only, and `d.grad.prev` is left as it was.
 fn decoder_backward(
     net: &FrozenPrior,
     rows: usize,
@@ -397,12 +405,12 @@ fn decoder_backward(
         }
         out[sd..].copy_from_slice(&d_logits[r * c.contacts..(r + 1) * c.contacts]);
     }
-    d.d_phase[..rows * p].fill(0.0);
+    d.grad.phase[..rows * p].fill(0.0);
     // Output layer → d [h, P].
     let inputs = net.output.inputs;
-    d.d_a[..rows * inputs].fill(0.0);
-    net.output.backward_rows(rows, &d.out, &mut d.d_a);
-    add_phase_columns(rows, &d.d_a, inputs, p, &mut d.d_phase);
+    d.grad.a[..rows * inputs].fill(0.0);
+    net.output.backward_rows(rows, &d.out, &mut d.grad.a);
+    add_phase_columns(rows, &d.grad.a, inputs, p, &mut d.grad.phase);
     for k in (0..net.sines.len()).rev() {
         // d pre-activation = d h ⊙ ω₀·cos(ω₀·pre).
         let inputs = net.sines[k].inputs;
@@ -413,39 +421,39 @@ fn decoder_backward(
         for ((pre, slope), d_h) in d.pre[..rows * h]
             .chunks_exact_mut(h)
             .zip(d.slopes[k].chunks_exact(h))
-            .zip(d.d_a.chunks_exact(above))
+            .zip(d.grad.a.chunks_exact(above))
         {
             for ((v, s), g) in pre.iter_mut().zip(slope).zip(&d_h[..h]) {
                 *v = g * s;
             }
         }
-        d.d_b[..rows * inputs].fill(0.0);
+        d.grad.b[..rows * inputs].fill(0.0);
         let from = if k == 0 && !through_state { sd } else { 0 };
-        net.sines[k].backward_rows_from(rows, from, &d.pre, &mut d.d_b);
+        net.sines[k].backward_rows_from(rows, from, &d.pre, &mut d.grad.b);
         if k > 0 {
-            add_phase_columns(rows, &d.d_b, inputs, p, &mut d.d_phase);
+            add_phase_columns(rows, &d.grad.b, inputs, p, &mut d.grad.phase);
         }
-        std::mem::swap(&mut d.d_a, &mut d.d_b);
+        std::mem::swap(&mut d.grad.a, &mut d.grad.b);
     }
-    // d.d_a = d [x_{t−1}, z_t, P_t], `[T][sd + l + p]`.
+    // d.grad.a = d [x_{t−1}, z_t, P_t], `[T][sd + l + p]`.
     let width = sd + l + p;
     for r in 0..rows {
-        let row = &d.d_a[r * width..(r + 1) * width];
+        let row = &d.grad.a[r * width..(r + 1) * width];
         if through_state {
-            d.d_prev[r * sd..(r + 1) * sd].copy_from_slice(&row[..sd]);
+            d.grad.prev[r * sd..(r + 1) * sd].copy_from_slice(&row[..sd]);
         }
         for i in 0..l {
             d_z[r * l + i] += row[sd + i];
         }
         for i in 0..p {
-            d.d_phase[r * p + i] += row[sd + l + i];
+            d.grad.phase[r * p + i] += row[sd + l + i];
         }
     }
 }
 
-/// The prior MLP's part: `d [μ, log σ²]` → `m.d_prev`, `m.d_phase`.
+/// The prior MLP's part: `d [μ, log σ²]` → `m.grad.prev`, `m.grad.phase`.
 ///
-/// Without `through_state` only `m.d_phase` is written: the first layer's
+/// Without `through_state` only `m.grad.phase` is written: the first layer's
 /// backward pass computes the `P_t` columns only, and nothing at all runs
 /// without phase features.
 fn prior_backward(
@@ -473,13 +481,13 @@ fn prior_backward(
     }
     let hidden_layers = net.mlp.len() - 1;
     let inputs = net.mlp[hidden_layers].inputs;
-    m.d_a[..rows * inputs].fill(0.0);
-    net.mlp[hidden_layers].backward_rows(rows, &m.d_out, &mut m.d_a);
+    m.grad.a[..rows * inputs].fill(0.0);
+    net.mlp[hidden_layers].backward_rows(rows, &m.d_out, &mut m.grad.a);
     for k in (0..hidden_layers).rev() {
         // ReLU, then GroupNorm: d pre-activation into `m.pre`.
         for r in 0..rows {
             let span = r * h..(r + 1) * h;
-            let (active, d_active) = (&m.inputs[k + 1][span.clone()], &m.d_a[span.clone()]);
+            let (active, d_active) = (&m.inputs[k + 1][span.clone()], &m.grad.a[span.clone()]);
             for ((v, a), g) in m.affine[span.clone()].iter_mut().zip(active).zip(d_active) {
                 *v = if *a > 0.0 { *g } else { 0.0 };
             }
@@ -491,18 +499,18 @@ fn prior_backward(
             );
         }
         let inputs = net.mlp[k].inputs;
-        m.d_b[..rows * inputs].fill(0.0);
+        m.grad.b[..rows * inputs].fill(0.0);
         let from = if k == 0 && !through_state { sd } else { 0 };
-        net.mlp[k].backward_rows_from(rows, from, &m.pre, &mut m.d_b);
-        std::mem::swap(&mut m.d_a, &mut m.d_b);
+        net.mlp[k].backward_rows_from(rows, from, &m.pre, &mut m.grad.b);
+        std::mem::swap(&mut m.grad.a, &mut m.grad.b);
     }
-    // m.d_a = d [x_{t−1}, P_t], `[T][sd + p]`.
+    // m.grad.a = d [x_{t−1}, P_t], `[T][sd + p]`.
     for r in 0..rows {
-        let row = &m.d_a[r * (sd + p)..(r + 1) * (sd + p)];
+        let row = &m.grad.a[r * (sd + p)..(r + 1) * (sd + p)];
         if through_state {
-            m.d_prev[r * sd..(r + 1) * sd].copy_from_slice(&row[..sd]);
+            m.grad.prev[r * sd..(r + 1) * sd].copy_from_slice(&row[..sd]);
         }
-        m.d_phase[r * p..(r + 1) * p].copy_from_slice(&row[sd..]);
+        m.grad.phase[r * p..(r + 1) * p].copy_from_slice(&row[sd..]);
     }
 }
 
