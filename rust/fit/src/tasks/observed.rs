@@ -192,12 +192,10 @@ pub fn fit_observed(
     let guess = stage1::initial_guess(obs, fps)?;
     let (fitted1, _) = stage1::fit(&guess, obs, &config.stage1, control)?;
     let init = initialise(&models.prior, models.pae.as_ref(), &fitted1)?;
-    let (anchored, stage3_config);
-    let (obs3, config3) = if config.root_anchor > 0.0 {
-        (anchored, stage3_config) = anchor_root(obs, &fitted1, config);
-        (&anchored, &stage3_config)
-    } else {
-        (obs, &config.stage3)
+    let anchored = (config.root_anchor > 0.0).then(|| anchor_root(obs, &fitted1, config));
+    let (obs3, config3) = match &anchored {
+        Some((o, c)) => (o, c),
+        None => (obs, &config.stage3),
     };
     let result = stage3::run(
         &models.net,
