@@ -1,7 +1,7 @@
 //! The prior network over every step of a clip at once, for collocation:
 //! with every state free, step `t` reads only the given `x_{t−1}`, `z_t` and
 //! `P_t`, so the `T` steps of a clip are independent and each layer is one
-//! matrix product over `T` rows (`ndarray`, i.e. `matrixmultiply`) instead
+//! matrix product over `T` rows (the `gemm` crate, see [`super::dense`]) instead
 //! of `T` matrix–vector products. The weights are then read once per
 //! iteration rather than once per step.
 //!

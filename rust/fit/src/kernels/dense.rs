@@ -1,5 +1,7 @@
 //! A frozen linear layer `y = W·u + b` on plain `f32` slices, with the
-//! backward pass to its input only (the weights never change at test time).
+//! backward pass to its input only (the weights never change at test time):
+//! one input at a time (dot products and `axpy`s), or many at once as one
+//! matrix product (`gemm`, the crate burn's CPU backend uses).
 
 use burn::nn::Linear;
 
