@@ -6,6 +6,7 @@
 //!   sign continuity, interpolation.
 //! * [`fk`] — forward kinematics to global positions and rotations.
 //! * [`heading`] — the facing direction (yaw) of a body from joint positions.
+//! * [`mirror`] — left–right mirroring (training augmentation).
 //! * [`resample`] — change of frame rate.
 //! * [`bvh`] — BVH reader and writer (any channel order and count, `.bvh.gz`).
 //! * [`retarget`] — bone maps, presets, the canonical skeleton, retargeting.
@@ -22,6 +23,7 @@ pub mod dataset;
 pub mod error;
 pub mod fk;
 pub mod heading;
+pub mod mirror;
 pub mod motion;
 pub mod resample;
 pub mod retarget;

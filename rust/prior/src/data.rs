@@ -10,9 +10,13 @@
 //! 5. drop the first and last 10 % of the frames (low-dynamic starts and ends);
 //! 6. normalise by the training split's statistics.
 //!
+//! With `TrainingConfig::mirror`, every training clip also joins mirrored
+//! left–right (after step 2; its phase is the PAE's of the mirrored motion).
+//!
 //! Training reads subsequences of `sequence_frames + 1` consecutive frames.
 
 use phasemp_motion::dataset::{Clip, FeatureStats};
+use phasemp_motion::mirror::mirrored;
 use phasemp_motion::resample::resample;
 use phasemp_motion::retarget;
 use phasemp_motion::Motion;
@@ -106,6 +110,15 @@ pub fn prepare_clip(
     config: &PriorConfig,
     pae: Option<&PhaseModel>,
 ) -> Result<Option<ClipArrays>> {
+    match canonical_motion(clip, config)? {
+        Some(motion) => trimmed_arrays(&clip.name, &motion, config, pae).map(Some),
+        None => Ok(None),
+    }
+}
+
+/// Step 1–2: the clip on the canonical skeleton at the model's frame rate;
+/// `Ok(None)` when it is too short.
+pub fn canonical_motion(clip: &Clip, config: &PriorConfig) -> Result<Option<Motion>> {
     let mut motion = retarget::to_canonical(&clip.motion)?;
     if (motion.fps - config.fps).abs() > 1e-4 * config.fps {
         motion = resample(&motion, config.fps)?;
@@ -115,9 +128,19 @@ pub fn prepare_clip(
     {
         return Ok(None);
     }
-    let arrays = motion_arrays(&clip.name, &motion, config, pae)?;
+    Ok(Some(motion))
+}
+
+/// Steps 3–5 for a canonical motion.
+fn trimmed_arrays(
+    name: &str,
+    motion: &Motion,
+    config: &PriorConfig,
+    pae: Option<&PhaseModel>,
+) -> Result<ClipArrays> {
+    let arrays = motion_arrays(name, motion, config, pae)?;
     let trim = (arrays.frames as f32 * TRIM_FRACTION).floor() as usize;
-    Ok(Some(arrays.slice(trim, arrays.frames - trim)))
+    Ok(arrays.slice(trim, arrays.frames - trim))
 }
 
 /// One split, normalised.
@@ -251,11 +274,22 @@ impl TrainingData {
     ) -> Result<TrainingData> {
         let total = train.len() + val.len();
         let mut done = 0;
-        let mut prepare = |clips: &[Clip]| -> Result<Split> {
+        let mut prepare = |clips: &[Clip], mirror: bool| -> Result<Split> {
             let mut split = Split::default();
             for clip in clips {
-                match prepare_clip(clip, &config.model, pae)? {
-                    Some(arrays) => split.clips.push(arrays),
+                match canonical_motion(clip, &config.model)? {
+                    Some(motion) => {
+                        split
+                            .clips
+                            .push(trimmed_arrays(&clip.name, &motion, &config.model, pae)?);
+                        if mirror {
+                            let name = format!("{} (mirrored)", clip.name);
+                            let m = mirrored(&motion)?;
+                            split
+                                .clips
+                                .push(trimmed_arrays(&name, &m, &config.model, pae)?);
+                        }
+                    }
                     None => split.skipped.push(clip.name.clone()),
                 }
                 done += 1;
@@ -263,8 +297,8 @@ impl TrainingData {
             }
             Ok(split)
         };
-        let mut train = prepare(train)?;
-        let mut val = prepare(val)?;
+        let mut train = prepare(train, config.mirror)?;
+        let mut val = prepare(val, false)?;
         if train.total_frames() == 0 {
             return Err(PriorError::Data(
                 "no training clip is longer than 2 s".into(),

@@ -35,7 +35,7 @@ pub struct Args {
     /// Epochs (each a sample of --sequences subsequences).
     #[arg(long, default_value_t = defaults().epochs)]
     pub epochs: usize,
-    /// 10-frame subsequences drawn per epoch.
+    /// Subsequences drawn per epoch.
     #[arg(long, default_value_t = defaults().sequences_per_epoch)]
     pub sequences: usize,
     /// Subsequences per optimiser step.
@@ -66,6 +66,26 @@ pub struct Args {
     /// to pull a drifting rollout back toward the data (0: none).
     #[arg(long, default_value_t = defaults().input_noise)]
     pub input_noise: f32,
+    /// Predicted frames per training subsequence (the seed: 10); scheduled
+    /// sampling rolls the model out over this many of its own predictions.
+    #[arg(long, default_value_t = defaults().sequence_frames)]
+    pub frames: usize,
+    /// Epochs fed the ground-truth previous state before scheduled sampling starts.
+    #[arg(long, default_value_t = defaults().teacher_epochs)]
+    pub teacher_epochs: usize,
+    /// Epochs over which the share of fed-back predictions rises to 1.
+    #[arg(long, default_value_t = defaults().mixed_epochs)]
+    pub mixed_epochs: usize,
+    /// Add left–right mirrored copies of the training clips.
+    #[arg(long)]
+    pub mirror: bool,
+    /// Steer the KL weight (from --kl-weight) so that the KL is about this
+    /// many nats per frame.
+    #[arg(long)]
+    pub kl_target: Option<f64>,
+    /// Weight of the foot term σ(contact)·|toe velocity|² (m²/s²; 0: none).
+    #[arg(long, default_value_t = defaults().foot_weight)]
+    pub foot_weight: f64,
     /// A PAE model folder for the phase (default: the embedded PAE).
     #[arg(long)]
     pub pae: Option<PathBuf>,
@@ -92,6 +112,12 @@ impl Args {
         c.kl_weight = self.kl_weight;
         c.seed = self.seed;
         c.input_noise = self.input_noise;
+        c.sequence_frames = self.frames;
+        c.teacher_epochs = self.teacher_epochs;
+        c.mixed_epochs = self.mixed_epochs;
+        c.mirror = self.mirror;
+        c.kl_target = self.kl_target;
+        c.foot_weight = self.foot_weight;
         c.model.hidden = self.hidden;
         c.model.siren_omega = self.siren_omega;
         c.model.encoder_reads_change = self.encoder_reads_change.then_some(true);
