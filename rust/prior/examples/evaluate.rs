@@ -107,6 +107,21 @@ fn skating_mm(positions: &[Vec3], toes: &[usize]) -> (f64, usize) {
     (sum, count)
 }
 
+/// Mean joint speed (mm/frame, all 21 joints, world positions) over the last
+/// `frames` frames: whether a sample still moves at its end.
+fn late_speed_mm(positions: &[Vec3], frames: usize) -> (f64, usize) {
+    let n = 21;
+    let total = positions.len() / n;
+    let (mut sum, mut count) = (0.0f64, 0usize);
+    for t in total.saturating_sub(frames).max(1)..total {
+        for j in 0..n {
+            sum += (positions[t * n + j] - positions[(t - 1) * n + j]).length() as f64 * 1000.0;
+            count += 1;
+        }
+    }
+    (sum, count)
+}
+
 fn run() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let get = |name: &str| {
@@ -249,6 +264,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         let mut nudge_rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
         let (mut h_min, mut h_max) = (f32::INFINITY, f32::NEG_INFINITY);
         let (mut skate, mut skate_n, mut gt_skate, mut gt_skate_n) = (0.0, 0usize, 0.0, 0usize);
+        let (mut late_speed, mut late_n, mut data_speed, mut data_n) = (0.0, 0usize, 0.0, 0usize);
         let mut finite = true;
         let mut drawn = false;
         let step = (val.len() / samples.max(1)).max(1);
@@ -328,6 +344,13 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             let (s, c) = skating_mm(&motion.global_positions(), &toes);
             gt_skate += s;
             gt_skate_n += c;
+            let late = (2.0 * config.fps) as usize;
+            let (s, c) = late_speed_mm(&m.global_positions(), late);
+            late_speed += s;
+            late_n += c;
+            let (s, c) = late_speed_mm(&motion.global_positions(), motion.frames());
+            data_speed += s;
+            data_n += c;
             if !drawn {
                 if let Some(path) = get("--strip") {
                     let path = if models.len() > 1 {
@@ -381,6 +404,11 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             "  a start nudged by {NUDGE}: median distance / nudge after {GROWTH_FRAMES:?} frames of the prior-mean rollout: {growth_median:.3?}"
         );
         let mean_skate = skate / skate_n.max(1) as f64;
+        let late_speed = late_speed / late_n.max(1) as f64;
+        let data_speed = data_speed / data_n.max(1) as f64;
+        println!(
+            "  mean joint speed over the samples' last 2 s: {late_speed:.2} mm/frame (the val clips they start from, whole: {data_speed:.2})"
+        );
         let gt = gt_skate / gt_skate_n.max(1) as f64;
         println!(
             "{done} samples of {seconds} s at temperature {temperature}: {:.1} % of frames in the data's range, finite {finite}, max |normalised state| {max_z:.1} (val data {data_max_z:.1}), \
@@ -394,7 +422,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 "frames_in_data_range": in_range,
                 "nudge_growth": {"nudge": NUDGE, "frames": GROWTH_FRAMES, "median_growth": growth_median}, "max_abs_normalised_by_slice": slices, "max_abs_normalised_state": max_z,
                 "val_data_max_abs_normalised_state": data_max_z, "root_height_m": [h_min, h_max],
-                "foot_skating_mm_per_frame": mean_skate, "low_toe_frames": skate_n, "val_data_foot_skating_mm_per_frame": gt,
+                "foot_skating_mm_per_frame": mean_skate, "low_toe_frames": skate_n,
+                "last_2s_joint_speed_mm_per_frame": late_speed, "val_data_joint_speed_mm_per_frame": data_speed, "val_data_foot_skating_mm_per_frame": gt,
             }),
         );
         report.insert(name.into(), serde_json::Value::Object(entry));

@@ -62,6 +62,10 @@ pub struct Args {
     /// Stage-3 iterations per clip of the learned methods (default: the seed's 70).
     #[arg(long)]
     pub iterations: Option<usize>,
+    /// Share of the gradient passed back through the prior's Jacobian with
+    /// respect to the previous state (1: the exact gradient; default 0).
+    #[arg(long)]
+    pub through_network: Option<f32>,
     /// Multiplies one stage-3 weight of every task, `TERM=K` (repeatable; terms:
     /// obs, rotation, prior, smooth, contact, ground, phase, keypoints).
     #[arg(long = "weight-scale", value_name = "TERM=K")]
@@ -82,6 +86,7 @@ struct FitTuning<'a> {
     dynamics: Option<f32>,
     prior_scale: Option<f32>,
     iterations: Option<usize>,
+    through_network: Option<f32>,
     /// `(term, factor)` pairs from `--weight-scale`.
     weight_scale: &'a [(String, f32)],
     /// Trained prior folders replacing the embedded `phasemp` / `nophase` priors.
@@ -103,6 +108,9 @@ impl FitTuning<'_> {
             }
             if let Some(n) = self.iterations {
                 s.schedule = s.schedule.with_iterations(n);
+            }
+            if let Some(k) = self.through_network {
+                s.through_network = k;
             }
             for (term, k) in self.weight_scale {
                 *weight_mut(&mut s.weights, term).expect("checked by parse_weight_scales") *= k;
@@ -318,6 +326,9 @@ pub fn run(a: Args) -> Result<()> {
         bail!("--variant needs a single task");
     }
     super::fit_io::with_iterations(phasemp_fit::stage3::Schedule::default(), a.iterations)?;
+    if a.through_network.is_some_and(|k| !(k.is_finite() && (0.0..=1.0).contains(&k))) {
+        bail!("--through-network must be between 0 and 1");
+    }
     let weight_scale = parse_weight_scales(&a.weight_scale)?;
     let list = resolve(&a.data, &a.list);
     let clips = load(&a.data, &list, a.no_cache, "clips")?;
@@ -346,6 +357,7 @@ pub fn run(a: Args) -> Result<()> {
             dynamics: a.dynamics,
             prior_scale: a.prior_scale,
             iterations: a.iterations,
+            through_network: a.through_network,
             weight_scale: &weight_scale,
             prior: a.prior.as_deref(),
             nophase_prior: a.nophase_prior.as_deref(),
