@@ -159,8 +159,10 @@ def read_take(obj: Any, action: Any, slot: Any, frame_start: int, frame_end: int
     return take_mod.Take(frames=frames, fps=fps, bones=bones)
 
 
-def read_rig(obj: Any, scale: float = 1.0) -> rig_mod.Rig:
-    """The armature's rest pose (bone order of ``obj.data.bones``)."""
+def read_rig(obj: Any, scale: float = 1.0, frame: Any = None) -> rig_mod.Rig:
+    """The armature's rest pose (bone order of ``obj.data.bones``); ``scale``
+    and ``frame``: metres per armature unit and armature space → PhaseMP's
+    frame (:class:`..core.units.RigUnits`; default: armature units, Z up)."""
     bones = obj.data.bones
     n = len(bones)
     mats = np.empty(16 * n, dtype=np.float32)
@@ -171,13 +173,25 @@ def read_rig(obj: Any, scale: float = 1.0) -> rig_mod.Rig:
     rot = mats.reshape(n, 4, 4).transpose(0, 2, 1)[:, :3, :3]
     names = [b.name for b in bones]
     parents = [b.parent.name if b.parent else None for b in bones]
-    return rig_mod.build_rig(names, parents, rot, heads.reshape(n, 3), scale)
+    return rig_mod.build_rig(names, parents, rot, heads.reshape(n, 3), scale, frame)
 
 
-def motion_from_take(obj: Any, take: take_mod.Take, scale: float = 1.0) -> tuple[phasemp.Motion, rig_mod.Rig]:
+def rest_heads(obj: Any) -> tuple[dict[str, np.ndarray], dict[str, str | None]]:
+    """Every bone's rest head (armature space and units) and parent name."""
+    bones = obj.data.bones
+    heads = np.empty(3 * len(bones), dtype=np.float32)
+    bones.foreach_get("head_local", heads)
+    h = heads.reshape(-1, 3).astype(np.float64)
+    return {b.name: h[i] for i, b in enumerate(bones)}, {b.name: (b.parent.name if b.parent else None) for b in bones}
+
+
+def motion_from_take(
+    obj: Any, take: take_mod.Take, scale: float = 1.0, frame: Any = None
+) -> tuple[phasemp.Motion, rig_mod.Rig]:
     """The armature's motion over the take's frames as a PhaseMP motion (Y up,
-    metres, FK-correct); bones without animation hold their current pose."""
-    rig = read_rig(obj, scale)
+    ``scale`` metres per armature unit, armature space turned by ``frame``;
+    FK-correct); bones without animation hold their current pose."""
+    rig = read_rig(obj, scale, frame)
     bones = obj.data.bones
     f = len(take.frames)
     quats = np.zeros((f, len(bones), 4))

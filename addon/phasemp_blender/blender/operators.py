@@ -19,7 +19,7 @@ from bpy_extras.io_utils import ExportHelper, ImportHelper
 from ..core import bonemap, jobs, learned, tasks
 from ..core import camera as camera_mod
 from ..core import rig as rig_mod
-from ..core.rotations import Z_UP_TO_Y_UP as ROTATE_Y_UP
+from ..core import units as units_mod
 from ..core.rotations import quat_to_euler
 from ..core.tasks import TaskError
 from . import bridge
@@ -116,12 +116,32 @@ def read_armature_take(context: Any, purpose: str) -> tuple[Any, Any, Any, int, 
     return obj, action, slot, lo, hi, bridge.read_take(obj, action, slot, lo, hi, scene_fps(context.scene))
 
 
+def rig_units(context: Any, obj: Any, bone_map: dict[str, str]) -> units_mod.RigUnits:
+    """The armature's units, size and up axis (:func:`..core.units.find_units`);
+    :class:`TaskError` saying why a rig cannot be used."""
+    heads, parents = bridge.rest_heads(obj)
+    try:
+        return units_mod.find_units(
+            np.array(obj.matrix_world), float(context.scene.unit_settings.scale_length), heads, parents,
+            bone_map, f"armature '{obj.name}'",
+        )
+    except units_mod.RigError as e:
+        raise TaskError(str(e)) from None
+
+
 def read_body(context: Any, obj: Any, take: Any) -> tasks.Body:
-    """The whole-body input of a learned method (main thread)."""
+    """The whole-body input of a learned method (main thread): the
+    armature's motion in metres, in PhaseMP's frame, checked upright and
+    mapped the right way round."""
     used = checked_bone_map(obj.data)
-    scale = context.scene.unit_settings.scale_length
-    motion, rig = bridge.motion_from_take(obj, take, scale)
-    return tasks.Body(motion, rig, used, scale)
+    units = rig_units(context, obj, used)
+    motion, rig = bridge.motion_from_take(obj, take, units.unit_m, units.rotation)
+    g = motion.global_positions()
+    try:
+        units_mod.check_pose({j: g[:, rig.names.index(b)] for j, b in used.items()}, f"armature '{obj.name}'")
+    except units_mod.RigError as e:
+        raise TaskError(str(e)) from None
+    return tasks.Body(motion, rig, used, units)
 
 
 class _Runner:
@@ -403,13 +423,15 @@ class BodyTarget:
             raise TaskError("set the armature to drive in the PhaseMP panel")
         self.name = obj.name
         self.bone_map = checked_bone_map(obj.data)
-        self.rig = bridge.read_rig(obj, 1.0)
+        self.units = rig_units(context, obj, self.bone_map)
+        self.rig = bridge.read_rig(obj, self.units.unit_m, self.units.rotation)
         self.skeleton = phasemp.Skeleton(self.rig.names, self.rig.parents.tolist(), self.rig.offsets.astype(np.float32))
+        self.root_scale = tasks.root_scale(self.skeleton, self.bone_map)
 
     def pose(self, canonical: phasemp.Motion) -> Any:
         """A canonical motion (the armature's frame) → ``(quats, locs)`` of its bones (no bpy)."""
-        back = phasemp.retarget(canonical, {b: j for j, b in self.bone_map.items()}, self.skeleton)
-        return rig_mod.motion_to_pose(self.rig, back.translations, back.rotations, 1.0)
+        back = tasks.to_rig(canonical, self.skeleton, self.bone_map, self.root_scale)
+        return rig_mod.motion_to_pose(self.rig, back.translations, back.rotations, self.units.unit_m)
 
     def write(self, frames: Any, pose: Any, suffix: str) -> tuple[Any, Any]:
         return write_body_action(self.name, self.rig, self.bone_map, frames, pose, suffix)
@@ -439,7 +461,9 @@ class PHASEMP_OT_track(_BodyFit, bpy.types.Operator):
         trackers = tracker_joints(context, target.bone_map)
         lo, hi = tracker_range(context, trackers)
         frames = np.arange(lo, hi + 1)
-        unit = learned.leg_scale(target.rig.heads, target.rig.names, target.bone_map)
+        # Trackers → the armature's space → PhaseMP's frame, in the canonical
+        # body's metres (the rig's metres times the retargeting's root scale).
+        frame = target.units.rotation * (target.units.unit_m * target.root_scale)
         canonical = phasemp.canonical_skeleton().names
         positions = np.full((len(frames), len(canonical), 3), np.nan, dtype=np.float32)
         scene = context.scene
@@ -450,7 +474,7 @@ class PHASEMP_OT_track(_BodyFit, bpy.types.Operator):
                 scene.frame_set(int(f))
                 for j, e in trackers.items():
                     p = to_armature @ np.append(np.array(e.matrix_world.translation), 1.0)
-                    positions[i, canonical.index(j)] = (ROTATE_Y_UP @ p[:3]) * unit
+                    positions[i, canonical.index(j)] = frame @ p[:3]
         finally:
             scene.frame_set(here)
         fps = scene_fps(scene)
@@ -471,8 +495,9 @@ class PHASEMP_OT_track(_BodyFit, bpy.types.Operator):
         return work, finish
 
 
-def scene_camera(context: Any) -> phasemp.Camera:
-    """The scene camera as a :class:`phasemp.Camera` (PhaseMP's world)."""
+def scene_camera(context: Any, unit_m: float = 1.0) -> phasemp.Camera:
+    """The scene camera as a :class:`phasemp.Camera` (PhaseMP's world;
+    ``unit_m``: metres per Blender unit)."""
     cam = context.scene.camera
     if cam is None or cam.type != "CAMERA":
         raise TaskError("the scene has no camera: add one, or use the keypoint file's camera")
@@ -483,7 +508,8 @@ def scene_camera(context: Any) -> phasemp.Camera:
     pct = r.resolution_percentage / 100.0
     size = (round(r.resolution_x * pct), round(r.resolution_y * pct))
     return camera_mod.camera(
-        np.array(cam.matrix_world), d.lens, d.sensor_width, d.sensor_height, d.sensor_fit, (d.shift_x, d.shift_y), size
+        np.array(cam.matrix_world), d.lens, d.sensor_width, d.sensor_height, d.sensor_fit, (d.shift_x, d.shift_y), size,
+        unit_m,
     )
 
 
@@ -503,8 +529,10 @@ class PHASEMP_OT_lift2d(_BodyFit, bpy.types.Operator):
         path = bpy.path.abspath(self.filepath or s.keypoints_file)
         if not path:
             raise TaskError("choose the 2D keypoint file (JSON) in the PhaseMP panel")
-        cam = scene_camera(context) if s.keypoint_camera == "SCENE" else None
-        placement = np.array(bpy.data.objects[target.name].matrix_world)
+        cam = scene_camera(context, target.units.world_unit_m) if s.keypoint_camera == "SCENE" else None
+        # The rig's frame is the world's orientation at the object's origin (metres).
+        placement = np.eye(4)
+        placement[:3, 3] = np.array(bpy.data.objects[target.name].matrix_world)[:3, 3] * target.units.world_unit_m
         fps = scene_fps(context.scene)
         start = s.frame_start if s.range_mode == "CUSTOM" else context.scene.frame_start
         use_phase = bool(self._setting(context, "use_phase"))
@@ -595,10 +623,10 @@ class PHASEMP_OT_export_canonical_bvh(_Runner, ExportHelper, bpy.types.Operator)
         action, slot = bridge.current_action(obj)
         if action is None:
             raise TaskError(f"armature '{obj.name}' has no action to export")
-        used = checked_bone_map(obj.data)
         lo, hi = frame_range(context, action, slot)
         take = bridge.read_take(obj, action, slot, lo, hi, scene_fps(context.scene))
-        motion, _ = bridge.motion_from_take(obj, take, context.scene.unit_settings.scale_length)
+        body = read_body(context, obj, take)
+        motion, used = body.motion, body.bone_map
         path = bpy.path.abspath(self.filepath)
         if not path:
             raise TaskError("choose a file to write")

@@ -3,8 +3,8 @@
 Blender's world is Z up, PhaseMP's Y up (:data:`.rotations.Z_UP_TO_Y_UP`).
 A Blender camera looks down its local −Z with local +Y up in the image, as a
 :class:`phasemp.Camera` does, so its camera-to-world rotation carries over
-once both are turned Y up. Lengths stay in Blender units (metres in a scene
-at unit scale 1).
+once both are turned Y up. Lengths are Blender units times ``unit_m``, the
+metres per Blender unit that :func:`.units.find_units` found for the rig.
 """
 
 from __future__ import annotations
@@ -49,12 +49,15 @@ def camera(
     sensor_fit: str,
     shift: tuple[float, float],
     size: tuple[int, int],
+    unit_m: float = 1.0,
 ) -> phasemp.Camera:
     """A Blender perspective camera as a :class:`phasemp.Camera` in PhaseMP's
     world (``size``: the render's pixels, the resolution percentage applied;
-    ``shift``: Blender's lens shift, in units of the larger image side)."""
+    ``shift``: Blender's lens shift, in units of the larger image side;
+    ``unit_m``: metres per Blender unit, :attr:`.units.RigUnits.world_unit_m`)."""
     w, h = size
     q, t = _rigid(matrix_world, local_z_up=False)
+    t = t * unit_m
     f = focal_pixels(lens_mm, sensor_width_mm, sensor_height_mm, sensor_fit, w, h)
     side = max(w, h)
     principal = (w / 2.0 - shift[0] * side, h / 2.0 + shift[1] * side)

@@ -145,23 +145,6 @@ def tracker_joint(name: str, explicit: str, bone_map: dict[str, str]) -> str | N
     return None
 
 
-def leg_scale(heads: npt.NDArray[np.float64], names: list[str], bone_map: dict[str, str]) -> float:
-    """Metres per armature unit that give the armature's legs the canonical
-    skeleton's length (``heads``: ``(J, 3)`` rest heads in armature units, joint
-    order of ``names``): the trackers are read in these metres, so that a rig in
-    centimetres or of another height fits the prior's body."""
-    canon = phasemp.canonical_skeleton()
-    off = canon.offsets
-    want = sum(float(np.linalg.norm(off[canon.index(j)])) for j in ("LowerLeg_L", "Foot_L", "LowerLeg_R", "Foot_R"))
-    have = 0.0
-    for upper, lower in (("UpperLeg_L", "LowerLeg_L"), ("LowerLeg_L", "Foot_L"), ("UpperLeg_R", "LowerLeg_R"), ("LowerLeg_R", "Foot_R")):
-        a, b = names.index(bone_map[upper]), names.index(bone_map[lower])
-        have += float(np.linalg.norm(heads[b] - heads[a]))
-    if not have > 1e-9:
-        raise ValueError("the armature's mapped leg bones have no length")
-    return want / have
-
-
 def resample_positions(positions: npt.NDArray[np.float32], fps: float) -> npt.NDArray[np.float32]:
     """``(F, ...)`` per-frame values (positions, keypoints, confidences) at
     ``fps`` → the same span at 30 fps, linearly (a sample between a seen and

@@ -62,11 +62,14 @@ def build_rig(
     matrices: npt.ArrayLike,
     heads: npt.ArrayLike,
     scale: float = 1.0,
+    frame: npt.ArrayLike | None = None,
 ) -> Rig:
     """A rig from bone names, parent names (``None`` for roots), rest
     rotations ``(B, 3, 3)`` and heads ``(B, 3)`` in Blender armature space
     (``bone.matrix_local``, ``bone.head_local``); ``scale`` converts armature
-    units to metres."""
+    units to metres; ``frame (3, 3)`` turns armature space into PhaseMP's
+    (default :data:`.rotations.Z_UP_TO_Y_UP`: an armature whose Z is up;
+    :attr:`.units.RigUnits.rotation` includes the object's rotation)."""
     index = {n: i for i, n in enumerate(names)}
     children: dict[int, list[int]] = {i: [] for i in range(-1, len(names))}
     for i, p in enumerate(parents):
@@ -77,7 +80,7 @@ def build_rig(
         b = stack.pop()
         order.append(b)
         stack.extend(reversed(children[b]))
-    a = Z_UP_TO_Y_UP
+    a = Z_UP_TO_Y_UP if frame is None else np.asarray(frame, dtype=np.float64)
     m = np.einsum("ij,bjk->bik", a, np.asarray(matrices, dtype=np.float64).reshape(-1, 3, 3))
     h = np.asarray(heads, dtype=np.float64).reshape(-1, 3) @ a.T * scale
     rest = quat_from_matrix(m)

@@ -30,6 +30,7 @@ import phasemp
 from . import learned
 from . import rig as rig_mod
 from . import take as take_mod
+from . import units as units_mod
 from .rotations import align_hemisphere, quat_to_euler
 
 Progress = Callable[[float], None]
@@ -113,14 +114,55 @@ class Body:
     """What a whole-body method needs besides the take (read on the main thread).
 
     ``motion``: the armature's motion over the take's frames (PhaseMP
-    conventions, joint order of ``rig``); ``bone_map``: ``{canonical joint:
-    bone}`` with every required joint mapped; ``scale``: metres per armature unit.
+    conventions, joint order of ``rig``, in metres and PhaseMP's frame as
+    ``units`` says); ``bone_map``: ``{canonical joint: bone}`` with every
+    required joint mapped; ``units``: the rig's units, size and up axis
+    (:func:`.units.find_units`).
     """
 
     motion: phasemp.Motion
     rig: rig_mod.Rig
     bone_map: dict[str, str]
-    scale: float = 1.0
+    units: units_mod.RigUnits | None = None
+
+    @property
+    def scale(self) -> float:
+        """Metres per armature unit."""
+        return self.units.unit_m if self.units is not None else 1.0
+
+
+def root_scale(skeleton: phasemp.Skeleton, bone_map: dict[str, str]) -> float:
+    """Canonical metres per metre of the motion root's travel, as
+    ``phasemp.retarget(·, bone_map, canonical)`` applies it to a motion on
+    ``skeleton`` (found by moving the skeleton's root one metre up)."""
+    n = len(skeleton.names)
+    t = np.broadcast_to(skeleton.offsets, (2, n, 3)).astype(np.float32)
+    t[1, 0, 1] += 1.0
+    r = np.zeros((2, n, 4), dtype=np.float32)
+    r[..., 0] = 1.0
+    probe = phasemp.retarget(phasemp.Motion(skeleton, t, r, 30.0), bone_map, phasemp.canonical_skeleton())
+    g = probe.global_positions()[:, 0]
+    k = float(g[1, 1] - g[0, 1])
+    if not (np.isfinite(k) and k > 1e-9):
+        raise TaskError("the rig's hips do not follow its root (check the bone map's Hips)")
+    return k
+
+
+def to_rig(canonical_motion: phasemp.Motion, skeleton: phasemp.Skeleton, bone_map: dict[str, str], k: float) -> phasemp.Motion:
+    """A canonical motion back on the rig's ``skeleton`` (``bone_map``:
+    ``{canonical joint: bone}``), its hips where the inverse of
+    :func:`root_scale`'s ``k`` puts them: ``phasemp.retarget`` scales the
+    root by the legs' ratio only for a target with canonical joint names, so
+    the hips' global position is set here for any rig (a Mixamo one, say)."""
+    back = phasemp.retarget(canonical_motion, {b: j for j, b in bone_map.items()}, skeleton)
+    r = skeleton.index(bone_map[phasemp.canonical_skeleton().names[0]])
+    want = canonical_motion.global_positions()[:, 0].astype(np.float64) / k
+    got = back.global_positions()[:, r].astype(np.float64)
+    t = back.translations.astype(np.float64)
+    # The joints above the hips are unmapped: identity rotations, so a shift
+    # of the hips' local translation shifts their global position by as much.
+    t[:, r] += want - got
+    return phasemp.Motion(skeleton, t.astype(np.float32), back.rotations, back.fps)
 
 
 def run_body(
@@ -135,11 +177,12 @@ def run_body(
     armature. Mapped bones, and the bones above the one mapped to the
     canonical root (they go to rest; it carries the global motion), get the
     result; the others (fingers, twist bones, props) keep their values.
-    Locations change only on the bone mapped to the canonical root."""
+    Locations change only on the bone mapped to the canonical root and the
+    bones above it."""
     canonical = phasemp.canonical_skeleton()
     src = phasemp.retarget(body.motion, body.bone_map, canonical)
     out = method.run(src, take.known(), settings, progress, cancel)
-    back = phasemp.retarget(out, {b: j for j, b in body.bone_map.items()}, body.motion.skeleton)
+    back = to_rig(out, body.motion.skeleton, body.bone_map, root_scale(body.motion.skeleton, body.bone_map))
     quats, locs = rig_mod.motion_to_pose(body.rig, back.translations, back.rotations, body.scale)
     bone_at = {body.rig.names[j]: int(body.rig.bone[j]) for j in range(len(body.rig.names)) if body.rig.bone[j] >= 0}
     root_bone = body.bone_map[canonical.names[0]]

@@ -1,0 +1,266 @@
+"""Rig set-ups a user really has, built with Blender's own importer, and the
+error of a result against the clean clip (positions of the evaluated pose
+bones, in centimetres).
+
+The set-ups (the sample walk renamed to Mixamo's bones, ``Root`` above the
+hips):
+
+* ``metres``: *Import → Motion Capture* with scale 0.01 (1 unit = 1 m);
+* ``blender_cm``: Blender's default import (scale 1: 1 unit = 1 BVH cm);
+* ``fbx_cm``: centimetre bones in a Y-up armature under an object turned 90°
+  about X and scaled 0.01, as Mixamo's FBX files import.
+
+Used by the tests (``test_rigs_truth.py``) and by the README's table
+(``python tests/blender/truth.py``, the same Python that has bpy).
+"""
+
+from __future__ import annotations
+
+import gzip
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import bpy
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+WALK = ROOT / "samples" / "bandai" / "dataset-1_walk_proud_001.bvh.gz"
+
+MIXAMO = {
+    "joint_Root": "Root",
+    "Hips": "mixamorig:Hips",
+    "Spine": "mixamorig:Spine1",
+    "Chest": "mixamorig:Spine2",
+    "Neck": "mixamorig:Neck",
+    "Head": "mixamorig:Head",
+    "Shoulder_L": "mixamorig:LeftShoulder",
+    "UpperArm_L": "mixamorig:LeftArm",
+    "LowerArm_L": "mixamorig:LeftForeArm",
+    "Hand_L": "mixamorig:LeftHand",
+    "Shoulder_R": "mixamorig:RightShoulder",
+    "UpperArm_R": "mixamorig:RightArm",
+    "LowerArm_R": "mixamorig:RightForeArm",
+    "Hand_R": "mixamorig:RightHand",
+    "UpperLeg_L": "mixamorig:LeftUpLeg",
+    "LowerLeg_L": "mixamorig:LeftLeg",
+    "Foot_L": "mixamorig:LeftFoot",
+    "Toes_L": "mixamorig:LeftToeBase",
+    "UpperLeg_R": "mixamorig:RightUpLeg",
+    "LowerLeg_R": "mixamorig:RightLeg",
+    "Foot_R": "mixamorig:RightFoot",
+    "Toes_R": "mixamorig:RightToeBase",
+}
+BODY = [b for b in MIXAMO.values() if b != "Root"]  # the 21 bones the error is taken on
+
+
+@dataclass(frozen=True)
+class Setup:
+    name: str
+    label: str
+    import_scale: float  # BVH units → Blender units at import
+    object_scale: float
+    fbx_axes: bool  # Y-up armature data under an object turned +90° about X
+    cm_per_world_unit: float
+
+
+SETUPS = (
+    Setup("metres", "imported in metres (scale 0.01)", 0.01, 1.0, False, 100.0),
+    Setup("blender_cm", "Blender's default import (1 unit = 1 BVH cm)", 1.0, 1.0, False, 1.0),
+    Setup("fbx_cm", "cm bones under an object scaled 0.01 (as Mixamo FBX files import)", 1.0, 0.01, True, 100.0),
+)
+SETUP = {s.name: s for s in SETUPS}
+
+
+def clip_bvh(folder: Path, fps: float, frames: int) -> Path:
+    """The sample walk as a BVH at ``fps`` (resampled by phasemp), ``frames`` long."""
+    import phasemp
+
+    path = folder / f"walk_{fps:g}fps_{frames}.bvh"
+    if not path.exists():
+        raw = folder / "walk.bvh"
+        raw.write_bytes(gzip.decompress(WALK.read_bytes()))
+        m = phasemp.load_bvh(raw)
+        if abs(m.fps - fps) > 1e-3:
+            m = phasemp.resample(m, fps)
+        phasemp.save_bvh(m.slice(0, frames), path)
+    return path
+
+
+def import_rig(bvh: Path, setup: Setup, rotate_mode: str = "QUATERNION", frame_start: int = 1) -> Any:
+    """A new empty scene with ``bvh`` imported by Blender's own importer in
+    ``setup``, bones renamed to Mixamo's; the scene's rate and range follow
+    the file. Returns the armature object."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    axes = {"axis_forward": "-Z", "axis_up": "Y"}
+    if setup.fbx_axes:
+        axes = {"axis_forward": "Y", "axis_up": "Z"}  # no axis conversion: the data stays Y up
+    bpy.ops.import_anim.bvh(
+        filepath=str(bvh), global_scale=setup.import_scale, rotate_mode=rotate_mode, frame_start=frame_start,
+        update_scene_fps=True, update_scene_duration=True, **axes,
+    )
+    obj = bpy.context.active_object
+    assert obj is not None and obj.type == "ARMATURE"
+    for old, new in MIXAMO.items():
+        obj.data.bones[old].name = new
+    obj.scale = (setup.object_scale,) * 3
+    if setup.fbx_axes:
+        obj.rotation_euler = (math.pi / 2, 0.0, 0.0)
+    bpy.context.view_layer.update()
+    return obj
+
+
+def positions(obj: Any, frames: np.ndarray, cm_per_unit: float, bones: list[str] = BODY) -> np.ndarray:
+    """``(F, B, 3)`` world heads of ``bones`` on ``frames`` (the evaluated pose), cm."""
+    scene = bpy.context.scene
+    here = scene.frame_current
+    out = np.empty((len(frames), len(bones), 3))
+    try:
+        for i, f in enumerate(frames):
+            scene.frame_set(int(f))
+            mw = obj.matrix_world
+            for j, b in enumerate(bones):
+                out[i, j] = mw @ obj.pose.bones[b].head
+    finally:
+        scene.frame_set(here)
+    return out * cm_per_unit
+
+
+def error_cm(got: np.ndarray, truth: np.ndarray, mask: np.ndarray | None = None) -> float:
+    """Mean joint position error (cm) over the frames of ``mask`` (default all)."""
+    d = np.linalg.norm(got - truth, axis=-1)
+    if mask is not None:
+        d = d[mask]
+    return float(d.mean())
+
+
+def fcurves(action: Any) -> list[Any]:
+    if not hasattr(action, "layers"):
+        return list(action.fcurves)
+    return [fc for layer in action.layers for strip in layer.strips for cb in strip.channelbags for fc in cb.fcurves]
+
+
+def keep_only_keys(action: Any, frames: np.ndarray) -> None:
+    """Every F-curve of the action reduced to its keys on ``frames``, with
+    Blender's own auto-clamped Bézier handles between them."""
+    for fc in fcurves(action):
+        n = len(fc.keyframe_points)
+        co = np.empty(2 * n, dtype=np.float32)
+        fc.keyframe_points.foreach_get("co", co)
+        co = co.reshape(n, 2)
+        kept = co[np.isin(np.round(co[:, 0]).astype(int), frames)]
+        fc.keyframe_points.clear()
+        fc.keyframe_points.add(len(kept))
+        fc.keyframe_points.foreach_set("co", kept.ravel())
+        for kp in fc.keyframe_points:
+            kp.interpolation = "BEZIER"
+            kp.handle_left_type = kp.handle_right_type = "AUTO_CLAMPED"
+        fc.update()
+
+
+def jitter(action: Any, setup: Setup, seed: int = 3, degrees: float = 2.0, root_cm: float = 1.0) -> None:
+    """Noise on every key: each bone's rotation turned by a random rotation
+    (``degrees`` per axis, standard deviation), the hips' location moved by
+    ``root_cm`` per axis (in the rig's units)."""
+    rng = np.random.default_rng(seed)
+    curves: dict[tuple[str, str], dict[int, Any]] = {}
+    for fc in fcurves(action):
+        bone = fc.data_path.split('"')[1]
+        prop = fc.data_path.rsplit(".", 1)[1]
+        curves.setdefault((bone, prop), {})[fc.array_index] = fc
+
+    def read(fc: Any) -> np.ndarray:
+        n = len(fc.keyframe_points)
+        co = np.empty(2 * n, dtype=np.float32)
+        fc.keyframe_points.foreach_get("co", co)
+        return co.reshape(n, 2)
+
+    def write(fc: Any, co: np.ndarray) -> None:
+        fc.keyframe_points.foreach_set("co", co.astype(np.float32).ravel())
+        fc.update()
+
+    for (bone, prop), fcs in curves.items():
+        if prop == "rotation_quaternion" and len(fcs) == 4:
+            co = [read(fcs[i]) for i in range(4)]
+            q = np.stack([c[:, 1] for c in co], axis=1).astype(np.float64)
+            v = rng.normal(scale=math.radians(degrees), size=(len(q), 3))
+            a = np.linalg.norm(v, axis=1, keepdims=True)
+            dq = np.concatenate([np.cos(a / 2), np.sin(a / 2) * v / np.maximum(a, 1e-12)], axis=1)
+            w1, x1, y1, z1 = q.T
+            w2, x2, y2, z2 = dq.T
+            out = np.stack([
+                w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+                w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+            ], axis=1)
+            for i in range(4):
+                co[i][:, 1] = out[:, i]
+                write(fcs[i], co[i])
+        elif prop == "rotation_euler":
+            for fc in fcs.values():
+                co = read(fc)
+                co[:, 1] += rng.normal(scale=math.radians(degrees), size=len(co))
+                write(fc, co)
+        elif prop == "location" and bone == "mixamorig:Hips":
+            unit = root_cm / setup.cm_per_world_unit / setup.object_scale
+            for fc in fcs.values():
+                co = read(fc)
+                co[:, 1] += rng.normal(scale=unit, size=len(co))
+                write(fc, co)
+
+
+def run_op(op: Callable[..., set[str]], **kw: Any) -> Any:
+    assert op(**kw) == {"FINISHED"}
+    return bpy.context.active_object.animation_data.action
+
+
+@dataclass
+class Errors:
+    blender_bezier: float
+    addon_bezier: float
+    learned_inbetween: float
+    butterworth: float
+    learned_smooth: float
+
+    def row(self, label: str) -> str:
+        v = (self.blender_bezier, self.addon_bezier, self.learned_inbetween, self.butterworth, self.learned_smooth)
+        return f"| {label} | " + " | ".join(f"{x:.1f}" for x in v) + " |"
+
+
+def measure(
+    folder: Path, setup: Setup, fps: float = 24.0, frames: int = 121, every: int = 30, iterations: int = 35,
+    rotate_mode: str = "QUATERNION",
+) -> Errors:
+    """The five errors of the issue's table for one set-up (cm)."""
+    bvh = clip_bvh(folder, fps, frames)
+    span = np.arange(1, frames + 1)
+    key_frames = np.unique(np.append(span[::every], span[-1]))
+    between = ~np.isin(span, key_frames)
+
+    obj = import_rig(bvh, setup, rotate_mode)
+    truth = positions(obj, span, setup.cm_per_world_unit)
+    s = bpy.context.scene.phasemp
+    s.range_mode = "ACTION"
+    original = obj.animation_data.action
+    keep_only_keys(original, key_frames)
+    blender = error_cm(positions(obj, span, setup.cm_per_world_unit), truth, between)
+    run_op(bpy.ops.phasemp.inbetween, inbetween_method="BEZIER")
+    addon = error_cm(positions(obj, span, setup.cm_per_world_unit), truth, between)
+    obj.animation_data.action = original
+    run_op(bpy.ops.phasemp.inbetween, inbetween_method="PHASEMP_INBETWEEN", iterations=iterations)
+    learned = error_cm(positions(obj, span, setup.cm_per_world_unit), truth, between)
+
+    obj = import_rig(bvh, setup, rotate_mode)
+    original = obj.animation_data.action
+    jitter(original, setup)
+    s = bpy.context.scene.phasemp
+    s.range_mode = "ACTION"
+    run_op(bpy.ops.phasemp.smooth, smooth_method="BUTTERWORTH")
+    butter = error_cm(positions(obj, span, setup.cm_per_world_unit), truth)
+    obj.animation_data.action = original
+    run_op(bpy.ops.phasemp.smooth, smooth_method="PHASEMP_DENOISE", iterations=iterations)
+    smooth = error_cm(positions(obj, span, setup.cm_per_world_unit), truth)
+    return Errors(blender, addon, learned, butter, smooth)
