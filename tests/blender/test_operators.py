@@ -224,10 +224,14 @@ def test_whole_body_path_round_trips(walk: Any, addon: Any) -> None:
     assert seen == [phasemp.canonical_skeleton().names]
     new = bridge.write_action(walk, action, slot, take, results)
     new_slot = bridge._matching_slot(new, slot)
-    again, rig = bridge.motion_from_take(walk, bridge.read_take(walk, new, new_slot, 1, 331, 30.0))
+    # Read back as the learned methods read it: in metres (the rig is in the file's centimetres).
+    assert body.units.unit == "centimetres" and abs(body.units.unit_m - 0.01) < 1e-9
+    again, rig = bridge.motion_from_take(
+        walk, bridge.read_take(walk, new, new_slot, 1, 331, 30.0), body.units.unit_m, body.units.rotation
+    )
     mapped = [rig.names.index(b) for b in body.bone_map.values()]
     err = np.abs(again.global_positions()[:, mapped] - body.motion.global_positions()[:, mapped]).max()
-    assert err < 0.5  # armature units are the file's centimetres
+    assert err < 0.005  # metres
 
 
 @pytest.mark.parametrize("canonical", [False, True])

@@ -264,3 +264,99 @@ def measure(
     run_op(bpy.ops.phasemp.smooth, smooth_method="PHASEMP_DENOISE", iterations=iterations)
     smooth = error_cm(positions(obj, span, setup.cm_per_world_unit), truth)
     return Errors(blender, addon, learned, butter, smooth)
+
+
+# ---------------------------------------------------------------------------
+# What real rigs bring
+# ---------------------------------------------------------------------------
+
+EXTRA_BONES = ("mixamorig:LeftHandIndex1", "mixamorig:LeftHandIndex2", "mixamorig:LeftForeArmTwist", "IK_Foot_L", "ctrl.prop")
+
+
+def add_extra_bones(obj: Any) -> None:
+    """Finger, twist, IK and control bones, keyed (a finger curl, an IK
+    target sliding): none of them is in the bone map."""
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode="EDIT")
+    eb = obj.data.edit_bones
+    hand, fore = eb["mixamorig:LeftHand"], eb["mixamorig:LeftForeArm"]
+    d = (hand.tail - hand.head).normalized() * (hand.length or 1.0) * 0.5
+    f1 = eb.new(EXTRA_BONES[0])
+    f1.head, f1.tail, f1.parent = hand.tail, hand.tail + d, hand
+    f2 = eb.new(EXTRA_BONES[1])
+    f2.head, f2.tail, f2.parent = f1.tail, f1.tail + d, f1
+    tw = eb.new(EXTRA_BONES[2])
+    tw.head, tw.tail, tw.parent = fore.head, fore.head + (fore.tail - fore.head) * 0.5, fore
+    foot = eb["mixamorig:LeftFoot"]
+    ik = eb.new(EXTRA_BONES[3])
+    ik.head, ik.tail = foot.head, foot.head + (foot.tail - foot.head)
+    prop = eb.new(EXTRA_BONES[4])
+    prop.head, prop.tail = (0.0, 0.0, 0.0), (0.0, 0.0, hand.length or 1.0)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    lo, hi = (int(round(f)) for f in obj.animation_data.action.frame_range)
+    for name in EXTRA_BONES:
+        pb = obj.pose.bones[name]
+        pb.rotation_mode = "XYZ" if name.endswith("1") else "QUATERNION"
+    for f in range(lo, hi + 1, 10):
+        w = (f - lo) / max(hi - lo, 1)
+        for name in EXTRA_BONES:
+            pb = obj.pose.bones[name]
+            if pb.rotation_mode == "XYZ":
+                pb.rotation_euler = (0.8 * w, 0.0, 0.1)
+                pb.keyframe_insert("rotation_euler", frame=f)
+            else:
+                pb.rotation_quaternion = (math.cos(0.3 * w), math.sin(0.3 * w), 0.0, 0.0)
+                pb.keyframe_insert("rotation_quaternion", frame=f)
+            if name in ("IK_Foot_L", "ctrl.prop"):
+                pb.location = (0.0, w * 10.0, 0.0)
+                pb.keyframe_insert("location", frame=f)
+
+
+def root_carries_motion(obj: Any) -> None:
+    """Moves the hips' travel over the ground onto the ``Root`` bone above
+    them (as game rigs carry root motion), every world position unchanged."""
+    action = obj.animation_data.action
+    root, hips = obj.data.bones["Root"], obj.data.bones["mixamorig:Hips"]
+    r_root = np.array(root.matrix_local.to_3x3())
+    r_hips = np.array(hips.matrix_local.to_3x3())
+    up = np.array(obj.matrix_world.to_3x3().inverted() @ __import__("mathutils").Vector((0.0, 0.0, 1.0)))
+    up /= np.linalg.norm(up)
+    curves = {(fc.data_path.split('"')[1], fc.data_path.rsplit(".", 1)[1], fc.array_index): fc for fc in fcurves(action)}
+    hl = [curves[("mixamorig:Hips", "location", i)] for i in range(3)]
+    rl = [curves.get(("Root", "location", i)) for i in range(3)]
+    n = len(hl[0].keyframe_points)
+    co = [np.empty(2 * n, dtype=np.float32) for _ in range(3)]
+    for i in range(3):
+        hl[i].keyframe_points.foreach_get("co", co[i])
+    co = [c.reshape(n, 2) for c in co]
+    loc = np.stack([c[:, 1] for c in co], axis=1).astype(np.float64)
+    # The hips' head in armature space is rest head + rest rotation · location.
+    travel = (np.array(hips.head_local) + loc @ r_hips.T)
+    travel -= np.outer(travel @ up, up)  # over the ground only
+    root_loc = travel @ r_root  # R_root^T · travel, per row
+    hips_loc = loc - travel @ r_hips  # loc − R_hips^T · travel
+    for i in range(3):
+        co[i][:, 1] = hips_loc[:, i]
+        hl[i].keyframe_points.foreach_set("co", co[i].ravel())
+        hl[i].update()
+        fc = rl[i]
+        if fc is None:
+            fc = action.fcurves.new(f'pose.bones["Root"].location', index=i) if not hasattr(action, "layers") else \
+                action.layers[0].strips[0].channelbag(obj.animation_data.action_slot).fcurves.new('pose.bones["Root"].location', index=i)
+        fc.keyframe_points.clear()
+        fc.keyframe_points.add(n)
+        c = co[i].copy()
+        c[:, 1] = root_loc[:, i]
+        fc.keyframe_points.foreach_set("co", c.ravel())
+        fc.update()
+
+
+def add_nla_track(obj: Any) -> Any:
+    """An NLA track under the active action holding another take (a copy of
+    the clip, shifted in time); returns the strip."""
+    other = obj.animation_data.action.copy()
+    other.name = "other_take"
+    track = obj.animation_data.nla_tracks.new()
+    track.name = "earlier takes"
+    strip = track.strips.new("other_take", int(bpy.context.scene.frame_start) + 7, other)
+    return strip

@@ -107,6 +107,9 @@ def _bone_curves(fcurves: Any, bones: Any) -> dict[tuple[str, str], dict[int, An
         p = take_mod.parse_data_path(fc.data_path)
         if p is None or p[0] not in bones:
             continue
+        # An F-curve without keys (or muted) does not animate: the bone holds its value.
+        if not len(fc.keyframe_points) or fc.mute:
+            continue
         if p[1] in ("location", "rotation_quaternion", "rotation_euler", "rotation_axis_angle"):
             out.setdefault(p, {})[fc.array_index] = fc
     return out

@@ -111,6 +111,12 @@ def read_armature_take(context: Any, purpose: str) -> tuple[Any, Any, Any, int, 
         raise TaskError("select an armature (or set one in the PhaseMP panel)")
     action, slot = bridge.current_action(obj)
     if action is None:
+        ad = obj.animation_data
+        if ad is not None and any(len(t.strips) for t in ad.nla_tracks):
+            raise TaskError(
+                f"armature '{obj.name}' has no active action {purpose}, only NLA strips: select a strip in the "
+                "NLA editor and press Tab to edit its action (or make an action active), then run again"
+            )
         raise TaskError(f"armature '{obj.name}' has no action {purpose}")
     lo, hi = frame_range(context, action, slot)
     return obj, action, slot, lo, hi, bridge.read_take(obj, action, slot, lo, hi, scene_fps(context.scene))

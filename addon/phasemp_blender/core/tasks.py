@@ -31,7 +31,7 @@ from . import learned
 from . import rig as rig_mod
 from . import take as take_mod
 from . import units as units_mod
-from .rotations import align_hemisphere, quat_to_euler
+from .rotations import align_hemisphere, qconj, qmul, qrotate, quat_to_euler
 
 Progress = Callable[[float], None]
 Run = Callable[[phasemp.Motion, npt.NDArray[np.bool_], dict[str, Any], Progress | None, phasemp.CancelToken | None], phasemp.Motion]
@@ -148,21 +148,47 @@ def root_scale(skeleton: phasemp.Skeleton, bone_map: dict[str, str]) -> float:
     return k
 
 
-def to_rig(canonical_motion: phasemp.Motion, skeleton: phasemp.Skeleton, bone_map: dict[str, str], k: float) -> phasemp.Motion:
+def to_rig(
+    canonical_motion: phasemp.Motion,
+    skeleton: phasemp.Skeleton,
+    bone_map: dict[str, str],
+    k: float,
+    under: phasemp.Motion | None = None,
+) -> phasemp.Motion:
     """A canonical motion back on the rig's ``skeleton`` (``bone_map``:
     ``{canonical joint: bone}``), its hips where the inverse of
     :func:`root_scale`'s ``k`` puts them: ``phasemp.retarget`` scales the
     root by the legs' ratio only for a target with canonical joint names, so
-    the hips' global position is set here for any rig (a Mixamo one, say)."""
+    the hips' global position is set here for any rig (a Mixamo one, say).
+
+    The joints above the hips (a root bone, a rig's master control) are at
+    rest, or, with ``under`` (a motion on ``skeleton`` with as many frames),
+    keep ``under``'s animation, the hips solved below them so that every
+    mapped joint still lands where the canonical motion puts it."""
     back = phasemp.retarget(canonical_motion, {b: j for j, b in bone_map.items()}, skeleton)
     r = skeleton.index(bone_map[phasemp.canonical_skeleton().names[0]])
     want = canonical_motion.global_positions()[:, 0].astype(np.float64) / k
     got = back.global_positions()[:, r].astype(np.float64)
     t = back.translations.astype(np.float64)
+    q = back.rotations.astype(np.float64)
     # The joints above the hips are unmapped: identity rotations, so a shift
     # of the hips' local translation shifts their global position by as much.
     t[:, r] += want - got
-    return phasemp.Motion(skeleton, t.astype(np.float32), back.rotations, back.fps)
+    parent = int(skeleton.parents[r])
+    if under is not None and parent >= 0:
+        hips_rot = back.global_rotations()[:, r].astype(np.float64)
+        above = []
+        j = parent
+        while j >= 0:
+            above.append(j)
+            j = int(skeleton.parents[j])
+        t[:, above] = under.translations[:, above]
+        q[:, above] = under.rotations[:, above]
+        gp = under.global_positions()[:, parent].astype(np.float64)
+        inv = qconj(under.global_rotations()[:, parent].astype(np.float64))
+        t[:, r] = qrotate(inv, want - gp)
+        q[:, r] = qmul(inv, hips_rot)
+    return phasemp.Motion(skeleton, t.astype(np.float32), q.astype(np.float32), back.fps)
 
 
 def run_body(
@@ -174,24 +200,33 @@ def run_body(
     cancel: phasemp.CancelToken | None = None,
 ) -> dict[str, take_mod.BoneResult]:
     """Runs a whole-body method: armature → canonical (bone map) → method →
-    armature. Mapped bones, and the bones above the one mapped to the
-    canonical root (they go to rest; it carries the global motion), get the
-    result; the others (fingers, twist bones, props) keep their values.
-    Locations change only on the bone mapped to the canonical root and the
-    bones above it."""
+    armature. The mapped bones get the result, and so do unmapped bones
+    between them (a Mixamo ``Spine`` between ``Hips`` and ``Spine1``: at
+    rest, as the retargeting assumes). Bones above the one mapped to the
+    canonical root (a root bone carrying the motion, a master control) keep
+    their animation, the hips solved below them; the others (fingers, twist
+    and IK bones, props) keep their values. Locations change only on the
+    bone mapped to the canonical root."""
     canonical = phasemp.canonical_skeleton()
     src = phasemp.retarget(body.motion, body.bone_map, canonical)
     out = method.run(src, take.known(), settings, progress, cancel)
-    back = to_rig(out, body.motion.skeleton, body.bone_map, root_scale(body.motion.skeleton, body.bone_map))
+    skel = body.motion.skeleton
+    back = to_rig(out, skel, body.bone_map, root_scale(skel, body.bone_map), under=body.motion)
     quats, locs = rig_mod.motion_to_pose(body.rig, back.translations, back.rotations, body.scale)
     bone_at = {body.rig.names[j]: int(body.rig.bone[j]) for j in range(len(body.rig.names)) if body.rig.bone[j] >= 0}
     root_bone = body.bone_map[canonical.names[0]]
-    above = set()
-    j = body.rig.names.index(root_bone)
-    while body.rig.parents[j] >= 0:
-        j = int(body.rig.parents[j])
-        above.add(body.rig.names[j])
-    driven = set(body.bone_map.values()) | above
+    mapped = set(body.bone_map.values())
+    # Unmapped joints on the chains between mapped ones.
+    between = set()
+    for bone in mapped:
+        j = int(body.rig.parents[body.rig.names.index(bone)])
+        chain = []
+        while j >= 0 and body.rig.names[j] not in mapped:
+            chain.append(body.rig.names[j])
+            j = int(body.rig.parents[j])
+        if j >= 0:
+            between.update(chain)
+    driven = mapped | between
     results: dict[str, take_mod.BoneResult] = {}
     for b in take.bones:
         if b.name not in driven:
@@ -200,7 +235,7 @@ def run_body(
         i = bone_at[b.name]
         q = align_hemisphere(quats[:, i], b.quaternions())
         rot = q if b.mode == "QUATERNION" else quat_to_euler(q, b.mode, ref=b.rotation)
-        loc = locs[:, i].copy() if (b.name == root_bone or b.name in above) else b.location.copy()
+        loc = locs[:, i].copy() if b.name == root_bone else b.location.copy()
         res = take_mod.BoneResult(rot, loc)
         if method.task == "INBETWEEN":
             take_mod.restore_keys(b, res, take.frames)

@@ -53,7 +53,6 @@ UNITS = (
     ("millimetres", 0.001),
     ("inches", 0.0254),
     ("feet", 0.3048),
-    ("decimetres", 0.1),
 )
 
 # Proportions against the canonical skeleton's: each ratio of the rig's
@@ -150,24 +149,24 @@ def _lengths(heads: Mapping[str, F64]) -> dict[str, float]:
     }
 
 
-def object_transform(matrix_world: npt.ArrayLike) -> tuple[F64, float]:
+def object_transform(matrix_world: npt.ArrayLike, name: str = "the armature") -> tuple[F64, float]:
     """The rotation ``(3, 3)`` and uniform scale of a Blender ``matrix_world``;
     :class:`RigError` when the scale is not uniform, zero or mirrors."""
     m = np.asarray(matrix_world, dtype=np.float64)[:3, :3]
     if not np.isfinite(m).all():
-        raise RigError("the armature's transform is not finite")
+        raise RigError(f"{name}: its transform is not finite")
     scales = np.linalg.norm(m, axis=0)
     if scales.min() < 1e-12:
-        raise RigError("the armature object is scaled to zero")
+        raise RigError(f"{name} is scaled to zero")
     if scales.max() / scales.min() > 1.01:
         s = ", ".join(f"{x:g}" for x in scales)
         raise RigError(
-            f"the armature object is scaled unevenly ({s}); the prior needs a body in proportion: "
+            f"{name} is scaled unevenly ({s}); the prior needs a body in proportion: "
             "apply the scale (Object ▸ Apply ▸ Scale) or make it the same on every axis"
         )
     r = m / scales
     if np.linalg.det(r) < 0:
-        raise RigError("the armature object is mirrored (a negative scale); apply the scale first")
+        raise RigError(f"{name} is mirrored (a negative scale); apply the scale first")
     # Remove the shear a parent's uneven scale can leave (nearest rotation).
     u, _, vt = np.linalg.svd(r)
     return u @ vt, float(scales.mean())
@@ -188,7 +187,7 @@ def find_units(
     root); ``bone_map``: ``{canonical joint: bone}`` (required joints mapped).
     Raises :class:`RigError` naming what is wrong.
     """
-    rot, obj_scale = object_transform(matrix_world)
+    rot, obj_scale = object_transform(matrix_world, name)
     if not (math.isfinite(scene_unit_scale) and scene_unit_scale > 0):
         raise RigError(f"the scene's unit scale is {scene_unit_scale:g}; set a positive one (Scene ▸ Units)")
     check_chains(parents, bone_map, name)

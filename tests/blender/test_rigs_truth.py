@@ -1,0 +1,226 @@
+"""The learned methods on the rigs users have, against the truth.
+
+A clean clip (the sample walk at 24 fps, 121 frames) imported with
+Blender's own BVH importer in three set-ups (``truth.SETUPS``: metres,
+Blender's default centimetres, centimetre bones under an object turned 90°
+and scaled 0.01 as Mixamo's FBX files import), bones renamed to Mixamo's.
+Errors are the mean distance of the 21 body bones' evaluated heads from the
+clean clip's, in centimetres:
+
+* keys kept every 30 frames: the learned in-between must beat Blender's own
+  Bézier curves through the same keys (on the frames between the keys);
+* 2° of jitter on every rotation and 1 cm on the hips: the learned smooth
+  must be no worse than the add-on's Butterworth.
+
+Then the same on rigs with what real ones bring (extra bones, a root bone
+carrying the motion, Euler rotations, other frame rates and start frames,
+NLA tracks), and rigs the prior cannot fit, refused with the reason.
+The fits run with 35 iterations per clip (the panel's fast setting).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import bpy
+import numpy as np
+import pytest
+
+import truth
+from conftest import assert_same, snapshot
+
+ITERATIONS = 35
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return tmp_path_factory.mktemp("truth")
+
+
+_measured: dict[str, truth.Errors] = {}
+
+
+def _errors(folder: Path, name: str) -> truth.Errors:
+    if name not in _measured:
+        _measured[name] = truth.measure(folder, truth.SETUP[name], fps=24.0, iterations=ITERATIONS)
+        print(_measured[name].row(truth.SETUP[name].label))
+    return _measured[name]
+
+
+@pytest.mark.parametrize("setup", [s.name for s in truth.SETUPS])
+def test_learned_inbetween_beats_blenders_bezier(folder: Path, extension: Any, setup: str) -> None:
+    e = _errors(folder, setup)
+    assert e.learned_inbetween < e.blender_bezier, e
+    assert e.blender_bezier < 30.0, e  # the set-up itself is sound (keys every 1.25 s of a walk)
+
+
+@pytest.mark.parametrize("setup", [s.name for s in truth.SETUPS])
+def test_learned_smooth_no_worse_than_butterworth(folder: Path, extension: Any, setup: str) -> None:
+    e = _errors(folder, setup)
+    assert e.learned_smooth <= e.butterworth, e
+    assert e.butterworth < 10.0, e
+
+
+def _inbetween_error(obj: Any, setup: truth.Setup, span: np.ndarray, keys: np.ndarray) -> tuple[float, float, Any]:
+    """(Blender's Bézier, learned) errors of an in-between of ``obj`` from
+    its keys on ``keys`` (the other keys are removed first), and the keys-only action."""
+    t = truth.positions(obj, span, setup.cm_per_world_unit)
+    original = obj.animation_data.action
+    truth.keep_only_keys(original, keys)
+    between = ~np.isin(span, keys)
+    blender = truth.error_cm(truth.positions(obj, span, setup.cm_per_world_unit), t, between)
+    before = snapshot(original)
+    bpy.context.scene.phasemp.range_mode = "ACTION"
+    assert bpy.ops.phasemp.inbetween(inbetween_method="PHASEMP_INBETWEEN", iterations=ITERATIONS) == {"FINISHED"}
+    assert obj.animation_data.action != original
+    assert_same(snapshot(original), before)
+    return blender, truth.error_cm(truth.positions(obj, span, setup.cm_per_world_unit), t, between), original
+
+
+def _curves_on(action: Any, span: np.ndarray, bones: tuple[str, ...]) -> dict[tuple[str, int], np.ndarray]:
+    """The F-curves of ``bones`` in ``action`` evaluated on ``span``."""
+    return {
+        (fc.data_path, fc.array_index): np.array([fc.evaluate(float(f)) for f in span])
+        for fc in truth.fcurves(action)
+        if any(f'"{b}"' in fc.data_path for b in bones)
+    }
+
+
+@pytest.mark.parametrize(
+    "setup, fps, start, mode",
+    [
+        ("blender_cm", 25.0, 1001, "NATIVE"),  # Euler bones in the BVH's own orders, a shot starting at 1001
+        ("fbx_cm", 60.0, 0, "QUATERNION"),
+    ],
+)
+def test_real_rigs_inbetween(folder: Path, extension: Any, setup: str, fps: float, start: int, mode: str) -> None:
+    """Extra bones (fingers, twist, IK, a prop control) keep their keys, a
+    root bone carrying the travel keeps it, an NLA track below is left as it
+    is, and the learned in-between still beats Blender's curves."""
+    s = truth.SETUP[setup]
+    frames = int(round(4 * fps)) + 1  # 4 s
+    every = int(round(1.25 * fps))
+    bvh = truth.clip_bvh(folder, fps, frames)
+    obj = truth.import_rig(bvh, s, rotate_mode=mode, frame_start=start)
+    assert bpy.context.scene.render.fps == round(fps)
+    span = np.arange(start, start + frames)
+    truth.root_carries_motion(obj)
+    truth.add_extra_bones(obj)
+    strip = truth.add_nla_track(obj)
+    if mode == "NATIVE":
+        assert obj.pose.bones["mixamorig:Hips"].rotation_mode != "QUATERNION"
+    keys = np.unique(np.append(span[::every], span[-1]))
+    blender, learned, keyed = _inbetween_error(obj, s, span, keys)
+    print(f"{setup} {fps:g} fps from {start} ({mode}): Blender's Bézier {blender:.1f} cm, learned {learned:.1f} cm")
+    assert learned < blender
+    # Bones outside the map keep their motion (baked on the range's frames).
+    kept = ("Root",) + truth.EXTRA_BONES
+    want, got = _curves_on(keyed, span, kept), _curves_on(obj.animation_data.action, span, kept)
+    assert want.keys() == got.keys() and len(want) > 10
+    for k in want:
+        np.testing.assert_allclose(got[k], want[k], atol=1e-5, err_msg=str(k))
+    # The root bone still carries the travel.
+    bpy.context.scene.frame_set(int(span[-1]))
+    assert np.linalg.norm(np.array(obj.pose.bones["Root"].location)) > 50.0 / (s.cm_per_world_unit * s.object_scale)
+    assert strip.action.name == "other_take" and len(obj.animation_data.nla_tracks) == 1
+
+
+def test_real_rig_smooth_at_30fps_from_frame_0(folder: Path, extension: Any) -> None:
+    s = truth.SETUP["blender_cm"]
+    bvh = truth.clip_bvh(folder, 30.0, 121)
+    obj = truth.import_rig(bvh, s, rotate_mode="NATIVE", frame_start=0)
+    truth.root_carries_motion(obj)
+    truth.add_extra_bones(obj)
+    span = np.arange(0, 121)
+    t = truth.positions(obj, span, s.cm_per_world_unit)
+    original = obj.animation_data.action
+    truth.jitter(original, s)
+    bpy.context.scene.phasemp.range_mode = "ACTION"
+    assert bpy.ops.phasemp.smooth(smooth_method="BUTTERWORTH") == {"FINISHED"}
+    butter = truth.error_cm(truth.positions(obj, span, s.cm_per_world_unit), t)
+    obj.animation_data.action = original
+    assert bpy.ops.phasemp.smooth(smooth_method="PHASEMP_DENOISE", iterations=ITERATIONS) == {"FINISHED"}
+    learned = truth.error_cm(truth.positions(obj, span, s.cm_per_world_unit), t)
+    print(f"30 fps from 0, Euler, root motion: Butterworth {butter:.1f} cm, learned {learned:.1f} cm")
+    assert learned <= butter
+
+
+# ---------------------------------------------------------------------------
+# Rigs the prior cannot fit: refused with the reason, nothing written
+# ---------------------------------------------------------------------------
+
+
+def _refused(obj: Any, match: str) -> None:
+    original = obj.animation_data.action
+    before = snapshot(original)
+    names = {a.name for a in bpy.data.actions}
+    with pytest.raises(RuntimeError, match=match):
+        bpy.ops.phasemp.smooth(smooth_method="PHASEMP_DENOISE", iterations=1)
+    assert {a.name for a in bpy.data.actions} == names
+    assert obj.animation_data.action == original
+    assert_same(snapshot(original), before)
+
+
+def test_units_that_make_no_human_are_refused(folder: Path, extension: Any) -> None:
+    # Legs 4.8 units long: 4.8 m in Blender's units, 4.8 cm, 12 cm in inches, 1.5 m in feet.
+    giant = truth.Setup("giant", "", 0.06, 1.0, False, 100.0)
+    obj = truth.import_rig(truth.clip_bvh(folder, 24.0, 121), giant)
+    _refused(obj, r"legs are 4\.\d+ armature units long .* no unit .* makes that a human body")
+
+
+def test_uneven_scale_is_refused(folder: Path, extension: Any) -> None:
+    obj = truth.import_rig(truth.clip_bvh(folder, 24.0, 121), truth.SETUP["metres"])
+    obj.scale = (1.0, 1.0, 2.0)
+    _refused(obj, "scaled unevenly")
+
+
+def test_wrong_bone_map_is_refused(folder: Path, extension: Any) -> None:
+    obj = truth.import_rig(truth.clip_bvh(folder, 24.0, 121), truth.SETUP["blender_cm"])
+    assert bpy.ops.phasemp.detect_bone_map() == {"FINISHED"}
+    items = {it.target: it for it in obj.data.phasemp_bone_map}
+    items["LowerLeg_L"].bone, items["LowerLeg_R"].bone = "mixamorig:RightLeg", "mixamorig:LeftLeg"
+    _refused(obj, r"does not follow the body's hierarchy: LowerLeg_L → 'mixamorig:RightLeg'")
+
+
+def test_swapped_sides_are_refused(folder: Path, extension: Any) -> None:
+    obj = truth.import_rig(truth.clip_bvh(folder, 24.0, 121), truth.SETUP["blender_cm"])
+    assert bpy.ops.phasemp.detect_bone_map() == {"FINISHED"}
+    items = {it.target: it for it in obj.data.phasemp_bone_map}
+    for j in ("UpperArm", "LowerArm", "Hand", "Shoulder"):
+        items[f"{j}_L"].bone, items[f"{j}_R"].bone = items[f"{j}_R"].bone, items[f"{j}_L"].bone
+    _refused(obj, "arms are mapped to the other side")
+
+
+def test_lying_rig_is_refused(folder: Path, extension: Any) -> None:
+    obj = truth.import_rig(truth.clip_bvh(folder, 24.0, 121), truth.SETUP["fbx_cm"])
+    obj.rotation_euler = (0.0, 0.0, 0.0)  # an FBX import without its 90° turn
+    _refused(obj, "lies on its side")
+
+
+def test_non_human_proportions_are_refused(folder: Path, extension: Any) -> None:
+    obj = truth.import_rig(truth.clip_bvh(folder, 24.0, 121), truth.SETUP["blender_cm"])
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode="EDIT")
+    # Arms three times as long: every bone from the forearms down moved out.
+    for side in ("Left", "Right"):
+        fore = obj.data.edit_bones[f"mixamorig:{side}ForeArm"]
+        upper = obj.data.edit_bones[f"mixamorig:{side}Arm"]
+        shift = (fore.head - upper.head) * 2.0
+        for eb in [fore] + list(fore.children_recursive):
+            eb.head += shift
+            eb.tail += shift
+    bpy.ops.object.mode_set(mode="OBJECT")
+    _refused(obj, "far from human proportions")
+
+
+def test_strip_without_active_action_is_explained(folder: Path, extension: Any) -> None:
+    obj = truth.import_rig(truth.clip_bvh(folder, 24.0, 121), truth.SETUP["metres"])
+    action = obj.animation_data.action
+    track = obj.animation_data.nla_tracks.new()
+    track.strips.new(action.name, 1, action)
+    obj.animation_data.action = None
+    with pytest.raises(RuntimeError, match="NLA"):
+        bpy.ops.phasemp.smooth(smooth_method="PHASEMP_DENOISE", iterations=1)
+    assert obj.animation_data.action is None
+
