@@ -4,7 +4,12 @@ The heavy work is Rust (``phasemp._native``); this package re-exports it.
 
 Conventions
 -----------
-* Lengths in metres, Y up.
+* Lengths in metres, Y up. The learned tasks refuse (:class:`InputError`)
+  motions and positions that are clearly not metres — legs 100× the
+  canonical skeleton's, say — and say which unit they look like.
+  :func:`load_bvh` reads centimetres by default (``scale=0.01``);
+  :func:`to_canonical` and :func:`retarget` onto :func:`canonical_skeleton`
+  give metres whatever the source's unit.
 * ``Motion.translations``: ``(F, J, 3)`` float32, each joint's local
   translation in its parent's frame (the root's is its global position).
 * ``Motion.rotations``: ``(F, J, 4)`` float32 unit quaternions in
@@ -50,13 +55,8 @@ from ._native import (
     bvh_string,
     canonical_required,
     canonical_skeleton,
-    denoise,
     detect_preset,
-    extract_phase,
-    fit_positions,
-    inbetween,
     interp,
-    lift2d,
     load_bvh,
     load_keypoints,
     load_positions,
@@ -72,6 +72,7 @@ from ._native import (
     to_canonical,
     validate_bone_map,
 )
+from ._learned import denoise, extract_phase, fit_positions, inbetween, lift2d
 
 __all__ = [
     "BoneMapError",
