@@ -220,7 +220,21 @@ def test_strip_without_active_action_is_explained(folder: Path, extension: Any) 
     track = obj.animation_data.nla_tracks.new()
     track.strips.new(action.name, 1, action)
     obj.animation_data.action = None
-    with pytest.raises(RuntimeError, match="NLA"):
+    with pytest.raises(RuntimeError, match="only NLA strips: pick the strip's action in the Action Editor"):
         bpy.ops.phasemp.smooth(smooth_method="PHASEMP_DENOISE", iterations=1)
     assert obj.animation_data.action is None
+    # In tweak mode on that strip: Blender allows no new action; said so, nothing changed.
+    ad = obj.animation_data
+    track.select = track.strips[0].select = True
+    ad.nla_tracks.active = track
+    ad.use_tweak_mode = True
+    assert ad.action == action
+    before = snapshot(action)
+    names = {a.name for a in bpy.data.actions}
+    for op in (lambda: bpy.ops.phasemp.smooth(smooth_method="BUTTERWORTH"),
+               lambda: bpy.ops.phasemp.inbetween(inbetween_method="PHASEMP_INBETWEEN", iterations=1)):
+        with pytest.raises(RuntimeError, match="NLA tweak mode"):
+            op()
+    assert {a.name for a in bpy.data.actions} == names and ad.action == action
+    assert_same(snapshot(action), before)
 

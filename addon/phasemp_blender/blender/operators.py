@@ -102,6 +102,18 @@ def checked_bone_map(arm: Any) -> dict[str, str]:
     return {j: b for j, b in mapping.items() if b}
 
 
+def check_not_tweaking(obj: Any) -> None:
+    """:class:`TaskError` when a strip of ``obj`` is in NLA tweak mode (its
+    action cannot be replaced by a new one then)."""
+    ad = obj.animation_data
+    if ad is not None and ad.use_tweak_mode:
+        raise TaskError(
+            f"armature '{obj.name}' is in NLA tweak mode: PhaseMP writes a new action, which Blender does not allow "
+            "while a strip is tweaked; leave tweak mode (Tab in the NLA editor), pick the action in the Action "
+            "Editor, then run again"
+        )
+
+
 def read_armature_take(context: Any, purpose: str) -> tuple[Any, Any, Any, int, int, Any]:
     """The target armature, its action and slot, the frame range and the take
     read over it (main thread); :class:`TaskError` naming what is missing
@@ -109,13 +121,14 @@ def read_armature_take(context: Any, purpose: str) -> tuple[Any, Any, Any, int, 
     obj = target_armature(context)
     if obj is None:
         raise TaskError("select an armature (or set one in the PhaseMP panel)")
+    check_not_tweaking(obj)
     action, slot = bridge.current_action(obj)
     if action is None:
         ad = obj.animation_data
         if ad is not None and any(len(t.strips) for t in ad.nla_tracks):
             raise TaskError(
-                f"armature '{obj.name}' has no active action {purpose}, only NLA strips: select a strip in the "
-                "NLA editor and press Tab to edit its action (or make an action active), then run again"
+                f"armature '{obj.name}' has no active action {purpose}, only NLA strips: pick the strip's action "
+                "in the Action Editor (it plays on top of the NLA tracks), then run again"
             )
         raise TaskError(f"armature '{obj.name}' has no action {purpose}")
     lo, hi = frame_range(context, action, slot)
@@ -427,6 +440,7 @@ class BodyTarget:
         obj = target_armature(context)
         if obj is None:
             raise TaskError("set the armature to drive in the PhaseMP panel")
+        check_not_tweaking(obj)
         self.name = obj.name
         self.bone_map = checked_bone_map(obj.data)
         self.units = rig_units(context, obj, self.bone_map)
