@@ -20,6 +20,7 @@ The fits run with 35 iterations per clip (the panel's fast setting).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -238,3 +239,41 @@ def test_strip_without_active_action_is_explained(folder: Path, extension: Any) 
     assert {a.name for a in bpy.data.actions} == names and ad.action == action
     assert_same(snapshot(action), before)
 
+
+
+def test_bones_between_and_above_the_map_round_trip(folder: Path, addon: Any) -> None:
+    """Through a whole-body method that changes nothing, every mapped bone
+    comes back where it was, on a rig with an animated unmapped bone between
+    mapped ones (as Mixamo's ``Spine`` between ``Hips`` and ``Spine1``) and a
+    root bone carrying the travel (which keeps its animation)."""
+    tasks, bridge, ops = addon.core.tasks, addon.blender.bridge, addon.blender.operators
+    s = truth.SETUP["fbx_cm"]
+    obj = truth.import_rig(truth.clip_bvh(folder, 24.0, 49), s)
+    truth.root_carries_motion(obj)
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode="EDIT")
+    eb = obj.data.edit_bones
+    hips, spine1 = eb["mixamorig:Hips"], eb["mixamorig:Spine1"]
+    mid = eb.new("mixamorig:Spine")
+    mid.head, mid.tail, mid.parent = spine1.head, spine1.head + (spine1.tail - spine1.head) * 0.5, hips
+    spine1.parent = mid
+    bpy.ops.object.mode_set(mode="OBJECT")
+    pb = obj.pose.bones["mixamorig:Spine"]
+    pb.rotation_mode = "QUATERNION"
+    for f, a in ((1, 0.0), (25, 0.4), (49, -0.2)):
+        pb.rotation_quaternion = (math.cos(a / 2), math.sin(a / 2), 0.0, 0.0)
+        pb.keyframe_insert("rotation_quaternion", frame=f)
+    span = np.arange(1, 50)
+    before = truth.positions(obj, span, s.cm_per_world_unit)
+    root_before = truth.positions(obj, span, s.cm_per_world_unit, ["Root"])
+    assert bpy.ops.phasemp.detect_bone_map() == {"FINISHED"}
+    action, slot = bridge.current_action(obj)
+    take = bridge.read_take(obj, action, slot, 1, 49, 24.0)
+    body = ops.read_body(bpy.context, obj, take)
+    method = tasks.Method("IDENTITY", "Identity", "", "SMOOTH", lambda m, k, st, p, c: m, per_bone=False)
+    bridge.write_action(obj, action, slot, take, tasks.run(method, take, {}, body=body))
+    after = truth.positions(obj, span, s.cm_per_world_unit)
+    assert np.abs(after - before).max() < 0.05  # cm
+    assert np.abs(truth.positions(obj, span, s.cm_per_world_unit, ["Root"]) - root_before).max() < 1e-3
+    spine = np.array(obj.pose.bones["mixamorig:Spine"].rotation_quaternion)
+    np.testing.assert_allclose(np.abs(spine), [1.0, 0.0, 0.0, 0.0], atol=1e-5)  # to rest, as retargeted

@@ -11,7 +11,8 @@ hips):
   about X and scaled 0.01, as Mixamo's FBX files import.
 
 Used by the tests (``test_rigs_truth.py``) and by the README's table
-(``python tests/blender/truth.py``, the same Python that has bpy).
+(``.venv-bpy/bin/python tests/blender/truth.py [--picture PNG]``, with
+the Python that has bpy).
 """
 
 from __future__ import annotations
@@ -23,8 +24,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import bpy
-import numpy as np
+if __name__ == "__main__":  # before bpy: Blender reads its user folder at start-up
+    import os
+    import tempfile
+
+    os.environ["BLENDER_USER_RESOURCES"] = tempfile.mkdtemp(prefix="phasemp-blender-")
+
+import bpy  # noqa: E402
+import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 WALK = ROOT / "samples" / "bandai" / "dataset-1_walk_proud_001.bvh.gz"
@@ -360,3 +367,158 @@ def add_nla_track(obj: Any) -> Any:
     track.name = "earlier takes"
     strip = track.strips.new("other_take", int(bpy.context.scene.frame_start) + 7, other)
     return strip
+
+
+# ---------------------------------------------------------------------------
+# The README's table and picture: python tests/blender/truth.py [--picture PNG]
+# ---------------------------------------------------------------------------
+
+PARENTS = {  # the 21 body bones' parents (the canonical hierarchy)
+    MIXAMO[j]: MIXAMO[p] for j, p in (
+        ("Spine", "Hips"), ("Chest", "Spine"), ("Neck", "Chest"), ("Head", "Neck"),
+        ("Shoulder_L", "Chest"), ("UpperArm_L", "Shoulder_L"), ("LowerArm_L", "UpperArm_L"), ("Hand_L", "LowerArm_L"),
+        ("Shoulder_R", "Chest"), ("UpperArm_R", "Shoulder_R"), ("LowerArm_R", "UpperArm_R"), ("Hand_R", "LowerArm_R"),
+        ("UpperLeg_L", "Hips"), ("LowerLeg_L", "UpperLeg_L"), ("Foot_L", "LowerLeg_L"), ("Toes_L", "Foot_L"),
+        ("UpperLeg_R", "Hips"), ("LowerLeg_R", "UpperLeg_R"), ("Foot_R", "LowerLeg_R"), ("Toes_R", "Foot_R"),
+    )
+}
+
+
+def _tubes(points: dict[str, np.ndarray], radius: float) -> tuple[list[Any], list[Any]]:
+    """Vertices and faces of a tube along every bone of a pose (``points``:
+    bone name → head position)."""
+    verts: list[Any] = []
+    faces: list[Any] = []
+    n = 8
+    for child, parent in PARENTS.items():
+        a, b = points[parent], points[child]
+        d = b - a
+        length = float(np.linalg.norm(d))
+        if length < 1e-6:
+            continue
+        d /= length
+        u = np.cross(d, [0.0, 0.0, 1.0] if abs(d[2]) < 0.9 else [1.0, 0.0, 0.0])
+        u /= np.linalg.norm(u)
+        v = np.cross(d, u)
+        base = len(verts)
+        for end in (a, b):
+            for k in range(n):
+                t = 2 * math.pi * k / n
+                verts.append(tuple(end + radius * (math.cos(t) * u + math.sin(t) * v)))
+        for k in range(n):
+            k2 = (k + 1) % n
+            faces.append((base + k, base + k2, base + n + k2, base + n + k))
+        faces.append(tuple(base + k for k in range(n)))
+        faces.append(tuple(base + n + k for k in reversed(range(n))))
+    return verts, faces
+
+
+def picture(folder: Path, path: Path, fps: float = 24.0, frames: int = 121, every: int = 30) -> None:
+    """Renders (Workbench, headless) the original, Blender's keys-only curves
+    and the learned in-between over the key gap where Blender's curves err
+    most: one row each, a pose every 6 frames (spread out as on a film
+    strip), the two keys light."""
+    setup = SETUP["blender_cm"]
+    bvh = clip_bvh(folder, fps, frames)
+    span = np.arange(1, frames + 1)
+    keys = np.unique(np.append(span[::every], span[-1]))
+    obj = import_rig(bvh, setup)
+    rows = {"original": positions(obj, span, 0.01)}  # metres
+    original = obj.animation_data.action
+    keep_only_keys(original, keys)
+    rows["keys only (Blender's Bézier)"] = positions(obj, span, 0.01)
+    run_op(bpy.ops.phasemp.inbetween, inbetween_method="PHASEMP_INBETWEEN", iterations=35)
+    rows["learned in-between"] = positions(obj, span, 0.01)
+    err = np.linalg.norm(rows["keys only (Blender's Bézier)"] - rows["original"], axis=-1).mean(axis=1)
+    gaps = [(int(a), int(b)) for a, b in zip(keys[:-1], keys[1:])]
+    lo, hi = max(gaps, key=lambda g: err[g[0] - 1 : g[1]].mean())
+    shown = list(range(lo, hi + 1, 6)) + ([hi] if (hi - lo) % 6 else [])
+
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    colours = {"original": (0.6, 0.6, 0.6), "keys only (Blender's Bézier)": (0.9, 0.4, 0.2), "learned in-between": (0.25, 0.5, 0.95)}
+    hips = rows["original"][lo - 1 : hi, 0]
+    travel = hips[-1] - hips[0]
+    travel[2] = 0.0
+    ahead = travel / max(float(np.linalg.norm(travel)), 1e-9)  # the walking direction (horizontal)
+    centre = hips.mean(axis=0)
+    row_gap, spacing = 2.2, 0.45  # metres between rows; extra spacing between poses, as on a film strip
+    for r, (label, pos) in enumerate(rows.items()):
+        for n, f in enumerate(shown):
+            shift = ahead * spacing * (n - (len(shown) - 1) / 2) + np.array([0.0, 0.0, -row_gap * r])
+            pts = {b: pos[f - 1, i] - centre + shift for i, b in enumerate(BODY)}
+            verts, faces = _tubes(pts, 0.022)
+            mesh = bpy.data.meshes.new(f"{label}.{f}")
+            mesh.from_pydata(verts, [], faces)
+            ob = bpy.data.objects.new(mesh.name, mesh)
+            c = np.array(colours[label])
+            if f in (lo, hi):  # the keys: the same in every row
+                c = 0.3 * c + 0.7
+            ob.color = (*c, 1.0)
+            scene.collection.objects.link(ob)
+        text = bpy.data.curves.new(f"label.{r}", type="FONT")
+        text.body = label
+        text.size = 0.22
+        t = bpy.data.objects.new(text.name, text)
+        t.color = (0.9, 0.9, 0.9, 1.0)
+        # In the picture plane (the camera looks along −X), above the row's left end.
+        t.rotation_euler = (math.pi / 2, 0.0, math.pi / 2)
+        start = ahead * (spacing * (len(shown) - 1) / 2 + 0.9)  # the leading end: the picture's left
+        t.location = (0.0, float(start[1]), 0.95 - row_gap * r)
+        scene.collection.objects.link(t)
+    # The walk travels along Blender's −Y: look at it from the side (+X), orthographic.
+    cam = bpy.data.objects.new("camera", bpy.data.cameras.new("camera"))
+    scene.collection.objects.link(cam)
+    cam.data.type = "ORTHO"
+    cam.data.ortho_scale = 6.9
+    cam.location = (8.0, 0.0, 0.05 - row_gap)
+    cam.rotation_euler = (math.pi / 2, 0.0, math.pi / 2)
+    scene.camera = cam
+    scene.render.engine = "BLENDER_WORKBENCH"
+    scene.display.shading.color_type = "OBJECT"
+    scene.display.shading.light = "STUDIO"
+    scene.render.resolution_x, scene.render.resolution_y = 600, 600
+    scene.world = bpy.data.worlds.new("world")
+    scene.world.color = (0.03, 0.03, 0.035)
+    scene.render.image_settings.file_format = "PNG"
+    scene.render.image_settings.color_mode = "RGB"
+    scene.render.image_settings.compression = 100
+    scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)
+    print(f"wrote {path}: frames {lo}–{hi} every 6 (the keys light), rows: " + ", ".join(rows))
+
+
+def main() -> int:
+    import argparse
+    import glob
+    import os
+    import tempfile
+
+    ap = argparse.ArgumentParser(description="The learned methods against the truth on three rig set-ups.")
+    ap.add_argument("--zip", default=None, help="the extension zip (default: dist/phasemp-*.zip)")
+    ap.add_argument("--picture", type=Path, default=None, help="also render the in-between picture to this PNG")
+    ap.add_argument("--fps", type=float, default=24.0)
+    ap.add_argument("--iterations", type=int, default=35)
+    args = ap.parse_args()
+    zips = [args.zip] if args.zip else sorted(glob.glob(str(ROOT / "dist" / "phasemp-*.zip")))
+    if not zips:
+        raise SystemExit("no dist/phasemp-*.zip: run scripts/build_extension first")
+    import addon_utils
+
+    assert os.environ.get("BLENDER_USER_RESOURCES"), "run as a script (it sets a temporary Blender user folder)"
+    bpy.ops.extensions.package_install_files(filepath=zips[-1], repo="user_default", enable_on_install=True)
+    folder = Path(tempfile.mkdtemp(prefix="phasemp-truth-"))
+    try:
+        print("| rig set-up | Blender's own Bézier keys | add-on Bézier | learned in-between | add-on Butterworth | learned smooth |")
+        print("|---|---:|---:|---:|---:|---:|")
+        for s in SETUPS:
+            print(measure(folder, s, fps=args.fps, iterations=args.iterations).row(s.label), flush=True)
+        if args.picture:
+            picture(folder, args.picture, fps=args.fps)
+    finally:
+        addon_utils.disable("bl_ext.user_default.phasemp", default_set=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
