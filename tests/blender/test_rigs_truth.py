@@ -277,3 +277,86 @@ def test_bones_between_and_above_the_map_round_trip(folder: Path, addon: Any) ->
     assert np.abs(truth.positions(obj, span, s.cm_per_world_unit, ["Root"]) - root_before).max() < 1e-3
     spine = np.array(obj.pose.bones["mixamorig:Spine"].rotation_quaternion)
     np.testing.assert_allclose(np.abs(spine), [1.0, 0.0, 0.0, 0.0], atol=1e-5)  # to rest, as retargeted
+
+
+# ---------------------------------------------------------------------------
+# Trackers and 2D keypoints on centimetre rigs
+# ---------------------------------------------------------------------------
+
+TRACKED = ("Hips", "Head", "Hand_L", "Hand_R", "Foot_L", "Foot_R")
+
+
+@pytest.mark.parametrize("setup", ["blender_cm", "fbx_cm"])
+def test_track_on_centimetre_rigs(folder: Path, extension: Any, setup: str) -> None:
+    """Empties following six bones of the clean clip drive the rig back onto them."""
+    s = truth.SETUP[setup]
+    obj = truth.import_rig(truth.clip_bvh(folder, 24.0, 73), s)
+    span = np.arange(1, 74)
+    bones = [truth.MIXAMO[j] for j in TRACKED]
+    world = truth.positions(obj, span, 1.0, bones)  # Blender units
+    scene = bpy.context.scene
+    empties = []
+    for k, b in enumerate(bones):
+        e = bpy.data.objects.new(b, None)
+        scene.collection.objects.link(e)
+        for f, p in zip(span, world[:, k]):
+            e.location = p
+            e.keyframe_insert("location", frame=int(f))
+        empties.append(e)
+    for o in scene.objects:
+        o.select_set(o in empties)
+    scene.phasemp.armature = obj
+    scene.phasemp.range_mode = "ACTION"
+    original = obj.animation_data.action
+    assert bpy.ops.phasemp.track(tracker_task="TRACK", iterations=ITERATIONS) == {"FINISHED"}
+    assert obj.animation_data.action != original
+    got = truth.positions(obj, span, 1.0, bones)
+    err = float(np.linalg.norm(got - world, axis=-1).mean()) * s.cm_per_world_unit
+    print(f"track on {setup}: {err:.1f} cm")
+    assert err < 8.0
+
+
+@pytest.mark.parametrize("setup", ["metres", "blender_cm"])
+def test_lift2d_in_a_centimetre_scene(folder: Path, extension: Any, tmp_path: Path, setup: str) -> None:
+    """Keypoints of a canonical walk seen by a camera come back as the rig's
+    motion; in Blender's default import the scene is in centimetres, camera
+    included (100 units from the body where the metre scene has 1)."""
+    import json
+
+    import phasemp
+
+    s = truth.SETUP[setup]
+    obj = truth.import_rig(truth.clip_bvh(folder, 30.0, 61), s)
+    obj.animation_data.action = None
+    scene = bpy.context.scene
+    unit = 100.0 / s.cm_per_world_unit  # Blender units per metre
+    cam = bpy.data.objects.new("cam", bpy.data.cameras.new("cam"))
+    cam.data.lens, cam.data.sensor_width = 50.0, 36.0
+    cam.data.clip_end = 1000.0 * unit
+    scene.collection.objects.link(cam)
+    cam.location, cam.rotation_euler = (0.0, -8.0 * unit, 1.2 * unit), (math.pi / 2, 0.0, 0.0)
+    scene.camera = cam
+    scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 1920, 1080, 100
+    bpy.context.view_layer.update()
+
+    walk = phasemp.to_canonical(phasemp.load_bvh(truth.WALK)).slice(0, 60)
+    truth_pos = walk.global_positions()  # PhaseMP world: Y up, metres
+    f = 50.0 / 36.0 * 1920
+    c = truth_pos - np.array([0.0, 1.2, 8.0])
+    uv = np.stack([960 + f * c[..., 0] / -c[..., 2], 540 - f * c[..., 1] / -c[..., 2]], axis=-1)
+    path = tmp_path / "keypoints.json"
+    path.write_text(json.dumps({"fps": 30, "layout": "canonical", "joints": walk.names,
+                                "frames": [[[float(u), float(v), 1.0] for u, v in fr] for fr in uv]}))
+    sp = scene.phasemp
+    sp.armature, sp.keypoints_file, sp.keypoint_camera = obj, str(path), "SCENE"
+    assert bpy.ops.phasemp.lift2d(iterations=ITERATIONS) == {"FINISHED"}
+    bones = [truth.MIXAMO[j] for j in walk.names]
+    frames = np.arange(scene.frame_start, scene.frame_start + 60)
+    got = truth.positions(obj, frames, s.cm_per_world_unit, bones) / 100.0  # metres, Z up
+    got = got @ np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]).T  # Y up
+    # The rig is not the canonical body (other proportions): compare the hips' path and the pose's extent.
+    hips = np.linalg.norm(got[:, 0] - truth_pos[:, 0], axis=-1).mean()
+    print(f"lift2d on {setup}: hips {hips * 100:.1f} cm off")
+    assert hips < 0.6
+    height = np.ptp(got[..., 1], axis=1).mean()
+    assert 1.2 < height < 2.0
