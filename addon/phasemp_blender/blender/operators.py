@@ -303,7 +303,10 @@ class _ActionTask(_Runner):
             if slot_id is not None:
                 slot = next((s for s in action.slots if s.identifier == slot_id), None)
             new = bridge.write_action(obj, action, slot, take, results)
-            return f"{method.label}: wrote action '{new.name}' (frames {lo}–{hi}, {len(take.bones)} bones); '{action.name}' is unchanged"
+            msg = f"{method.label}: wrote action '{new.name}' (frames {lo}–{hi}, {len(take.bones)} bones); '{action.name}' is unchanged"
+            if body is not None and body.units is not None and body.units.guessed:
+                msg += f"; {body.units.describe()}"
+            return msg
 
         return work, finish
 

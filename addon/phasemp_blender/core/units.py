@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -90,7 +90,6 @@ class RigUnits:
     size: float
     unit: str
     guessed: str = ""
-    notes: tuple[str, ...] = field(default=())
 
     @property
     def canonical_per_unit(self) -> float:
@@ -100,10 +99,10 @@ class RigUnits:
 
     def describe(self) -> str:
         """One line for the report: the unit found and the body's size."""
-        text = f"rig in {self.unit}, legs {self.size * canonical_leg():.2f} m"
+        legs = f"legs {self.size * canonical_leg():.2f} m"
         if self.guessed:
-            text += f" ({self.guessed})"
-        return text
+            return f"rig read in {self.unit} ({legs}; {self.guessed})"
+        return f"rig in {self.unit}, {legs}"
 
 
 def canonical_leg() -> float:
@@ -222,10 +221,7 @@ def find_units(
     _, unit_m, label = min(candidates, key=lambda c: c[0])
     size = have["leg"] * unit_m / canon["leg"]
     unit = label or _unit_name(unit_m)
-    guessed = (
-        f"Blender's units would make its legs {have['leg'] * claimed:.3g} m long; "
-        f"read as {unit}, they are {have['leg'] * unit_m:.2f} m"
-    )
+    guessed = f"Blender's units would make them {have['leg'] * claimed:.3g} m long"
     return RigUnits(Z_UP_TO_Y_UP @ rot, unit_m, unit_m / obj_scale, obj_scale, size, unit, guessed)
 
 
