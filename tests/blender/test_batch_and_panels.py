@@ -67,6 +67,12 @@ def test_panels_draw(walk_bvh: Path, extension: Any, task: str) -> None:
         fake = type("P", (), {"layout": Layout()})()
         panel.draw(fake, bpy.context)
         assert fake.layout.calls
+    # The bone map panel says how the learned methods read the rig (the walk is in centimetres).
+    labels: list[str] = []
+    fake = type("P", (), {"layout": Layout()})()
+    fake.layout.label = lambda text="", **kw: labels.append(text)  # type: ignore[method-assign]
+    bpy.types.PHASEMP_PT_bone_map.draw(fake, bpy.context)
+    assert any(t.startswith("Rig read in centimetres") for t in labels), labels
     item = obj.data.phasemp_bone_map[0]
     layout = Layout()
     bpy.types.PHASEMP_UL_bone_map.draw_item(None, bpy.context, layout, obj.data, item, 0, obj.data, "phasemp_bone_map_index")

@@ -7,8 +7,9 @@ from typing import Any
 import bpy
 
 from ..core import bonemap, tasks
+from ..core.tasks import TaskError
 from . import bridge
-from .operators import bone_map_of, target_armature
+from .operators import bone_map_of, rig_units, target_armature
 
 
 class PHASEMP_UL_bone_map(bpy.types.UIList):
@@ -64,14 +65,24 @@ class PHASEMP_PT_bone_map(_Panel, bpy.types.Panel):
 
     def draw(self, context: Any) -> None:
         layout = self.layout
-        arm = target_armature(context).data
+        obj = target_armature(context)
+        arm = obj.data
         row = layout.row()
         row.label(text=f"Preset: {arm.phasemp_preset or '—'}")
         row.operator("phasemp.detect_bone_map", text="Detect", icon="VIEWZOOM")
         layout.template_list("PHASEMP_UL_bone_map", "", arm, "phasemp_bone_map", arm, "phasemp_bone_map_index", rows=6)
         if len(arm.phasemp_bone_map):
-            for issue in bonemap.problems(bone_map_of(arm), [b.name for b in arm.bones]):
+            mapping = bone_map_of(arm)
+            issues = bonemap.problems(mapping, [b.name for b in arm.bones])
+            for issue in issues:
                 layout.label(text=issue, icon="ERROR")
+            if not issues:
+                # What the learned methods will read the rig as (or why they cannot).
+                try:
+                    text, icon = rig_units(context, obj, {j: b for j, b in mapping.items() if b}).describe(), "CHECKMARK"
+                except TaskError as e:
+                    text, icon = str(e), "ERROR"
+                layout.label(text=text[:1].upper() + text[1:], icon=icon)
 
 
 class PHASEMP_PT_task(_Panel, bpy.types.Panel):
