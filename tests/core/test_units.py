@@ -118,6 +118,15 @@ def test_a_bone_map_off_the_hierarchy_is_refused() -> None:
         units.find_units(_world(), 1.0, heads, parents, wrong)
 
 
+def test_the_hierarchy_check_looks_through_unmapped_joints() -> None:
+    heads, parents = _rig()
+    sparse = {j: b for j, b in MAP.items() if j not in ("Neck", "Shoulder_L", "Shoulder_R")}
+    units.find_units(_world(), 1.0, heads, parents, sparse)
+    wrong = dict(sparse, UpperArm_L=MAP["UpperLeg_L"], UpperLeg_L=MAP["UpperArm_L"])
+    with pytest.raises(units.RigError, match=r"UpperArm_L → 'mixamorig:UpperLeg_L' is not below Chest"):
+        units.find_units(_world(), 1.0, heads, parents, wrong)
+
+
 def test_non_human_proportions_are_refused() -> None:
     heads, parents = _rig()
     for side in ("L", "R"):  # arms three times as long

@@ -237,19 +237,21 @@ def _needed() -> tuple[str, ...]:
 
 
 def check_chains(parents: Mapping[str, str | None], bone_map: Mapping[str, str], name: str = "the armature") -> None:
-    """Every mapped bone must sit below the bone of its canonical parent joint
-    (a knee below its hip, …); :class:`RigError` naming the joints that do not."""
+    """Every mapped bone must sit below the bone of the nearest mapped joint
+    above it in the canonical hierarchy (a knee below its hip, …);
+    :class:`RigError` naming the joints that do not."""
     import phasemp
 
     canon = phasemp.canonical_skeleton()
     wrong = []
     for j, joint in enumerate(canon.names):
+        bone = bone_map.get(joint, "")
         p = int(canon.parents[j])
-        if p < 0 or joint not in bone_map or canon.names[p] not in bone_map:
+        while p >= 0 and not bone_map.get(canon.names[p], ""):  # the nearest mapped joint above
+            p = int(canon.parents[p])
+        if p < 0 or not bone:
             continue
-        bone, above = bone_map[joint], bone_map[canon.names[p]]
-        if not bone or not above:
-            continue
+        above = bone_map[canon.names[p]]
         b: str | None = parents.get(bone)
         seen = 0
         while b is not None and b != above and seen < 10_000:
