@@ -485,7 +485,10 @@ def picture(folder: Path, path: Path, fps: float = 24.0, frames: int = 121, ever
     scene.render.image_settings.compression = 100
     scene.render.filepath = str(path)
     bpy.ops.render.render(write_still=True)
-    print(f"wrote {path}: frames {lo}–{hi} every 6 (the keys light), rows: " + ", ".join(rows))
+    gap = slice(lo, hi - 1)  # the frames strictly between the two keys (0-based lo..hi-2 = frames lo+1..hi-1)
+    errs = {k: float(np.linalg.norm(v[gap] - rows["original"][gap], axis=-1).mean() * 100) for k, v in rows.items()}
+    print(f"wrote {path}: frames {lo}–{hi} every 6 (the keys light); error between the keys: "
+          + ", ".join(f"{k} {e:.1f} cm" for k, e in errs.items() if k != "original"))
 
 
 def main() -> int:
