@@ -360,3 +360,22 @@ def test_lift2d_in_a_centimetre_scene(folder: Path, extension: Any, tmp_path: Pa
     assert hips < 0.6
     height = np.ptp(got[..., 1], axis=1).mean()
     assert 1.2 < height < 2.0
+
+
+def test_extract_phase_does_not_depend_on_the_rig_set_up(folder: Path, extension: Any) -> None:
+    """The same clip in every set-up gives the same phase curves."""
+    curves = {}
+    for s in truth.SETUPS:
+        obj = truth.import_rig(truth.clip_bvh(folder, 30.0, 91), s)
+        bpy.context.scene.phasemp.range_mode = "ACTION"
+        assert bpy.ops.phasemp.extract_phase() == {"FINISHED"}
+        empty = bpy.data.objects[f"{obj.name}.phase"]
+        curves[s.name] = {
+            fc.data_path: np.array([fc.evaluate(float(f)) for f in range(1, 92)])
+            for fc in truth.fcurves(empty.animation_data.action)
+        }
+    ref = curves["metres"]
+    assert len(ref) >= 24 and np.ptp(ref['["phase_0"]']) > 0.1
+    for name, c in curves.items():
+        for k in ref:
+            np.testing.assert_allclose(c[k], ref[k], atol=1e-3, err_msg=f"{name} {k}")
