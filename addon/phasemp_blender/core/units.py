@@ -305,8 +305,9 @@ def check_pose(positions: Mapping[str, npt.ArrayLike], name: str = "the armature
         )
     if max(upright, standing) < 0.3:
         raise RigError(
-            f"{name}: the body lies on its side in the world (Blender's Z is up; the prior's bodies stand): "
-            "turn the armature object so that the character stands up (an FBX import wants 90° about X)"
+            f"{name}: the body lies on its side in the world for the whole take (Blender's Z is up; the prior "
+            "learned bodies that stand): turn the armature object so that the character stands up (an FBX import "
+            "wants 90° about X); a take that lies or crawls throughout is not one the prior knows"
         )
     left = p["UpperLeg_L"] - p["UpperLeg_R"]
     if "Toes_L" in p and "Toes_R" in p:
