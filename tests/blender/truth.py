@@ -31,6 +31,7 @@ if __name__ == "__main__":  # before bpy: Blender reads its user folder at start
     os.environ["BLENDER_USER_RESOURCES"] = tempfile.mkdtemp(prefix="phasemp-blender-")
 
 import bpy  # noqa: E402
+import mathutils  # noqa: E402
 import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -326,7 +327,7 @@ def root_carries_motion(obj: Any) -> None:
     root, hips = obj.data.bones["Root"], obj.data.bones["mixamorig:Hips"]
     r_root = np.array(root.matrix_local.to_3x3())
     r_hips = np.array(hips.matrix_local.to_3x3())
-    up = np.array(obj.matrix_world.to_3x3().inverted() @ __import__("mathutils").Vector((0.0, 0.0, 1.0)))
+    up = np.array(obj.matrix_world.to_3x3().inverted() @ mathutils.Vector((0.0, 0.0, 1.0)))
     up /= np.linalg.norm(up)
     curves = {(fc.data_path.split('"')[1], fc.data_path.rsplit(".", 1)[1], fc.array_index): fc for fc in fcurves(action)}
     hl = [curves[("mixamorig:Hips", "location", i)] for i in range(3)]
@@ -347,9 +348,12 @@ def root_carries_motion(obj: Any) -> None:
         hl[i].keyframe_points.foreach_set("co", co[i].ravel())
         hl[i].update()
         fc = rl[i]
-        if fc is None:
-            fc = action.fcurves.new(f'pose.bones["Root"].location', index=i) if not hasattr(action, "layers") else \
-                action.layers[0].strips[0].channelbag(obj.animation_data.action_slot).fcurves.new('pose.bones["Root"].location', index=i)
+        if fc is None:  # the Root bone had no location curve
+            path = 'pose.bones["Root"].location'
+            if hasattr(action, "layers"):
+                fc = action.layers[0].strips[0].channelbag(obj.animation_data.action_slot).fcurves.new(path, index=i)
+            else:
+                fc = action.fcurves.new(path, index=i)
         fc.keyframe_points.clear()
         fc.keyframe_points.add(n)
         c = co[i].copy()
