@@ -91,12 +91,20 @@ def test_units_that_make_no_human_are_refused() -> None:
         units.find_units(_world(), 1.0, heads, parents, MAP, "armature 'A'")
 
 
+def _sheared() -> np.ndarray:
+    """Unit columns that are not orthogonal (what a parent's uneven scale over a turned child leaves)."""
+    m = np.eye(4)
+    m[:3, 1] = (math.sin(0.3), math.cos(0.3), 0.0)
+    return m
+
+
 @pytest.mark.parametrize(
     "matrix, match",
     [
         (np.diag([1.0, 1.0, 2.0, 1.0]), "scaled unevenly"),
         (np.diag([-1.0, 1.0, 1.0, 1.0]), "mirrored"),
         (np.diag([0.0, 0.0, 0.0, 1.0]), "scaled to zero"),
+        (_sheared(), "sheared"),
     ],
 )
 def test_bad_object_transforms_are_refused(matrix: np.ndarray, match: str) -> None:

@@ -164,10 +164,14 @@ def object_transform(matrix_world: npt.ArrayLike, name: str = "the armature") ->
             "apply the scale (Object ▸ Apply ▸ Scale) or make it the same on every axis"
         )
     r = m / scales
+    if np.abs(r.T @ r - np.eye(3)).max() > 0.01:
+        raise RigError(
+            f"{name} is sheared (a parent scaled unevenly and a rotation between them); the prior needs a body "
+            "in proportion: apply the parents' scale first"
+        )
     if np.linalg.det(r) < 0:
         raise RigError(f"{name} is mirrored (a negative scale); apply the scale first")
-    # Remove the shear a parent's uneven scale can leave (nearest rotation).
-    u, _, vt = np.linalg.svd(r)
+    u, _, vt = np.linalg.svd(r)  # the nearest rotation (rounding)
     return u @ vt, float(scales.mean())
 
 
