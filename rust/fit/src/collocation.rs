@@ -14,8 +14,9 @@
 //! more than one step. As `ρ` grows the result tends to a rollout of the
 //! prior, i.e. to the seed's parameterisation.
 //!
-//! Clips of `schedule.clip_frames` frames, each starting from the last frame
-//! of the one before (held fixed); every variable moves for
+//! Clips of `schedule.clip_frames` frames (ending on a key where one is near:
+//! [`crate::stage3::clip_spans`]), each starting from the last frame of the
+//! one before (held fixed); every variable moves for
 //! `schedule.iterations_per_clip()` iterations (no warm-up is needed: there
 //! is no rollout to stabilise). The best iterate is kept; a non-finite or
 //! exploding energy stops the clip there.
@@ -79,7 +80,8 @@ pub fn run(
     if s.clip_frames == 0 {
         return Err(FitError::Input("clip_frames must be ≥ 1".into()));
     }
-    let clips = (frames - 1).div_ceil(s.clip_frames).max(1);
+    let spans = crate::stage3::clip_spans(frames, s.clip_frames, &obs.rotation_weights);
+    let clips = spans.len();
     let iterations = s.iterations_per_clip();
     let total_iterations = clips * iterations;
     let mut done = 0usize;
@@ -95,9 +97,7 @@ pub fn run(
     let mut world = vec![glam::Vec3::ZERO; frames * JOINTS];
     let mut start = init.start;
 
-    for k in 0..clips {
-        let first = k * s.clip_frames;
-        let last = (first + s.clip_frames).min(frames - 1);
+    for (k, &(first, last)) in spans.iter().enumerate() {
         let steps = last - first;
         if steps == 0 {
             break;

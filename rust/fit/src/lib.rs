@@ -4,7 +4,8 @@
 //! * [`kernels`] — hand-written forward/backward passes over the frozen prior
 //!   (the hot loop), checked against burn's autodiff in `tests/parity.rs`.
 //! * [`energy`] — the energies of Eq. 1 and their gradients.
-//! * [`adam`] — the optimiser.
+//! * [`adam`] — the first-order optimiser; [`lbfgs`] — L-BFGS with a strong-Wolfe
+//!   line search (HuMoR's stage 3), for shooting.
 //! * [`stage1`] — alignment to positions or keypoints plus smoothness, no prior (the `stage1` baseline).
 //! * [`stage2`] — phase (PAE + Eq. 10 smoothing) and latents (encoder) of the stage-1 motion.
 //! * [`stage3`] — the clip-by-clip optimisation with the seed's schedule;
@@ -23,6 +24,7 @@ pub mod energy;
 pub mod error;
 pub mod formats;
 pub mod kernels;
+pub mod lbfgs;
 pub mod method;
 pub mod models;
 pub mod stage1;

@@ -85,6 +85,20 @@ pub struct Stage3Config {
     /// An energy above this many times the clip's starting energy counts as divergence.
     pub divergence_factor: f64,
     pub formulation: Formulation,
+    /// What moves the variables of shooting (collocation always uses Adam).
+    pub optimiser: Optimiser,
+}
+
+/// The optimiser of shooting's stage 3.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Optimiser {
+    /// Adam, one gradient step per iteration of the [`Schedule`].
+    Adam,
+    /// L-BFGS with a strong-Wolfe line search (HuMoR's stage 3, [`crate::lbfgs`]),
+    /// `evaluations` energy-and-gradient evaluations per clip, split between the
+    /// schedule's three parts in its proportions (30 : 25 : 15). It needs the
+    /// exact gradient: pair it with `through_network = 1`.
+    Lbfgs { evaluations: usize },
 }
 
 impl Stage3Config {
@@ -102,6 +116,7 @@ impl Stage3Config {
             through_network: 0.0,
             divergence_factor: 100.0,
             formulation: Formulation::Collocation { dynamics: 10.0 },
+            optimiser: Optimiser::Adam,
         }
     }
 
@@ -151,6 +166,44 @@ pub struct ClipReport {
     pub best: Terms,
     /// The energy became non-finite or exploded; the best iterate was returned.
     pub diverged: bool,
+}
+
+/// The clips `(first, last)` (frames, `last` inclusive, each clip starting
+/// where the one before ends) of a motion of `frames` frames: `clip_frames`
+/// each, except that a clip ends on a frame with a full pose (a key) when it
+/// can, so that what comes after it is seen:
+/// * when a full pose lies in the second half of the clip's span, the clip
+///   ends on the last such frame;
+/// * otherwise, when the next full pose is less than `clip_frames` frames
+///   further, the clip runs on to it (at most twice `clip_frames`).
+///
+/// Without full poses (positions, keypoints) or with one at every frame
+/// (denoising), the clips are the plain `clip_frames`-frame ones.
+pub fn clip_spans(frames: usize, clip_frames: usize, full_pose: &[f32]) -> Vec<(usize, usize)> {
+    let end = frames.saturating_sub(1);
+    let is_key = |t: usize| full_pose.get(t).is_some_and(|w| *w > 0.0);
+    let mut spans = Vec::new();
+    let mut first = 0;
+    while first < end {
+        let plain = (first + clip_frames).min(end);
+        let mut last = plain;
+        if plain < end {
+            let second_half = first + clip_frames.div_ceil(2)..=plain;
+            if let Some(k) = second_half.rev().find(|&t| is_key(t)) {
+                last = k;
+            } else if let Some(k) =
+                (plain + 1..=(first + 2 * clip_frames).min(end)).find(|&t| is_key(t))
+            {
+                last = k;
+            }
+        }
+        spans.push((first, last));
+        first = last;
+    }
+    if spans.is_empty() {
+        spans.push((0, end));
+    }
+    spans
 }
 
 /// A scored iterate: total energy, its terms, `x_0`, latents, phase features.
@@ -213,8 +266,13 @@ pub fn run(
             "clip_frames and warm_frames must be ≥ 1".into(),
         ));
     }
-    let clips = (frames - 1).div_ceil(s.clip_frames).max(1);
-    let total_iterations = clips * s.iterations_per_clip();
+    let spans = clip_spans(frames, s.clip_frames, &obs.rotation_weights);
+    let clips = spans.len();
+    let per_clip = match cfg.optimiser {
+        Optimiser::Adam => s.iterations_per_clip(),
+        Optimiser::Lbfgs { evaluations } => evaluations.max(3),
+    };
+    let total_iterations = clips * per_clip;
     let mut done = 0usize;
 
     let mut out = init.states.values.clone();
@@ -226,9 +284,7 @@ pub fn run(
     stats.normalise_state(&mut x0);
     let mut start = init.start;
 
-    for k in 0..clips {
-        let first = k * s.clip_frames;
-        let last = (first + s.clip_frames).min(frames - 1);
+    for (k, &(first, last)) in spans.iter().enumerate() {
         let steps = last - first;
         if steps == 0 {
             break;
@@ -239,6 +295,49 @@ pub fn run(
         let mut phase = target.to_vec();
         let mut dp = vec![0.0f32; phase.len()];
         let (mut dx, mut dz) = (vec![0.0f32; sd], vec![0.0f32; z.len()]);
+
+        if let Optimiser::Lbfgs { evaluations } = cfg.optimiser {
+            let clip = ClipProblem {
+                net,
+                stats,
+                obs,
+                cfg,
+                first,
+                steps,
+                start,
+                fps,
+                target,
+                free_x0,
+            };
+            let (initial, best_terms) = clip.lbfgs(
+                evaluations.max(3),
+                &mut x0,
+                &mut z,
+                &mut phase,
+                control,
+                &mut done,
+                total_iterations,
+            )?;
+            let mut u = Unroll::new(net, steps);
+            u.forward(net, stats, &x0, &z, &phase, start, fps);
+            out[first * sd..(last + 1) * sd].copy_from_slice(&u.raw);
+            world[first * JOINTS..(last + 1) * JOINTS].copy_from_slice(&u.world);
+            out_phase[(first + 1) * p..(last + 1) * p].copy_from_slice(&phase[p..]);
+            write_contacts(&u, first, steps, c, &mut contacts);
+            reports.push(ClipReport {
+                first_frame: first,
+                frames: steps + 1,
+                initial,
+                best: best_terms,
+                diverged: !best_terms.total().is_finite(),
+            });
+            x0.copy_from_slice(&u.states[steps * sd..]);
+            start = Placement {
+                ground: u.grounds[steps],
+                heading: u.headings[steps],
+            };
+            continue;
+        }
 
         // Warm-up on the first frames.
         let warm = s.warm_frames.min(steps);
@@ -398,9 +497,265 @@ pub fn run(
     })
 }
 
+/// One clip of shooting, as L-BFGS sees it: the variables `[x_0 (when
+/// free), z_{1:n}, P_{0:n}]` (phase only with a phase rate > 0) of the first
+/// `n` steps, packed into one vector.
+struct ClipProblem<'a> {
+    net: &'a FrozenPrior,
+    stats: &'a NormStats,
+    obs: &'a Observations,
+    cfg: &'a Stage3Config,
+    first: usize,
+    steps: usize,
+    start: Placement,
+    fps: f32,
+    target: &'a [f32],
+    free_x0: bool,
+}
+
+impl ClipProblem<'_> {
+    /// The seed's schedule in three L-BFGS runs: the first `warm_frames`
+    /// (`x_0` and their latents), the latents alone, then everything, the
+    /// `evaluations` split in the schedule's proportions. Leaves the result
+    /// in `x0`, `z`, `phase`; returns the energy terms at the start of the
+    /// whole clip and at the result.
+    #[allow(clippy::too_many_arguments)]
+    fn lbfgs(
+        &self,
+        evaluations: usize,
+        x0: &mut [f32],
+        z: &mut [f32],
+        phase: &mut [f32],
+        control: &mut Control,
+        done: &mut usize,
+        total: usize,
+    ) -> Result<(Terms, Terms)> {
+        let s = self.cfg.schedule;
+        let parts = Schedule {
+            warm_iterations: s.warm_iterations,
+            latent_iterations: s.latent_iterations,
+            joint_iterations: s.joint_iterations,
+            ..s
+        }
+        .with_iterations(evaluations);
+        let warm = s.warm_frames.min(self.steps);
+        self.part(
+            warm,
+            true,
+            parts.warm_iterations,
+            x0,
+            z,
+            phase,
+            control,
+            done,
+            total,
+        )?;
+        let initial = self.terms(self.steps, x0, z, phase);
+        self.part(
+            self.steps,
+            false,
+            parts.latent_iterations,
+            x0,
+            z,
+            phase,
+            control,
+            done,
+            total,
+        )?;
+        self.part(
+            self.steps,
+            true,
+            parts.joint_iterations,
+            x0,
+            z,
+            phase,
+            control,
+            done,
+            total,
+        )?;
+        Ok((initial, self.terms(self.steps, x0, z, phase)))
+    }
+
+    fn terms(&self, n: usize, x0: &[f32], z: &[f32], phase: &[f32]) -> Terms {
+        let (l, p) = (self.net.latent(), self.net.phase_features());
+        let mut u = Unroll::new(self.net, n);
+        let mut g = u.gradients(self.net);
+        u.forward(
+            self.net,
+            self.stats,
+            x0,
+            &z[..n * l],
+            &phase[..(n + 1) * p],
+            self.start,
+            self.fps,
+        );
+        evaluate(
+            &u,
+            self.net,
+            self.stats,
+            self.obs,
+            self.first,
+            &z[..n * l],
+            &phase[..(n + 1) * p],
+            &self.target[..(n + 1) * p],
+            &self.cfg.weights,
+            &mut g,
+        )
+    }
+
+    /// One L-BFGS run over the first `n` steps; `with_x0`: `x_0` moves too
+    /// (when the clip's start is free).
+    #[allow(clippy::too_many_arguments)]
+    fn part(
+        &self,
+        n: usize,
+        with_x0: bool,
+        evaluations: usize,
+        x0: &mut [f32],
+        z: &mut [f32],
+        phase: &mut [f32],
+        control: &mut Control,
+        done: &mut usize,
+        total: usize,
+    ) -> Result<()> {
+        if evaluations == 0 || n == 0 {
+            return Ok(());
+        }
+        let (sd, l, p) = (
+            self.net.state_dim(),
+            self.net.latent(),
+            self.net.phase_features(),
+        );
+        let nx = if with_x0 && self.free_x0 { sd } else { 0 };
+        let (nz, np) = (
+            n * l,
+            if self.cfg.phase_rate > 0.0 {
+                (n + 1) * p
+            } else {
+                0
+            },
+        );
+        let mut vars: Vec<f64> = x0[..nx]
+            .iter()
+            .chain(&z[..nz])
+            .chain(&phase[..np])
+            .map(|v| *v as f64)
+            .collect();
+        let mut u = Unroll::new(self.net, n);
+        let mut g = u.gradients(self.net);
+        let (mut dx, mut dz, mut dp) = (
+            vec![0.0f32; sd],
+            vec![0.0f32; nz],
+            vec![0.0f32; (n + 1) * p],
+        );
+        let (mut bx, mut bz, mut bp) =
+            (x0.to_vec(), z[..nz].to_vec(), phase[..(n + 1) * p].to_vec());
+        let opt = crate::lbfgs::Lbfgs {
+            max_evaluations: evaluations,
+            ..crate::lbfgs::Lbfgs::default()
+        };
+        opt.minimize(&mut vars, |v: &[f64], grad: &mut [f64]| -> Result<f64> {
+            control.tick(*done, total)?;
+            *done += 1;
+            for (dst, src) in bx[..nx].iter_mut().zip(&v[..nx]) {
+                *dst = *src as f32;
+            }
+            for (dst, src) in bz.iter_mut().zip(&v[nx..nx + nz]) {
+                *dst = *src as f32;
+            }
+            for (dst, src) in bp[..np].iter_mut().zip(&v[nx + nz..]) {
+                *dst = *src as f32;
+            }
+            u.forward(self.net, self.stats, &bx, &bz, &bp, self.start, self.fps);
+            let terms = evaluate(
+                &u,
+                self.net,
+                self.stats,
+                self.obs,
+                self.first,
+                &bz,
+                &bp,
+                &self.target[..(n + 1) * p],
+                &self.cfg.weights,
+                &mut g,
+            );
+            let total = terms.total();
+            if !total.is_finite() {
+                return Ok(f64::INFINITY);
+            }
+            u.backward(
+                self.net,
+                self.stats,
+                &g,
+                self.fps,
+                self.cfg.through_network,
+                &mut dx,
+                &mut dz,
+                &mut dp,
+            );
+            for (dst, src) in grad
+                .iter_mut()
+                .zip(dx[..nx].iter().chain(&dz).chain(&dp[..np]))
+            {
+                *dst = *src as f64;
+            }
+            Ok(total)
+        })?;
+        for (dst, src) in x0[..nx].iter_mut().zip(&vars[..nx]) {
+            *dst = *src as f32;
+        }
+        for (dst, src) in z[..nz].iter_mut().zip(&vars[nx..nx + nz]) {
+            *dst = *src as f32;
+        }
+        for (dst, src) in phase[..np].iter_mut().zip(&vars[nx + nz..]) {
+            *dst = *src as f32;
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn clips_end_on_keys_when_they_can() {
+        let keys = |frames: usize, every: usize| -> Vec<f32> {
+            (0..frames)
+                .map(|t| if t % every == 0 { 1.0 } else { 0.0 })
+                .collect()
+        };
+        // Keys 60 apart: two clips of 60 instead of 90 + 30.
+        assert_eq!(
+            clip_spans(121, 90, &keys(121, 60)),
+            vec![(0, 60), (60, 120)]
+        );
+        // Keys 120 apart: one clip runs on to the far key.
+        assert_eq!(clip_spans(121, 90, &keys(121, 120)), vec![(0, 120)]);
+        // Keys 30 apart over 91 frames: one clip, as before.
+        assert_eq!(clip_spans(91, 90, &keys(91, 30)), vec![(0, 90)]);
+        // Keys 30 apart over 300 frames: clips end on the last key of their span.
+        assert_eq!(
+            clip_spans(300, 90, &keys(300, 30)),
+            vec![(0, 90), (90, 180), (180, 270), (270, 299)]
+        );
+        // No full poses, or one at every frame: plain clips.
+        assert_eq!(
+            clip_spans(200, 90, &[]),
+            vec![(0, 90), (90, 180), (180, 199)]
+        );
+        assert_eq!(
+            clip_spans(200, 90, &vec![1.0; 200]),
+            vec![(0, 90), (90, 180), (180, 199)]
+        );
+        // Keys 1000 apart: plain clips where no key is near.
+        let far = keys(331, 1000);
+        assert_eq!(
+            clip_spans(331, 90, &far),
+            vec![(0, 90), (90, 180), (180, 270), (270, 330)]
+        );
+        assert_eq!(clip_spans(1, 90, &[]), vec![(0, 0)]);
+    }
 
     #[test]
     fn a_schedule_scales_in_its_own_proportions() {

@@ -123,3 +123,31 @@ fn bad_input_gives_typed_errors() {
     );
     assert!(matches!(r, Err(FitError::Cancelled)));
 }
+
+#[test]
+fn lbfgs_shooting_lowers_the_energy_further_than_adam_in_as_many_evaluations() {
+    use phasemp_fit::stage3::{Formulation, Optimiser};
+    let models = Models::embedded(Shipped::Phase).unwrap();
+    let motion = sample(46);
+    let keys = [0, 15, 30, 45];
+    let mut adam = quick_inbetween();
+    adam.stage3.formulation = Formulation::Shooting;
+    let evaluations = adam.stage3.schedule.iterations_per_clip();
+    let mut lbfgs = adam.clone();
+    lbfgs.stage3.optimiser = Optimiser::Lbfgs { evaluations };
+    lbfgs.stage3.through_network = 1.0;
+    let run = |c: &InbetweenConfig| inbetween(&models, &motion, &keys, c, &mut Control::none());
+    let (a, b) = (run(&adam).unwrap(), run(&lbfgs).unwrap());
+    assert_eq!(a.clips.len(), b.clips.len());
+    for (x, y) in a.clips.iter().zip(&b.clips) {
+        assert!(y.best.total() < y.initial.total(), "{y:?}");
+        assert!(
+            y.best.total() < x.best.total(),
+            "L-BFGS {} against Adam {}",
+            y.best.total(),
+            x.best.total()
+        );
+    }
+    // The same input gives the same output, bit for bit.
+    assert_eq!(run(&lbfgs).unwrap().motion, b.motion);
+}

@@ -66,6 +66,14 @@ pub struct Args {
     /// respect to the previous state (1: the exact gradient; default 0).
     #[arg(long)]
     pub through_network: Option<f32>,
+    /// Stage 3 of shooting runs L-BFGS (strong-Wolfe line search) with this
+    /// many energy evaluations per clip, in place of Adam; the gradient is
+    /// then exact unless --through-network says otherwise.
+    #[arg(long, value_name = "EVALUATIONS")]
+    pub lbfgs: Option<usize>,
+    /// Frames per stage-3 clip of the learned methods (default: the seed's 90).
+    #[arg(long)]
+    pub clip_frames: Option<usize>,
     /// Multiplies one stage-3 weight of every task, `TERM=K` (repeatable; terms:
     /// obs, rotation, prior, smooth, contact, ground, phase, keypoints).
     #[arg(long = "weight-scale", value_name = "TERM=K")]
@@ -87,6 +95,8 @@ struct FitTuning<'a> {
     prior_scale: Option<f32>,
     iterations: Option<usize>,
     through_network: Option<f32>,
+    lbfgs: Option<usize>,
+    clip_frames: Option<usize>,
     /// `(term, factor)` pairs from `--weight-scale`.
     weight_scale: &'a [(String, f32)],
     /// Trained prior folders replacing the embedded `phasemp` / `nophase` priors.
@@ -108,6 +118,14 @@ impl FitTuning<'_> {
             }
             if let Some(n) = self.iterations {
                 s.schedule = s.schedule.with_iterations(n);
+            }
+            if let Some(n) = self.clip_frames {
+                s.schedule.clip_frames = n;
+                s.schedule.warm_frames = s.schedule.warm_frames.min(n);
+            }
+            if let Some(evaluations) = self.lbfgs {
+                s.optimiser = phasemp_fit::stage3::Optimiser::Lbfgs { evaluations };
+                s.through_network = 1.0;
             }
             if let Some(k) = self.through_network {
                 s.through_network = k;
@@ -326,8 +344,19 @@ pub fn run(a: Args) -> Result<()> {
         bail!("--variant needs a single task");
     }
     super::fit_io::with_iterations(phasemp_fit::stage3::Schedule::default(), a.iterations)?;
-    if a.through_network.is_some_and(|k| !(k.is_finite() && (0.0..=1.0).contains(&k))) {
+    if a.through_network
+        .is_some_and(|k| !(k.is_finite() && (0.0..=1.0).contains(&k)))
+    {
         bail!("--through-network must be between 0 and 1");
+    }
+    if a.lbfgs.is_some() && a.formulation != "shooting" {
+        bail!("--lbfgs runs shooting's stage 3: add --formulation shooting");
+    }
+    if a.clip_frames == Some(0) {
+        bail!("--clip-frames must be at least 1");
+    }
+    if a.lbfgs.is_some_and(|n| n < 3) {
+        bail!("--lbfgs needs at least 3 evaluations per clip (one per part of the schedule)");
     }
     let weight_scale = parse_weight_scales(&a.weight_scale)?;
     let list = resolve(&a.data, &a.list);
@@ -358,6 +387,8 @@ pub fn run(a: Args) -> Result<()> {
             prior_scale: a.prior_scale,
             iterations: a.iterations,
             through_network: a.through_network,
+            lbfgs: a.lbfgs,
+            clip_frames: a.clip_frames,
             weight_scale: &weight_scale,
             prior: a.prior.as_deref(),
             nophase_prior: a.nophase_prior.as_deref(),
