@@ -28,12 +28,17 @@ pub const TRANSITION_CONTEXT: usize = 10;
 /// Windows of the L2P statistics: 50 frames every 20, normalised at frame 9.
 pub const L2P_STATS_WINDOW: (usize, usize, usize) = (50, 20, 9);
 
+/// Key spacings above this (60, 120: keys 2 and 4 s apart) use 121-frame
+/// windows, step 120, so that keys land at 0, 60, 120 or at 0, 120.
+pub const LONG_KEY_GAP: usize = 30;
+
 /// One task variant of BENCHMARKS.md.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Variant {
     /// In-betweening with `length` missing frames after 10 context frames.
     Transition { length: usize },
-    /// Full-pose keys every `every` frames over 91 frames.
+    /// Full-pose keys every `every` frames over 91 frames (10, 15, 30), or
+    /// over 121 frames for the long gaps (60, 120).
     Keys { every: usize },
     /// Noisy mocap.
     Denoise(DenoiseNoise),
@@ -65,7 +70,9 @@ impl Variant {
             TaskKind::Transition => [5, 15, 30, 45]
                 .map(|length| Variant::Transition { length })
                 .to_vec(),
-            TaskKind::Keys => [10, 15, 30].map(|every| Variant::Keys { every }).to_vec(),
+            TaskKind::Keys => [10, 15, 30, 60, 120]
+                .map(|every| Variant::Keys { every })
+                .to_vec(),
             TaskKind::Denoise => DenoiseNoise::ALL.map(Variant::Denoise).to_vec(),
             TaskKind::Occlusion => vec![
                 Variant::Lowerbody,
@@ -79,7 +86,7 @@ impl Variant {
     }
 
     /// The variant's name on the command line and in reports: `5`…`45` for
-    /// transition lengths, `10`/`15`/`30` for key spacing, `jitter`/`spikes`,
+    /// transition lengths, `10`/`15`/`30`/`60`/`120` for key spacing, `jitter`/`spikes`,
     /// `lowerbody`/`gap15`/`gap30`/`gap60`, `trackers`, `camera`.
     pub fn name(self) -> String {
         match self {
@@ -110,6 +117,11 @@ impl Variant {
 
     /// Window length and step, frames.
     pub fn window(self) -> (usize, usize) {
+        if let Variant::Keys { every } = self {
+            if every > LONG_KEY_GAP {
+                return (121, 120);
+            }
+        }
         match self.task() {
             TaskKind::Transition => (65, 40),
             TaskKind::Keys => (91, 90),

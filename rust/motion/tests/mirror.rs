@@ -36,7 +36,10 @@ fn each_joint_stands_where_the_reflection_puts_its_partner() {
     let m = random_motion(5, 7);
     let pairs = mirror_pairs(&m.skeleton);
     let upper_arm_l = canonical::index_of("UpperArm_L").unwrap();
-    assert_eq!(pairs[upper_arm_l], canonical::index_of("UpperArm_R").unwrap());
+    assert_eq!(
+        pairs[upper_arm_l],
+        canonical::index_of("UpperArm_R").unwrap()
+    );
     assert_eq!(pairs[0], 0);
     let mirror = mirrored(&m).unwrap();
     let (p, q) = (m.global_positions(), mirror.global_positions());

@@ -37,10 +37,10 @@ use crate::data::{sample_starts, HostBatch, Split, TrainingData};
 use crate::error::{PriorError, Result};
 use crate::model::{bce_with_logits, gaussian_kl, Prior};
 use crate::state::{CONTACT_JOINTS, VELOCITIES};
-use burn::tensor::activation::sigmoid;
-use phasemp_motion::retarget::canonical;
 use crate::stats::NormStats;
 use crate::store::{self, write_atomic, ModelMeta};
+use burn::tensor::activation::sigmoid;
+use phasemp_motion::retarget::canonical;
 
 /// Validation figures (normalised state units).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -173,8 +173,8 @@ impl FootVelocity {
         let p = sigmoid(logits.clone());
         let mut total: Option<Tensor<1>> = None;
         for (k, &c) in self.columns.iter().enumerate() {
-            let v = next.clone().slice([0..b, c..c + 3]) * self.std[k].clone()
-                + self.mean[k].clone();
+            let v =
+                next.clone().slice([0..b, c..c + 3]) * self.std[k].clone() + self.mean[k].clone();
             let speed2 = v.powi_scalar(2).sum_dim(1); // [B, 1]
             let t = (p.clone().slice([0..b, k..k + 1]) * speed2).mean();
             total = Some(match total {
