@@ -293,10 +293,9 @@ pub fn run(
         let mut z = init.latents[first * l..last * l].to_vec();
         let target = &init.phase[first * p..(last + 1) * p];
         let mut phase = target.to_vec();
-        let mut dp = vec![0.0f32; phase.len()];
-        let (mut dx, mut dz) = (vec![0.0f32; sd], vec![0.0f32; z.len()]);
-
-        if let Optimiser::Lbfgs { evaluations } = cfg.optimiser {
+        let (bx, bz, bp, initial, best_terms, diverged) = if let Optimiser::Lbfgs { evaluations } =
+            cfg.optimiser
+        {
             let clip = ClipProblem {
                 net,
                 stats,
@@ -318,155 +317,143 @@ pub fn run(
                 &mut done,
                 total_iterations,
             )?;
+            let diverged = !best_terms.total().is_finite();
+            (x0.clone(), z, phase, initial, best_terms, diverged)
+        } else {
+            let mut dp = vec![0.0f32; phase.len()];
+            let (mut dx, mut dz) = (vec![0.0f32; sd], vec![0.0f32; z.len()]);
+            // Warm-up on the first frames.
+            let warm = s.warm_frames.min(steps);
+            let mut adam_x = Adam::new(sd, cfg.state_rate);
+            let mut adam_z = Adam::new(warm * l, cfg.latent_rate);
+            let mut adam_p = Adam::new((warm + 1) * p, cfg.phase_rate);
+            let mut u = Unroll::new(net, warm);
+            let mut g = u.gradients(net);
+            for _ in 0..s.warm_iterations {
+                control.tick(done, total_iterations)?;
+                done += 1;
+                let wp = (warm + 1) * p;
+                u.forward(net, stats, &x0, &z[..warm * l], &phase[..wp], start, fps);
+                let terms = evaluate(
+                    &u,
+                    net,
+                    stats,
+                    obs,
+                    first,
+                    &z[..warm * l],
+                    &phase[..wp],
+                    &target[..wp],
+                    &cfg.weights,
+                    &mut g,
+                );
+                if !terms.total().is_finite() {
+                    break;
+                }
+                u.backward(
+                    net,
+                    stats,
+                    &g,
+                    fps,
+                    cfg.through_network,
+                    &mut dx,
+                    &mut dz[..warm * l],
+                    &mut dp[..wp],
+                );
+                if free_x0 {
+                    adam_x.step(&mut x0, &dx, None);
+                }
+                adam_z.step(&mut z[..warm * l], &dz[..warm * l], None);
+                if cfg.phase_rate > 0.0 {
+                    adam_p.step(&mut phase[..wp], &dp[..wp], None);
+                }
+            }
+            let mut adam_x = Adam::new(sd, cfg.state_rate);
+            let mut adam_z = Adam::new(z.len(), cfg.latent_rate);
+            let mut adam_p = Adam::new(phase.len(), cfg.phase_rate);
+
+            // The whole clip: latents alone, then everything.
             let mut u = Unroll::new(net, steps);
-            u.forward(net, stats, &x0, &z, &phase, start, fps);
-            out[first * sd..(last + 1) * sd].copy_from_slice(&u.raw);
-            world[first * JOINTS..(last + 1) * JOINTS].copy_from_slice(&u.world);
-            out_phase[(first + 1) * p..(last + 1) * p].copy_from_slice(&phase[p..]);
-            write_contacts(&u, first, steps, c, &mut contacts);
-            reports.push(ClipReport {
-                first_frame: first,
-                frames: steps + 1,
-                initial,
-                best: best_terms,
-                diverged: !best_terms.total().is_finite(),
-            });
-            x0.copy_from_slice(&u.states[steps * sd..]);
-            start = Placement {
-                ground: u.grounds[steps],
-                heading: u.headings[steps],
-            };
-            continue;
-        }
-
-        // Warm-up on the first frames.
-        let warm = s.warm_frames.min(steps);
-        let mut adam_x = Adam::new(sd, cfg.state_rate);
-        let mut adam_z = Adam::new(warm * l, cfg.latent_rate);
-        let mut adam_p = Adam::new((warm + 1) * p, cfg.phase_rate);
-        let mut u = Unroll::new(net, warm);
-        let mut g = u.gradients(net);
-        for _ in 0..s.warm_iterations {
-            control.tick(done, total_iterations)?;
-            done += 1;
-            let wp = (warm + 1) * p;
-            u.forward(net, stats, &x0, &z[..warm * l], &phase[..wp], start, fps);
-            let terms = evaluate(
-                &u,
-                net,
-                stats,
-                obs,
-                first,
-                &z[..warm * l],
-                &phase[..wp],
-                &target[..wp],
-                &cfg.weights,
-                &mut g,
-            );
-            if !terms.total().is_finite() {
-                break;
+            let mut g = u.gradients(net);
+            let mut best: Option<Iterate> = None;
+            let mut initial = Terms::default();
+            let mut diverged = false;
+            let mut reference = f64::NAN;
+            for it in 0..s.latent_iterations + s.joint_iterations {
+                control.tick(done, total_iterations)?;
+                done += 1;
+                u.forward(net, stats, &x0, &z, &phase, start, fps);
+                let terms = evaluate(
+                    &u,
+                    net,
+                    stats,
+                    obs,
+                    first,
+                    &z,
+                    &phase,
+                    target,
+                    &cfg.weights,
+                    &mut g,
+                );
+                let total = terms.total();
+                if it == 0 {
+                    initial = terms;
+                    reference = total;
+                }
+                if !total.is_finite()
+                    || (reference.is_finite()
+                        && total > cfg.divergence_factor * reference.max(1e-6))
+                {
+                    diverged = true;
+                    break;
+                }
+                if best.as_ref().is_none_or(|b| total < b.0) {
+                    best = Some((total, terms, x0.clone(), z.clone(), phase.clone()));
+                }
+                if it == s.latent_iterations {
+                    adam_z.reset();
+                    adam_p.reset();
+                }
+                u.backward(
+                    net,
+                    stats,
+                    &g,
+                    fps,
+                    cfg.through_network,
+                    &mut dx,
+                    &mut dz,
+                    &mut dp,
+                );
+                if free_x0 && it >= s.latent_iterations {
+                    adam_x.step(&mut x0, &dx, None);
+                }
+                adam_z.step(&mut z, &dz, None);
+                if cfg.phase_rate > 0.0 {
+                    adam_p.step(&mut phase, &dp, None);
+                }
             }
-            u.backward(
-                net,
-                stats,
-                &g,
-                fps,
-                cfg.through_network,
-                &mut dx,
-                &mut dz[..warm * l],
-                &mut dp[..wp],
-            );
-            if free_x0 {
-                adam_x.step(&mut x0, &dx, None);
+            // The last iterate, if it was never scored, gets one more evaluation.
+            if !diverged {
+                u.forward(net, stats, &x0, &z, &phase, start, fps);
+                let terms = evaluate(
+                    &u,
+                    net,
+                    stats,
+                    obs,
+                    first,
+                    &z,
+                    &phase,
+                    target,
+                    &cfg.weights,
+                    &mut g,
+                );
+                if terms.total().is_finite() && best.as_ref().is_none_or(|b| terms.total() < b.0) {
+                    best = Some((terms.total(), terms, x0.clone(), z.clone(), phase.clone()));
+                }
             }
-            adam_z.step(&mut z[..warm * l], &dz[..warm * l], None);
-            if cfg.phase_rate > 0.0 {
-                adam_p.step(&mut phase[..wp], &dp[..wp], None);
-            }
-        }
-        let mut adam_x = Adam::new(sd, cfg.state_rate);
-        let mut adam_z = Adam::new(z.len(), cfg.latent_rate);
-        let mut adam_p = Adam::new(phase.len(), cfg.phase_rate);
-
-        // The whole clip: latents alone, then everything.
+            let (_, best_terms, bx, bz, bp) = best.ok_or_else(|| FitError::Input("the energy was not finite at the first iterate (NaN in the observations or the initialisation?)".into()))?;
+            (bx, bz, bp, initial, best_terms, diverged)
+        };
         let mut u = Unroll::new(net, steps);
-        let mut g = u.gradients(net);
-        let mut best: Option<Iterate> = None;
-        let mut initial = Terms::default();
-        let mut diverged = false;
-        let mut reference = f64::NAN;
-        for it in 0..s.latent_iterations + s.joint_iterations {
-            control.tick(done, total_iterations)?;
-            done += 1;
-            u.forward(net, stats, &x0, &z, &phase, start, fps);
-            let terms = evaluate(
-                &u,
-                net,
-                stats,
-                obs,
-                first,
-                &z,
-                &phase,
-                target,
-                &cfg.weights,
-                &mut g,
-            );
-            let total = terms.total();
-            if it == 0 {
-                initial = terms;
-                reference = total;
-            }
-            if !total.is_finite()
-                || (reference.is_finite() && total > cfg.divergence_factor * reference.max(1e-6))
-            {
-                diverged = true;
-                break;
-            }
-            if best.as_ref().is_none_or(|b| total < b.0) {
-                best = Some((total, terms, x0.clone(), z.clone(), phase.clone()));
-            }
-            if it == s.latent_iterations {
-                adam_z.reset();
-                adam_p.reset();
-            }
-            u.backward(
-                net,
-                stats,
-                &g,
-                fps,
-                cfg.through_network,
-                &mut dx,
-                &mut dz,
-                &mut dp,
-            );
-            if free_x0 && it >= s.latent_iterations {
-                adam_x.step(&mut x0, &dx, None);
-            }
-            adam_z.step(&mut z, &dz, None);
-            if cfg.phase_rate > 0.0 {
-                adam_p.step(&mut phase, &dp, None);
-            }
-        }
-        // The last iterate, if it was never scored, gets one more evaluation.
-        if !diverged {
-            u.forward(net, stats, &x0, &z, &phase, start, fps);
-            let terms = evaluate(
-                &u,
-                net,
-                stats,
-                obs,
-                first,
-                &z,
-                &phase,
-                target,
-                &cfg.weights,
-                &mut g,
-            );
-            if terms.total().is_finite() && best.as_ref().is_none_or(|b| terms.total() < b.0) {
-                best = Some((terms.total(), terms, x0.clone(), z.clone(), phase.clone()));
-            }
-        }
-        let (_, best_terms, bx, bz, bp) = best.ok_or_else(|| FitError::Input("the energy was not finite at the first iterate (NaN in the observations or the initialisation?)".into()))?;
         u.forward(net, stats, &bx, &bz, &bp, start, fps);
         out[first * sd..(last + 1) * sd].copy_from_slice(&u.raw);
         world[first * JOINTS..(last + 1) * JOINTS].copy_from_slice(&u.world);
