@@ -518,13 +518,7 @@ impl ClipProblem<'_> {
         total: usize,
     ) -> Result<(Terms, Terms)> {
         let s = self.cfg.schedule;
-        let parts = Schedule {
-            warm_iterations: s.warm_iterations,
-            latent_iterations: s.latent_iterations,
-            joint_iterations: s.joint_iterations,
-            ..s
-        }
-        .with_iterations(evaluations);
+        let parts = s.with_iterations(evaluations);
         let warm = s.warm_frames.min(self.steps);
         self.part(
             warm,
