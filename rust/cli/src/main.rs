@@ -18,6 +18,10 @@ struct Cli {
 enum Command {
     /// Retarget a BVH file onto another skeleton (by bone map) and/or resample it.
     Convert(commands::convert::Args),
+    /// Make a folder of BVH files (any rig, any frame rate) ready for eval and train: check every clip, write train/val/test lists.
+    Data(commands::data::Args),
+    /// Run one task over a folder of takes: in parallel, resumable, with a JSON report.
+    Batch(commands::batch::Args),
     /// Show a BVH file's skeleton, frame rate, length and detected bone-map preset.
     Info(commands::info::Args),
     /// Run a benchmark protocol of BENCHMARKS.md on a split.
@@ -51,6 +55,8 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Convert(a) => commands::convert::run(a),
+        Command::Data(a) => commands::data::run(a),
+        Command::Batch(a) => commands::batch::run(a),
         Command::Info(a) => commands::info::run(a),
         Command::Eval(a) => commands::eval::run(a),
         Command::Bench(a) => commands::bench::run(a),

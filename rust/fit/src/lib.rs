@@ -14,10 +14,12 @@
 //! * [`method`] — the fit as `phasemp` / `nophase` methods of the benchmark harness.
 //! * [`formats`] — the JSON files of 3D positions and 2D keypoints (COCO-17 too).
 //! * [`models`] — the networks a fit needs; [`control`] — cancel and progress.
+//! * [`batch`] — one take of a library, BVH file in, BVH file out (`phasemp batch`).
 //!
 //! All motions are on the canonical skeleton at the prior's frame rate (30 fps).
 
 pub mod adam;
+pub mod batch;
 pub mod collocation;
 pub mod control;
 pub mod energy;

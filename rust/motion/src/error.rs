@@ -16,11 +16,11 @@ pub enum MotionError {
         message: String,
     },
     /// A file could not be read or written.
-    #[error("{}: {source}", .path.display())]
+    #[error("{}: {error}", .path.display())]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        /// Kept in the message, not as a chained source, so that `{:#}` prints it once.
+        error: std::io::Error,
     },
     /// A bone map names a joint that does not exist, or misses a required one.
     #[error("bone map: {0}")]
@@ -41,10 +41,10 @@ fn path_prefix(path: &Option<PathBuf>) -> String {
 }
 
 impl MotionError {
-    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+    pub(crate) fn io(path: impl Into<PathBuf>, error: std::io::Error) -> Self {
         MotionError::Io {
             path: path.into(),
-            source,
+            error,
         }
     }
 }

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use phasemp_motion::bvh::{self, ReadOptions};
 use phasemp_motion::dataset::fold_root_into_child;
-use phasemp_motion::retarget::{canonical, to_canonical, Preset};
+use phasemp_motion::retarget::{canonical, from_canonical, to_canonical, Preset, RetargetPlan};
 use phasemp_motion::Motion;
 
 fn data_dir() -> PathBuf {
@@ -152,6 +152,35 @@ fn cmu_is_detected_and_lands_on_the_floor() {
         100.0 * l.ordered
     );
     assert_plausible_feet(&l, &src);
+}
+
+#[test]
+fn cmu_round_trip_puts_the_hips_back_where_they_were() {
+    // Onto the canonical skeleton the root is scaled by the legs' ratio; on the
+    // way back (a rig with its own names) it must be scaled by the inverse, or
+    // a fitted take lands with canonical-sized steps on the user's rig.
+    let Some(m) = cmu() else { return };
+    let m = m.slice(0, 240).unwrap();
+    let map = Preset::Cmu.bone_map_for(&m.skeleton);
+    let forward = RetargetPlan::new(m.skeleton.clone(), &map, canonical::skeleton()).unwrap();
+    let back =
+        RetargetPlan::new(canonical::skeleton(), &map.inverse(), m.skeleton.clone()).unwrap();
+    assert!(
+        (forward.scale() * back.scale() - 1.0).abs() < 1e-3,
+        "forward {} · back {}",
+        forward.scale(),
+        back.scale()
+    );
+    assert!(
+        (forward.scale() - 1.0).abs() > 0.02,
+        "CMU legs differ from canonical ones"
+    );
+    let again = from_canonical(&to_canonical(&m).unwrap(), m.skeleton.clone()).unwrap();
+    let hips = m.skeleton.index_of("Hips").unwrap();
+    let worst = (0..m.frames())
+        .map(|f| m.global_pose(f).positions[hips].distance(again.global_pose(f).positions[hips]))
+        .fold(0.0f32, f32::max);
+    assert!(worst < 0.005, "hips {worst} m away after the round trip");
 }
 
 #[test]

@@ -33,11 +33,11 @@ pub enum PaeError {
     #[error("invalid setting: {0}")]
     Invalid(String),
     /// A file could not be read or written.
-    #[error("{}: {source}", .path.display())]
+    #[error("{}: {error}", .path.display())]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        /// Kept in the message, not as a chained source, so that `{:#}` prints it once.
+        error: std::io::Error,
     },
     /// A JSON file (config, model card, checkpoint state) could not be parsed.
     #[error("{}: {message}", .path.display())]
@@ -57,10 +57,10 @@ pub enum PaeError {
 }
 
 impl PaeError {
-    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+    pub(crate) fn io(path: impl Into<PathBuf>, error: std::io::Error) -> Self {
         PaeError::Io {
             path: path.into(),
-            source,
+            error,
         }
     }
 

@@ -18,11 +18,11 @@ pub enum PriorError {
     #[error("data: {0}")]
     Data(String),
     /// A file could not be read or written.
-    #[error("{}: {source}", .path.display())]
+    #[error("{}: {error}", .path.display())]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        /// Kept in the message, not as a chained source, so that `{:#}` prints it once.
+        error: std::io::Error,
     },
     /// A JSON file could not be parsed.
     #[error("{}: {message}", .path.display())]
@@ -39,10 +39,10 @@ pub enum PriorError {
 }
 
 impl PriorError {
-    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+    pub(crate) fn io(path: impl Into<PathBuf>, error: std::io::Error) -> Self {
         PriorError::Io {
             path: path.into(),
-            source,
+            error,
         }
     }
 

@@ -48,12 +48,16 @@ pub fn read(a: &FitArgs) -> Result<Input> {
             a.input.display()
         );
     }
+    writable(&a.out)?;
+    if let Some(json) = &a.json {
+        writable(json)?;
+    }
     let (original, preset) = read_bvh(&a.input, a.scale)?;
     let canonical = retarget::to_canonical(&original)
         .with_context(|| format!("mapping {} onto the canonical skeleton", a.input.display()))?;
     if (canonical.fps - 30.0).abs() > 1e-3 {
         bail!(
-            "{} runs at {} fps; the prior works at 30 fps: resample it first (phasemp convert {} --fps 30 -o clip30.bvh)",
+            "{} runs at {} fps; the prior works at 30 fps: resample it first (phasemp convert {} clip30.bvh --fps 30)",
             a.input.display(),
             canonical.fps,
             a.input.display()
@@ -69,6 +73,27 @@ pub fn read(a: &FitArgs) -> Result<Input> {
     })
 }
 
+/// Checks, before any work, that `path` can be written: its folder exists and
+/// it is not itself a folder. (A fit that only fails when it writes wastes the
+/// user's time.)
+pub fn writable(path: &Path) -> Result<()> {
+    if path.is_dir() {
+        bail!("{} is a folder; give a file name to write", path.display());
+    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => return Ok(()),
+    };
+    if !parent.is_dir() {
+        bail!(
+            "cannot write {}: the folder {} does not exist (create it first)",
+            path.display(),
+            parent.display()
+        );
+    }
+    Ok(())
+}
+
 /// Which prior a fitting subcommand uses, and how long stage 3 runs.
 #[derive(clap::Args, Debug)]
 pub struct PriorArgs {
@@ -79,7 +104,7 @@ pub struct PriorArgs {
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Stage-3 iterations per 90-frame clip (default: the seed's 70). Fewer is
-    /// faster: on val 35 fits as well as 70 (README, Test-time fit).
+    /// faster: on val 35 fits as well as 70 (docs/fit.md).
     #[arg(long)]
     pub iterations: Option<usize>,
 }

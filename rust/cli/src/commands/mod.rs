@@ -1,8 +1,10 @@
 //! One module per subcommand.
 
+pub mod batch;
 pub mod bench;
 pub mod bench_fit;
 pub mod convert;
+pub mod data;
 pub mod denoise;
 pub mod eval;
 pub mod fit_io;

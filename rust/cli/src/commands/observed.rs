@@ -41,6 +41,10 @@ pub fn run(a: Args, task: ObservedTask) -> Result<()> {
     if a.out == a.input {
         bail!("--out must not be the input file ({})", a.input.display());
     }
+    fit_io::writable(&a.out)?;
+    if let Some(json) = &a.json {
+        fit_io::writable(json)?;
+    }
     let (obs, fps) = match task {
         ObservedTask::Lift2d => read_keypoints(&a.input)?,
         ObservedTask::Fill | ObservedTask::Track => read_positions(&a.input)?,

@@ -7,9 +7,10 @@ use rayon::prelude::*;
 
 use super::cache;
 use super::clip::{fold_root_into_child, Clip, Labels};
+use super::conform::{Conform, DataManifest};
 use super::split::read_split;
 use crate::bvh::{self, ReadOptions};
-use crate::error::Result;
+use crate::error::{MotionError, Result};
 
 /// How to load a split.
 pub struct LoadOptions<'a> {
@@ -19,6 +20,9 @@ pub struct LoadOptions<'a> {
     pub read: ReadOptions,
     /// Fold a root with one child (Bandai's `joint_Root`) into that child.
     pub fold_root: bool,
+    /// How clips reach the canonical joints at 30 fps; `None`: as the data
+    /// folder's `phasemp-data.json` says, else each clip's detected preset.
+    pub conform: Option<Conform>,
     /// Called with (clips done, clips in all) while parsing.
     pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
 }
@@ -29,16 +33,29 @@ impl Default for LoadOptions<'_> {
             cache_dir: Some(super::cache::default_cache_dir()),
             read: ReadOptions::default(),
             fold_root: true,
+            conform: None,
             progress: None,
         }
     }
 }
 
 /// Loads every clip that `list` names (paths relative to `data_dir`), in list
-/// order, using and refreshing the cache when enabled.
+/// order, using and refreshing the cache when enabled. Every clip comes back on
+/// canonical joint names in metres at the conform's frame rate (a clip of
+/// another rig retargeted onto the canonical skeleton, see [`Conform::apply`]).
 pub fn load_clips(data_dir: &Path, list: &Path, opts: &LoadOptions) -> Result<Vec<Clip>> {
     let entries = read_split(list)?;
-    let tag = format!("scale={} fold_root={}", opts.read.scale, opts.fold_root);
+    let conform = match &opts.conform {
+        Some(c) => c.clone(),
+        None => match DataManifest::read(data_dir)? {
+            Some(m) => m.conform()?,
+            None => Conform::default(),
+        },
+    };
+    let tag = format!(
+        "scale={} fold_root={} conform={conform:?}",
+        opts.read.scale, opts.fold_root
+    );
     let cache_file = match &opts.cache_dir {
         Some(dir) => Some(cache::cache_path(dir, data_dir, &entries, &tag)?),
         None => None,
@@ -61,6 +78,9 @@ pub fn load_clips(data_dir: &Path, list: &Path, opts: &LoadOptions) -> Result<Ve
                 motion
             };
             let name = rel.to_string_lossy().replace('\\', "/");
+            let motion = conform
+                .apply(motion, opts.read.scale)
+                .map_err(|e| MotionError::Dataset(format!("{name}: {e}")))?;
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(p) = opts.progress {
                 p(n, total);

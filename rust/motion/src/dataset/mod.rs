@@ -6,14 +6,21 @@
 
 mod cache;
 mod clip;
+mod conform;
 mod loader;
+mod prepare;
 mod split;
 mod stats;
 mod windows;
 
 pub use cache::{default_cache_dir, CACHE_VERSION};
 pub use clip::{fold_root_into_child, Clip, Labels};
+pub use conform::{Conform, DataManifest, MANIFEST_FILE, MODEL_FPS};
 pub use loader::{load_clips, LoadOptions};
+pub use prepare::{
+    find_bvh_files, group_of, is_bvh_name, prepare_folder, write_lists, PrepareOptions, Prepared,
+    PreparedClip, Split,
+};
 pub use split::read_split;
 pub use stats::FeatureStats;
 pub use windows::{cut_windows, WindowRef};

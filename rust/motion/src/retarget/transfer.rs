@@ -109,7 +109,7 @@ impl RetargetPlan {
             Some(p) => target.rest_positions()[p],
             None => Vec3::ZERO,
         };
-        let scale = leg_ratio(&target, &source_of, &corrections, &rest_t, &rest_s);
+        let scale = leg_ratio(&target, &source, &source_of, &corrections, &rest_t, &rest_s);
         Ok(RetargetPlan {
             source,
             target,
@@ -351,46 +351,75 @@ fn nearest_mapped_ancestor(
 /// Target leg length / source leg length (see the module doc).
 fn leg_ratio(
     target: &Skeleton,
+    source: &Skeleton,
     source_of: &[Option<usize>],
     corrections: &[Quat],
     rest_t: &[DVec3],
     rest_s: &[DVec3],
 ) -> f32 {
-    // Up in the target rest: Hips → Chest; in the source rest, the same
-    // direction carried over by the Hips correction (G_t = G_s · C, so a vector
-    // u in the target's Hips frame is C · u in the source's).
-    let up = target.index_of("Hips").and_then(|h| {
-        let sh = source_of[h]?;
-        let chest = target.index_of("Chest")?;
-        let ut = (rest_t[chest] - rest_t[h]).try_normalize()?;
-        let us = corrections[h].as_dquat() * ut;
-        Some(((h, sh), ut, us))
+    // Onto a skeleton with canonical names: its legs against the source's.
+    let forward = |name: &str| -> Option<(usize, usize)> {
+        let t = target.index_of(name)?;
+        Some((t, source_of[t]?))
+    };
+    let up = |h: usize| corrections[h].as_dquat();
+    if let Some(r) = legs_ratio(&forward, rest_t, rest_s, &up) {
+        return r as f32;
+    }
+    // Back from one (the source has the canonical names, the target a rig's
+    // own): the inverse of the forward ratio, measured the same way, so that a
+    // round trip puts the root back where it was.
+    let back = |name: &str| -> Option<(usize, usize)> {
+        let s = source.index_of(name)?;
+        let t = source_of.iter().position(|&x| x == Some(s))?;
+        Some((s, t))
+    };
+    let up = |h_source: usize| {
+        let t = source_of
+            .iter()
+            .position(|&x| x == Some(h_source))
+            .expect("the pair exists");
+        corrections[t].as_dquat().inverse()
+    };
+    legs_ratio(&back, rest_s, rest_t, &up).map_or(1.0, |r| (1.0 / r) as f32)
+}
+
+/// Leg length of skeleton A over that of skeleton B (hip joint → knee → ankle,
+/// plus how far the hip joint sits below Hips along up), averaged over the
+/// sides both have. `pair(name)` gives a canonical joint's index in A and in B;
+/// `to_b(hips_a)` carries a vector in A's Hips frame into B's (the correction).
+fn legs_ratio(
+    pair: &dyn Fn(&str) -> Option<(usize, usize)>,
+    rest_a: &[DVec3],
+    rest_b: &[DVec3],
+    to_b: &dyn Fn(usize) -> DQuat,
+) -> Option<f64> {
+    // Up in A's rest: Hips → Chest; in B's rest, the same direction carried
+    // over by the Hips correction.
+    let up = pair("Hips").and_then(|(h, hb)| {
+        let (chest, _) = pair("Chest")?;
+        let ua = (rest_a[chest] - rest_a[h]).try_normalize()?;
+        let ub = to_b(h) * ua;
+        Some(((h, hb), ua, ub))
     });
-    let (mut lt, mut ls, mut sides) = (0.0, 0.0, 0);
+    let (mut la, mut lb, mut sides) = (0.0, 0.0, 0);
     for side in ["L", "R"] {
         let idx: Option<Vec<(usize, usize)>> = ["UpperLeg", "LowerLeg", "Foot"]
             .iter()
-            .map(|b| {
-                let t = target.index_of(&format!("{b}_{side}"))?;
-                Some((t, source_of[t]?))
-            })
+            .map(|b| pair(&format!("{b}_{side}")))
             .collect();
         let Some(idx) = idx else { continue };
         let bones = |rest: &[DVec3], a: usize, b: usize, c: usize| {
             (rest[b] - rest[a]).length() + (rest[c] - rest[b]).length()
         };
-        lt += bones(rest_t, idx[0].0, idx[1].0, idx[2].0);
-        ls += bones(rest_s, idx[0].1, idx[1].1, idx[2].1);
-        if let Some((hips, ut, us)) = up {
+        la += bones(rest_a, idx[0].0, idx[1].0, idx[2].0);
+        lb += bones(rest_b, idx[0].1, idx[1].1, idx[2].1);
+        if let Some((hips, ua, ub)) = up {
             // How far the hip joint sits below the Hips joint, along up.
-            lt += ((rest_t[hips.0] - rest_t[idx[0].0]).dot(ut)).max(0.0);
-            ls += ((rest_s[hips.1] - rest_s[idx[0].1]).dot(us)).max(0.0);
+            la += ((rest_a[hips.0] - rest_a[idx[0].0]).dot(ua)).max(0.0);
+            lb += ((rest_b[hips.1] - rest_b[idx[0].1]).dot(ub)).max(0.0);
         }
         sides += 1;
     }
-    if sides == 0 || ls.is_nan() || lt.is_nan() || ls <= 0.0 || lt <= 0.0 {
-        1.0
-    } else {
-        (lt / ls) as f32
-    }
+    (sides > 0 && la > 0.0 && lb > 0.0 && la.is_finite() && lb.is_finite()).then(|| la / lb)
 }

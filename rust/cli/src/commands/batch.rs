@@ -1,0 +1,276 @@
+//! `phasemp batch TASK IN_DIR OUT_DIR`: one task over a library of takes, in
+//! parallel over files, resumable, with one JSON report.
+//!
+//! Every `.bvh` / `.bvh.gz` under IN_DIR is processed by
+//! [`phasemp_fit::batch::process_take`] into the same relative path under
+//! OUT_DIR. A take whose output exists is skipped (unless `--overwrite`), so a
+//! stopped run picks up where it was; a take that fails is reported with why
+//! and the others go on.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use phasemp_fit::batch::{process_take, TakeOptions, TakeTask};
+use phasemp_fit::{Control, Models};
+use phasemp_motion::dataset::find_bvh_files;
+use phasemp_motion::retarget::{BoneMap, Preset};
+use rayon::prelude::*;
+
+use super::fit_io::PriorArgs;
+use crate::progress;
+
+/// The report's file name in OUT_DIR unless `--report` says otherwise.
+pub const REPORT_FILE: &str = "phasemp-batch.json";
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Task {
+    /// Remove jitter and spikes (any frame rate: fitted at 30 fps, written at the take's own).
+    Denoise,
+    /// Keep every N-th frame (`--every`) as a key and fill the rest (30-fps takes).
+    Inbetween,
+    /// Retarget onto the canonical skeleton, optionally resampled (`--fps`).
+    Convert,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// What to do to every take.
+    #[arg(value_enum)]
+    pub task: Task,
+    /// Folder of takes (.bvh / .bvh.gz, searched recursively); never written to.
+    pub input: PathBuf,
+    /// Folder for the results, mirroring the input's layout (made if missing).
+    pub output: PathBuf,
+    /// In-between: keys every N frames (and the last frame).
+    #[arg(long)]
+    pub every: Option<usize>,
+    /// Convert: resample to this frame rate.
+    #[arg(long)]
+    pub fps: Option<f32>,
+    /// Takes processed at once (default: one per CPU core).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Process takes whose output already exists (default: skip them).
+    #[arg(long)]
+    pub overwrite: bool,
+    /// Where the JSON report goes (default: OUT_DIR/phasemp-batch.json).
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Bone map of the takes' rig: a preset name or a JSON bone-map file (default: detected per take).
+    #[arg(long)]
+    pub map: Option<String>,
+    /// Length unit of the takes in metres (default: the preset's unit).
+    #[arg(long)]
+    pub scale: Option<f32>,
+    #[command(flatten)]
+    pub prior: PriorArgs,
+}
+
+/// One take's line in the report.
+#[derive(serde::Serialize)]
+struct TakeLine {
+    take: String,
+    status: &'static str,
+    output: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    frames: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    fps: Option<f32>,
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    diverged: bool,
+    seconds: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    error: Option<String>,
+}
+
+fn take_task(a: &Args) -> Result<TakeTask> {
+    Ok(match a.task {
+        Task::Denoise => TakeTask::Denoise,
+        Task::Inbetween => match a.every {
+            Some(0) => bail!("--every must be ≥ 1"),
+            Some(every) => TakeTask::Inbetween { every },
+            None => bail!("in-between needs the key spacing: --every 30"),
+        },
+        Task::Convert => {
+            if let Some(f) = a.fps {
+                if !(f.is_finite() && f > 0.0) {
+                    bail!("--fps must be a positive frame rate, got {f}");
+                }
+            }
+            TakeTask::Convert { fps: a.fps }
+        }
+    })
+}
+
+fn take_options(a: &Args) -> Result<TakeOptions> {
+    let mut o = TakeOptions {
+        scale: a.scale,
+        iterations: a.prior.iterations,
+        ..TakeOptions::default()
+    };
+    if a.scale.is_some_and(|s| !(s.is_finite() && s > 0.0)) {
+        bail!("--scale must be a positive number of metres per unit");
+    }
+    if a.prior.iterations == Some(0) {
+        bail!("--iterations must be at least 1");
+    }
+    if let Some(name) = a.map.as_deref() {
+        match Preset::parse(name) {
+            Some(p) => o.preset = Some(p),
+            None => {
+                let text = std::fs::read_to_string(name).with_context(|| {
+                    format!("--map '{name}' is neither a preset nor a readable bone-map file")
+                })?;
+                o.bone_map = Some(BoneMap::from_json(&text)?);
+            }
+        }
+    }
+    Ok(o)
+}
+
+/// The output path of a take: the same relative path under `out`.
+fn output_of(out: &Path, take: &str) -> PathBuf {
+    out.join(take)
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let task = take_task(&a)?;
+    let opts = take_options(&a)?;
+    if !a.input.is_dir() {
+        bail!("{} is not a folder of takes", a.input.display());
+    }
+    let inside = |x: &Path, y: &Path| match (std::fs::canonicalize(x), std::fs::canonicalize(y)) {
+        (Ok(x), Ok(y)) => x.starts_with(y),
+        _ => false,
+    };
+    std::fs::create_dir_all(&a.output)
+        .with_context(|| format!("making the output folder {}", a.output.display()))?;
+    if inside(&a.output, &a.input) || inside(&a.input, &a.output) {
+        bail!(
+            "the output folder {} must lie outside the input folder {} (and the reverse)",
+            a.output.display(),
+            a.input.display()
+        );
+    }
+    let report_path = a
+        .report
+        .clone()
+        .unwrap_or_else(|| a.output.join(REPORT_FILE));
+    let takes = find_bvh_files(&a.input)
+        .with_context(|| format!("looking for takes in {}", a.input.display()))?;
+    if takes.is_empty() {
+        bail!("no .bvh or .bvh.gz files under {}", a.input.display());
+    }
+    let models: Option<Models> = if task.needs_models() {
+        Some(a.prior.models()?)
+    } else {
+        None
+    };
+    let jobs = a
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if jobs == 0 {
+        bail!("--jobs must be at least 1");
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .context("starting the worker threads")?;
+
+    let started = Instant::now();
+    let pb = progress::bar(takes.len() as u64, &format!("{:?}", a.task).to_lowercase());
+    let failed_so_far = Mutex::new(0usize);
+    let lines: Vec<TakeLine> = pool.install(|| {
+        takes
+            .par_iter()
+            .map(|take| {
+                let t0 = Instant::now();
+                let out = output_of(&a.output, take);
+                let mut line = TakeLine {
+                    take: take.clone(),
+                    status: "done",
+                    output: out.to_string_lossy().into_owned(),
+                    frames: None,
+                    fps: None,
+                    diverged: false,
+                    seconds: 0.0,
+                    error: None,
+                };
+                if out.exists() && !a.overwrite {
+                    line.status = "skipped";
+                } else {
+                    let r = process_take(
+                        models.as_ref(),
+                        &task,
+                        &a.input.join(take),
+                        &out,
+                        &opts,
+                        &mut Control::none(),
+                    );
+                    match r {
+                        Ok(rep) => {
+                            line.frames = Some(rep.frames);
+                            line.fps = Some(rep.fps);
+                            line.diverged = rep.diverged;
+                        }
+                        Err(e) => {
+                            line.status = "failed";
+                            line.error = Some(e.to_string());
+                            let mut n = failed_so_far.lock().unwrap_or_else(|p| p.into_inner());
+                            *n += 1;
+                            pb.println(format!("failed {take}: {e}"));
+                        }
+                    }
+                }
+                line.seconds = t0.elapsed().as_secs_f64();
+                pb.inc(1);
+                line
+            })
+            .collect()
+    });
+    pb.finish_and_clear();
+    let count = |s: &str| lines.iter().filter(|l| l.status == s).count();
+    let (done, skipped, failed) = (count("done"), count("skipped"), count("failed"));
+    let seconds = started.elapsed().as_secs_f64();
+    let report = serde_json::json!({
+        "task": format!("{:?}", a.task).to_lowercase(),
+        "input": a.input,
+        "output": a.output,
+        "jobs": jobs,
+        "takes": lines.len(),
+        "done": done,
+        "skipped": skipped,
+        "failed": failed,
+        "seconds": seconds,
+        "results": lines,
+    });
+    std::fs::write(&report_path, serde_json::to_string_pretty(&report)? + "\n")
+        .with_context(|| format!("writing the report {}", report_path.display()))?;
+    let fitted: Vec<f64> = lines
+        .iter()
+        .filter(|l| l.status == "done")
+        .map(|l| l.seconds)
+        .collect();
+    println!(
+        "{} takes: {done} done, {skipped} skipped (output there already), {failed} failed, in {seconds:.1} s{}",
+        lines.len(),
+        if fitted.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " ({:.2} s per take on one of {jobs} workers)",
+                fitted.iter().sum::<f64>() / fitted.len() as f64
+            )
+        }
+    );
+    println!("report: {}", report_path.display());
+    if failed > 0 {
+        bail!(
+            "{failed} of {} takes failed (why: in the report)",
+            lines.len()
+        );
+    }
+    Ok(())
+}
