@@ -157,9 +157,10 @@ def to_rig(
 ) -> phasemp.Motion:
     """A canonical motion back on the rig's ``skeleton`` (``bone_map``:
     ``{canonical joint: bone}``), its hips where the inverse of
-    :func:`root_scale`'s ``k`` puts them: ``phasemp.retarget`` scales the
-    root by the legs' ratio only for a target with canonical joint names, so
-    the hips' global position is set here for any rig (a Mixamo one, say).
+    :func:`root_scale`'s ``k`` puts them. ``phasemp.retarget`` scales the
+    root's travel by the legs' ratio; ``k`` is measured on the rig itself
+    (through its root bone, a master control, the armature's unit), so the
+    hips' global position is set here from it for any rig.
 
     The joints above the hips (a root bone, a rig's master control) are at
     rest, or, with ``under`` (a motion on ``skeleton`` with as many frames),

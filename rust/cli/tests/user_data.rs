@@ -264,3 +264,81 @@ fn a_folder_of_another_rig_prepares_evaluates_trains_and_batches() {
     assert_eq!(std::fs::read(cleaned.join("walk_01.bvh")).unwrap(), before);
     assert!(lib.join("walk_01.bvh").exists() && !lib.join("phasemp-batch.json").exists());
 }
+
+/// `phasemp batch inbetween` keeps each take's own keys (its `.keys` file)
+/// exactly, and a take with neither a key file nor `--every` fails with why.
+#[test]
+fn batch_inbetween_keeps_each_take_s_own_keys() {
+    let root = scratch("keys");
+    let lib = root.join("takes");
+    std::fs::create_dir_all(&lib).unwrap();
+    let sample = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../samples/bandai/dataset-1_walk_proud_001.bvh.gz");
+    std::fs::copy(&sample, lib.join("walk.bvh.gz")).unwrap();
+    std::fs::copy(&sample, lib.join("unkeyed.bvh.gz")).unwrap();
+    let keys = [0usize, 17, 45, 70];
+    std::fs::write(lib.join("walk.keys"), "# blocking\n0, 17 45\n70\n").unwrap();
+    let out_dir = root.join("filled");
+    let out = phasemp(
+        &[
+            "batch",
+            "inbetween",
+            lib.to_str().unwrap(),
+            out_dir.to_str().unwrap(),
+            "--iterations",
+            "2",
+        ],
+        &root.join("cache"),
+    );
+    assert!(!out.status.success(), "{}", text(&out));
+    let r: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("phasemp-batch.json")).unwrap())
+            .unwrap();
+    let line = |take: &str| {
+        r["results"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|t| t["take"] == take)
+            .unwrap()
+            .clone()
+    };
+    assert_eq!(line("walk.bvh.gz")["status"], "done", "{r}");
+    let unkeyed = line("unkeyed.bvh.gz");
+    assert_eq!(unkeyed["status"], "failed");
+    let why = unkeyed["error"].as_str().unwrap();
+    assert!(
+        why.contains("unkeyed.keys") && why.contains("--every"),
+        "{why}"
+    );
+
+    let read = |p: &Path| bvh::read_file(p, &ReadOptions { scale: 0.01 }).unwrap();
+    let original = read(&lib.join("walk.bvh.gz"));
+    let filled = read(&out_dir.join("walk.bvh.gz"));
+    assert_eq!(filled.frames(), original.frames());
+    // On the take's own skeleton: Bandai's root bone above the hips is kept.
+    let names = |m: &phasemp_motion::Motion| {
+        m.skeleton
+            .joints
+            .iter()
+            .map(|j| j.name.clone())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(names(&filled), names(&original));
+    let gap = |f: usize| {
+        let (a, b) = (original.global_pose(f), filled.global_pose(f));
+        a.positions
+            .iter()
+            .zip(&b.positions)
+            .map(|(p, q)| p.distance(*q))
+            .fold(0.0f32, f32::max)
+    };
+    for &k in &keys {
+        assert!(gap(k) < 2e-3, "key {k} moved {} m", gap(k));
+    }
+    // Between the keys the prior fills the motion: it is not the input's.
+    assert!(
+        gap(30) > 2e-3,
+        "frame 30 is the input's: the keys file was not read"
+    );
+}

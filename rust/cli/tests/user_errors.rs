@@ -49,3 +49,31 @@ fn a_missing_output_folder_is_found_before_the_fit() {
 fn sample_static() -> &'static str {
     Box::leak(sample().into_boxed_str())
 }
+
+#[test]
+fn a_batch_output_inside_its_input_is_refused_and_nothing_is_made() {
+    let root = Path::new(env!("CARGO_TARGET_TMPDIR")).join("phasemp-batch-inside");
+    let _ = std::fs::remove_dir_all(&root);
+    std::fs::create_dir_all(&root).unwrap();
+    std::fs::copy(sample(), root.join("walk.bvh.gz")).unwrap();
+    let out_dir = root.join("cleaned/new");
+    let out = phasemp(
+        &[
+            "batch",
+            "convert",
+            root.to_str().unwrap(),
+            out_dir.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert!(!out.status.success());
+    assert!(
+        text(&out).contains("outside the input folder"),
+        "{}",
+        text(&out)
+    );
+    assert!(
+        !root.join("cleaned").exists(),
+        "a folder was made inside the input"
+    );
+}

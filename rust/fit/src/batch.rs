@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use phasemp_motion::bvh::{self, ReadOptions, WriteOptions};
-use phasemp_motion::dataset::{fold_root_into_child, MODEL_FPS};
+use phasemp_motion::dataset::MODEL_FPS;
 use phasemp_motion::resample::resample;
 use phasemp_motion::retarget::{self, canonical, BoneMap, Preset};
 use phasemp_motion::Motion;
@@ -29,9 +29,11 @@ pub enum TakeTask {
     /// Remove jitter and spikes ([`crate::denoise`]); takes at other rates are
     /// fitted at 30 fps and written back at their own rate.
     Denoise,
-    /// Keep the frames `0, every, 2·every, …` and the last as keys and fill the
-    /// rest ([`crate::inbetween`]); the take must run at 30 fps.
-    Inbetween { every: usize },
+    /// Keep key frames and fill the rest ([`crate::inbetween`]); the take must
+    /// run at 30 fps. The keys are the take's own when a key file sits beside
+    /// it ([`keys_file_of`]: `walk.bvh` → `walk.keys`), else `0, every,
+    /// 2·every, …` and the last; a take with neither fails.
+    Inbetween { every: Option<usize> },
     /// Retarget onto the canonical skeleton (centimetres), resampled to `fps`
     /// when given. Needs no model.
     Convert { fps: Option<f32> },
@@ -67,6 +69,97 @@ pub struct TakeReport {
     pub seconds: f64,
 }
 
+/// How one take of a library ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TakeStatus {
+    /// Processed and written.
+    Done,
+    /// Its output was there already (and overwriting was not asked for).
+    Skipped,
+    /// It could not be processed; the line's `error` says why.
+    Failed,
+}
+
+impl TakeStatus {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            TakeStatus::Done => "done",
+            TakeStatus::Skipped => "skipped",
+            TakeStatus::Failed => "failed",
+        }
+    }
+}
+
+/// One take's line in a batch report (`phasemp batch`'s JSON, and what
+/// `phasemp.process_take` returns in Python).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TakeLine {
+    /// The take's path relative to the input folder.
+    pub take: String,
+    pub status: TakeStatus,
+    /// Where its result is (or would have been) written.
+    pub output: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frames: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fps: Option<f32>,
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub diverged: bool,
+    /// Wall time spent on the take.
+    pub seconds: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+/// Runs `task` on the take `take` (relative to `input_dir`) into the same
+/// relative path under `output_dir`, skipping it when that output exists and
+/// `overwrite` is false. Never fails: a take that cannot be processed is a
+/// [`TakeStatus::Failed`] line with the reason. This is the one function
+/// every way of running a library (the CLI's threads, a cluster's tasks) calls
+/// per take.
+#[allow(clippy::too_many_arguments)]
+pub fn run_take(
+    models: Option<&Models>,
+    task: &TakeTask,
+    input_dir: &Path,
+    take: &str,
+    output_dir: &Path,
+    opts: &TakeOptions,
+    overwrite: bool,
+    control: &mut Control,
+) -> TakeLine {
+    let started = Instant::now();
+    let out = output_dir.join(take);
+    let mut line = TakeLine {
+        take: take.to_string(),
+        status: TakeStatus::Done,
+        output: out.to_string_lossy().into_owned(),
+        frames: None,
+        fps: None,
+        diverged: false,
+        seconds: 0.0,
+        error: None,
+    };
+    if out.exists() && !overwrite {
+        line.status = TakeStatus::Skipped;
+    } else {
+        match process_take(models, task, &input_dir.join(take), &out, opts, control) {
+            Ok(rep) => {
+                line.frames = Some(rep.frames);
+                line.fps = Some(rep.fps);
+                line.diverged = rep.diverged;
+            }
+            Err(e) => {
+                line.status = TakeStatus::Failed;
+                line.error = Some(e.to_string());
+            }
+        }
+    }
+    line.seconds = started.elapsed().as_secs_f64();
+    line
+}
+
 /// Runs `task` on the take at `input` and writes `output` (parent folders are
 /// made). Errors with [`FitError::Input`] for a take it cannot use (and names
 /// why), [`FitError::Cancelled`] when `control`'s token is set.
@@ -85,8 +178,9 @@ pub fn process_take(
             output.display()
         )));
     }
+    // The take's own skeleton, root bone above the hips included: that is what
+    // is written back.
     let raw = bvh::read_file(input, &ReadOptions { scale: 1.0 })?;
-    let raw = fold_root_into_child(&raw)?;
     let preset = opts.preset.or_else(|| Preset::detect(&raw.skeleton));
     let unit = opts
         .scale
@@ -130,11 +224,11 @@ pub fn process_take(
                 TakeTask::Inbetween { every } => {
                     if (on_canonical.fps - MODEL_FPS).abs() > 1e-3 {
                         return Err(FitError::Input(format!(
-                            "the take runs at {} fps; keys every {every} frames are read at 30 fps: convert it first (phasemp batch convert --fps 30)",
+                            "the take runs at {} fps; key frames are read at 30 fps: convert it first (phasemp batch convert --fps 30)",
                             on_canonical.fps
                         )));
                     }
-                    let keys = keys_every(*every, at_model_rate.frames())?;
+                    let keys = take_keys(input, *every, at_model_rate.frames())?;
                     let mut config = InbetweenConfig::default();
                     config.stage3.schedule = schedule(config.stage3.schedule);
                     inbetween(models, &at_model_rate, &keys, &config, control)?
@@ -154,6 +248,65 @@ pub fn process_take(
         diverged,
         seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+/// The key file of a take: its path with `.bvh` / `.bvh.gz` replaced by
+/// `.keys`. It lists 0-based frame numbers, separated by commas, spaces or
+/// new lines; `#` starts a comment.
+pub fn keys_file_of(take: &Path) -> PathBuf {
+    let name = take
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let lower = name.to_ascii_lowercase();
+    let stem = [".bvh.gz", ".bvh"]
+        .iter()
+        .find(|ext| lower.ends_with(*ext))
+        .map_or(name.as_str(), |ext| &name[..name.len() - ext.len()]);
+    take.with_file_name(format!("{stem}.keys"))
+}
+
+/// Reads a key file ([`keys_file_of`]).
+pub fn read_keys_file(path: &Path) -> Result<Vec<usize>> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        FitError::Input(format!("cannot read the key file {}: {e}", path.display()))
+    })?;
+    let mut keys = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("");
+        for word in line.split(|c: char| c == ',' || c.is_whitespace()) {
+            if word.is_empty() {
+                continue;
+            }
+            keys.push(word.parse::<usize>().map_err(|_| {
+                FitError::Input(format!(
+                    "{} line {}: '{word}' is not a frame number (0-based, whole)",
+                    path.display(),
+                    n + 1
+                ))
+            })?);
+        }
+    }
+    Ok(keys)
+}
+
+/// The keys of a take: its key file's when there is one, else every `every`
+/// frames.
+fn take_keys(take: &Path, every: Option<usize>, frames: usize) -> Result<Vec<usize>> {
+    let file = keys_file_of(take);
+    if file.exists() {
+        let keys = read_keys_file(&file)?;
+        crate::tasks::keys::check_keys(&keys, frames)
+            .map_err(|e| FitError::Input(format!("{}: {e}", file.display())))?;
+        return Ok(keys);
+    }
+    match every {
+        Some(n) => keys_every(n, frames),
+        None => Err(FitError::Input(format!(
+            "no key file {} beside the take and no spacing given (--every N)",
+            file.display()
+        ))),
+    }
 }
 
 /// Key frames `0, every, 2·every, …` and the last.
@@ -242,5 +395,42 @@ mod tests {
         assert_eq!(keys_every(30, 91).unwrap(), vec![0, 30, 60, 90]);
         assert_eq!(keys_every(30, 100).unwrap(), vec![0, 30, 60, 90, 99]);
         assert!(keys_every(0, 10).is_err());
+    }
+
+    #[test]
+    fn a_take_s_key_file_sits_beside_it() {
+        assert_eq!(
+            keys_file_of(Path::new("lib/walk_01.bvh")),
+            Path::new("lib/walk_01.keys")
+        );
+        assert_eq!(
+            keys_file_of(Path::new("lib/Run.BVH.gz")),
+            Path::new("lib/Run.keys")
+        );
+    }
+
+    #[test]
+    fn key_files_take_commas_spaces_lines_and_comments() {
+        let dir = std::env::temp_dir().join(format!("phasemp-keys-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let take = dir.join("walk.bvh");
+        std::fs::write(
+            dir.join("walk.keys"),
+            "# blocking pass\n0, 12 40\n\n75 # end\n",
+        )
+        .unwrap();
+        assert_eq!(take_keys(&take, Some(30), 76).unwrap(), vec![0, 12, 40, 75]);
+        // The key file wins over the spacing; one past the end names the file.
+        let err = take_keys(&take, Some(30), 60).unwrap_err().to_string();
+        assert!(err.contains("walk.keys") && err.contains("75"), "{err}");
+        std::fs::write(dir.join("walk.keys"), "0 ten 20").unwrap();
+        let err = take_keys(&take, None, 60).unwrap_err().to_string();
+        assert!(err.contains("line 1") && err.contains("'ten'"), "{err}");
+        // Without a key file: the spacing, or an error that says what to give.
+        let other = dir.join("run.bvh");
+        assert_eq!(take_keys(&other, Some(30), 61).unwrap(), vec![0, 30, 60]);
+        let err = take_keys(&other, None, 61).unwrap_err().to_string();
+        assert!(err.contains("run.keys") && err.contains("--every"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -6,6 +6,7 @@
 //! package `phasemp` (rust/py/python/phasemp) re-exports all of it with stubs.
 
 mod arrays;
+mod batch;
 mod bvh;
 mod camera;
 mod classical;
@@ -56,6 +57,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit::fit_positions, m)?)?;
     m.add_function(wrap_pyfunction!(fit::lift2d, m)?)?;
     m.add_function(wrap_pyfunction!(phase::extract_phase, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::find_takes, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::process_take, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::_check_take_options, m)?)?;
     m.add_function(wrap_pyfunction!(observations::load_positions, m)?)?;
     m.add_function(wrap_pyfunction!(observations::load_keypoints, m)?)?;
     Ok(())

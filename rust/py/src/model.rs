@@ -22,6 +22,14 @@ use crate::errors::{input, run, Error, Result};
 pub struct PyModel {
     pub inner: Arc<Models>,
     origin: String,
+    /// How to make it again (pickling, for cluster workers).
+    recipe: Recipe,
+}
+
+#[derive(Clone)]
+enum Recipe {
+    Embedded(String),
+    Directory(PathBuf),
 }
 
 /// The embedded default, loaded on first use and shared (tasks called
@@ -62,12 +70,14 @@ impl PyModel {
             return Ok(PyModel {
                 inner: PyModel::models_or_default(py, None)?,
                 origin: "embedded 'phase'".into(),
+                recipe: Recipe::Embedded(name.into()),
             });
         }
         let inner = run(py, || Ok(Arc::new(Models::embedded(which)?)))?;
         Ok(PyModel {
             inner,
             origin: format!("embedded '{name}'"),
+            recipe: Recipe::Embedded(name.into()),
         })
     }
 
@@ -89,6 +99,23 @@ impl PyModel {
         Ok(PyModel {
             inner,
             origin: directory.display().to_string(),
+            recipe: Recipe::Directory(directory),
+        })
+    }
+
+    /// Pickles as the way it was made (``Model(name)`` or ``Model.load(dir)``),
+    /// so a model can be sent to cluster workers; they load it again.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let class = py.get_type::<PyModel>();
+        Ok(match &self.recipe {
+            Recipe::Embedded(name) => (
+                class.into_any(),
+                (name.clone(),).into_pyobject(py)?.into_any(),
+            ),
+            Recipe::Directory(dir) => (
+                class.getattr("load")?,
+                (dir.clone(),).into_pyobject(py)?.into_any(),
+            ),
         })
     }
 

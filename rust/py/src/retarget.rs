@@ -39,7 +39,7 @@ fn parse_preset(name: &str) -> Result<Preset> {
 
 /// `target → source` dict into a [`BoneMap`] (pairs in the target's order when
 /// a target skeleton is given, else sorted by target name).
-fn to_bone_map(map: &BTreeMap<String, String>, target: Option<&Skeleton>) -> BoneMap {
+pub(crate) fn to_bone_map(map: &BTreeMap<String, String>, target: Option<&Skeleton>) -> BoneMap {
     let mut pairs: Vec<(&String, &String)> = map.iter().collect();
     if let Some(t) = target {
         pairs.sort_by_key(|(tgt, _)| t.index_of(tgt).unwrap_or(usize::MAX));

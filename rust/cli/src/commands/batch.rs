@@ -8,11 +8,10 @@
 //! and the others go on.
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use phasemp_fit::batch::{process_take, TakeOptions, TakeTask};
+use phasemp_fit::batch::{run_take, TakeLine, TakeOptions, TakeStatus, TakeTask};
 use phasemp_fit::{Control, Models};
 use phasemp_motion::dataset::find_bvh_files;
 use phasemp_motion::retarget::{BoneMap, Preset};
@@ -28,7 +27,8 @@ pub const REPORT_FILE: &str = "phasemp-batch.json";
 pub enum Task {
     /// Remove jitter and spikes (any frame rate: fitted at 30 fps, written at the take's own).
     Denoise,
-    /// Keep every N-th frame (`--every`) as a key and fill the rest (30-fps takes).
+    /// Keep key frames and fill the rest (30-fps takes): a take's own keys from the
+    /// `.keys` file beside it (`walk.bvh` → `walk.keys`), else every N-th (`--every`).
     Inbetween,
     /// Retarget onto the canonical skeleton, optionally resampled (`--fps`).
     Convert,
@@ -43,7 +43,7 @@ pub struct Args {
     pub input: PathBuf,
     /// Folder for the results, mirroring the input's layout (made if missing).
     pub output: PathBuf,
-    /// In-between: keys every N frames (and the last frame).
+    /// In-between: keys every N frames (and the last) for takes without a `.keys` file.
     #[arg(long)]
     pub every: Option<usize>,
     /// Convert: resample to this frame rate.
@@ -68,30 +68,12 @@ pub struct Args {
     pub prior: PriorArgs,
 }
 
-/// One take's line in the report.
-#[derive(serde::Serialize)]
-struct TakeLine {
-    take: String,
-    status: &'static str,
-    output: String,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    frames: Option<usize>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    fps: Option<f32>,
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
-    diverged: bool,
-    seconds: f64,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    error: Option<String>,
-}
-
 fn take_task(a: &Args) -> Result<TakeTask> {
     Ok(match a.task {
         Task::Denoise => TakeTask::Denoise,
         Task::Inbetween => match a.every {
             Some(0) => bail!("--every must be ≥ 1"),
-            Some(every) => TakeTask::Inbetween { every },
-            None => bail!("in-between needs the key spacing: --every 30"),
+            every => TakeTask::Inbetween { every },
         },
         Task::Convert => {
             if let Some(f) = a.fps {
@@ -130,9 +112,24 @@ fn take_options(a: &Args) -> Result<TakeOptions> {
     Ok(o)
 }
 
-/// The output path of a take: the same relative path under `out`.
-fn output_of(out: &Path, take: &str) -> PathBuf {
-    out.join(take)
+/// `path` made absolute with links resolved, for a path that may not exist
+/// yet: its nearest existing ancestor canonicalised, the rest appended.
+fn resolved(path: &Path) -> PathBuf {
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut rest = Vec::new();
+    let mut base = absolute.as_path();
+    loop {
+        if let Ok(real) = std::fs::canonicalize(base) {
+            return rest.iter().rev().fold(real, |p, c| p.join(c));
+        }
+        match (base.parent(), base.file_name()) {
+            (Some(parent), Some(name)) => {
+                rest.push(name.to_os_string());
+                base = parent;
+            }
+            _ => return absolute,
+        }
+    }
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -141,23 +138,23 @@ pub fn run(a: Args) -> Result<()> {
     if !a.input.is_dir() {
         bail!("{} is not a folder of takes", a.input.display());
     }
-    let inside = |x: &Path, y: &Path| match (std::fs::canonicalize(x), std::fs::canonicalize(y)) {
-        (Ok(x), Ok(y)) => x.starts_with(y),
-        _ => false,
-    };
-    std::fs::create_dir_all(&a.output)
-        .with_context(|| format!("making the output folder {}", a.output.display()))?;
-    if inside(&a.output, &a.input) || inside(&a.input, &a.output) {
+    // Checked before the output folder is made: nothing is created inside the input.
+    let (input, output) = (resolved(&a.input), resolved(&a.output));
+    if output.starts_with(&input) || input.starts_with(&output) {
         bail!(
             "the output folder {} must lie outside the input folder {} (and the reverse)",
             a.output.display(),
             a.input.display()
         );
     }
+    std::fs::create_dir_all(&a.output)
+        .with_context(|| format!("making the output folder {}", a.output.display()))?;
     let report_path = a
         .report
         .clone()
         .unwrap_or_else(|| a.output.join(REPORT_FILE));
+    // A report that cannot be written is found now, not after every take.
+    super::fit_io::writable(&report_path)?;
     let takes = find_bvh_files(&a.input)
         .with_context(|| format!("looking for takes in {}", a.input.display()))?;
     if takes.is_empty() {
@@ -181,58 +178,35 @@ pub fn run(a: Args) -> Result<()> {
 
     let started = Instant::now();
     let pb = progress::bar(takes.len() as u64, &format!("{:?}", a.task).to_lowercase());
-    let failed_so_far = Mutex::new(0usize);
     let lines: Vec<TakeLine> = pool.install(|| {
         takes
             .par_iter()
             .map(|take| {
-                let t0 = Instant::now();
-                let out = output_of(&a.output, take);
-                let mut line = TakeLine {
-                    take: take.clone(),
-                    status: "done",
-                    output: out.to_string_lossy().into_owned(),
-                    frames: None,
-                    fps: None,
-                    diverged: false,
-                    seconds: 0.0,
-                    error: None,
-                };
-                if out.exists() && !a.overwrite {
-                    line.status = "skipped";
-                } else {
-                    let r = process_take(
-                        models.as_ref(),
-                        &task,
-                        &a.input.join(take),
-                        &out,
-                        &opts,
-                        &mut Control::none(),
-                    );
-                    match r {
-                        Ok(rep) => {
-                            line.frames = Some(rep.frames);
-                            line.fps = Some(rep.fps);
-                            line.diverged = rep.diverged;
-                        }
-                        Err(e) => {
-                            line.status = "failed";
-                            line.error = Some(e.to_string());
-                            let mut n = failed_so_far.lock().unwrap_or_else(|p| p.into_inner());
-                            *n += 1;
-                            pb.println(format!("failed {take}: {e}"));
-                        }
-                    }
+                let line = run_take(
+                    models.as_ref(),
+                    &task,
+                    &a.input,
+                    take,
+                    &a.output,
+                    &opts,
+                    a.overwrite,
+                    &mut Control::none(),
+                );
+                if let Some(e) = &line.error {
+                    pb.println(format!("failed {take}: {e}"));
                 }
-                line.seconds = t0.elapsed().as_secs_f64();
                 pb.inc(1);
                 line
             })
             .collect()
     });
     pb.finish_and_clear();
-    let count = |s: &str| lines.iter().filter(|l| l.status == s).count();
-    let (done, skipped, failed) = (count("done"), count("skipped"), count("failed"));
+    let count = |s: TakeStatus| lines.iter().filter(|l| l.status == s).count();
+    let (done, skipped, failed) = (
+        count(TakeStatus::Done),
+        count(TakeStatus::Skipped),
+        count(TakeStatus::Failed),
+    );
     let seconds = started.elapsed().as_secs_f64();
     let report = serde_json::json!({
         "task": format!("{:?}", a.task).to_lowercase(),
@@ -250,7 +224,7 @@ pub fn run(a: Args) -> Result<()> {
         .with_context(|| format!("writing the report {}", report_path.display()))?;
     let fitted: Vec<f64> = lines
         .iter()
-        .filter(|l| l.status == "done")
+        .filter(|l| l.status == TakeStatus::Done)
         .map(|l| l.seconds)
         .collect();
     println!(

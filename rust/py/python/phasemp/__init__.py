@@ -30,6 +30,10 @@ Learned tasks (the motion prior; canonical skeleton at 30 fps, see
 :class:`Camera`); each returns a :class:`Fit`. :func:`extract_phase` gives the
 PAE's phase. A :class:`Model` picks the prior (default: the embedded one).
 
+A library of takes (BVH files on any rig): :func:`find_takes` lists a folder
+and :func:`process_take` runs one task on one file, exactly as ``phasemp
+batch`` does; :mod:`phasemp.cluster` runs a folder on a Ray cluster.
+
 Errors: every exception raised here derives from :class:`PhaseMPError`:
 :class:`BvhError`, :class:`BoneMapError`, :class:`ModelError`,
 :class:`InputError`, :class:`Cancelled`.
@@ -56,6 +60,7 @@ from ._native import (
     canonical_required,
     canonical_skeleton,
     detect_preset,
+    find_takes,
     interp,
     load_bvh,
     load_keypoints,
@@ -65,6 +70,7 @@ from ._native import (
     preset_scale,
     preset_scores,
     presets,
+    process_take,
     resample,
     retarget,
     save_bvh,
@@ -97,6 +103,7 @@ __all__ = [
     "denoise",
     "detect_preset",
     "extract_phase",
+    "find_takes",
     "fit_positions",
     "inbetween",
     "interp",
@@ -109,6 +116,7 @@ __all__ = [
     "preset_scale",
     "preset_scores",
     "presets",
+    "process_take",
     "resample",
     "retarget",
     "save_bvh",

@@ -23,6 +23,7 @@ __all__ = [
     "PhaseTrack",
     "Skeleton",
     "__version__",
+    "_check_take_options",
     "_panic_for_tests",
     "bezier",
     "butterworth",
@@ -32,6 +33,7 @@ __all__ = [
     "denoise",
     "detect_preset",
     "extract_phase",
+    "find_takes",
     "fit_positions",
     "inbetween",
     "interp",
@@ -44,6 +46,7 @@ __all__ = [
     "preset_scale",
     "preset_scores",
     "presets",
+    "process_take",
     "resample",
     "retarget",
     "save_bvh",
@@ -291,3 +294,27 @@ def load_positions(
 def load_keypoints(
     path: str | os.PathLike[str],
 ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32], Camera, float]: ...
+def find_takes(folder: str | os.PathLike[str]) -> list[str]: ...
+def process_take(
+    task: str,
+    input_dir: str | os.PathLike[str],
+    take: str,
+    output_dir: str | os.PathLike[str],
+    *,
+    every: int | None = None,
+    fps: float | None = None,
+    bone_map: str | dict[str, str] | None = None,
+    scale: float | None = None,
+    model: Model | None = None,
+    iterations: int | None = None,
+    overwrite: bool = False,
+) -> dict[str, Any]: ...
+def _check_take_options(
+    task: str,
+    *,
+    every: int | None = None,
+    fps: float | None = None,
+    bone_map: str | dict[str, str] | None = None,
+    scale: float | None = None,
+    iterations: int | None = None,
+) -> None: ...
