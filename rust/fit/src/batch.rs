@@ -144,15 +144,30 @@ pub fn run_take(
     if out.exists() && !overwrite {
         line.status = TakeStatus::Skipped;
     } else {
-        match process_take(models, task, &input_dir.join(take), &out, opts, control) {
-            Ok(rep) => {
+        // A panic is a bug, but one take's bug must not stop a library's run.
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            process_take(models, task, &input_dir.join(take), &out, opts, control)
+        }));
+        match result {
+            Ok(Ok(rep)) => {
                 line.frames = Some(rep.frames);
                 line.fps = Some(rep.fps);
                 line.diverged = rep.diverged;
             }
-            Err(e) => {
+            Ok(Err(e)) => {
                 line.status = TakeStatus::Failed;
                 line.error = Some(e.to_string());
+            }
+            Err(payload) => {
+                let what = payload
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| payload.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "unknown panic".into());
+                line.status = TakeStatus::Failed;
+                line.error = Some(format!(
+                    "internal error (a bug in phasemp; please report it with this take): {what}"
+                ));
             }
         }
     }

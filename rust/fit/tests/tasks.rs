@@ -98,6 +98,35 @@ fn denoising_lowers_the_energy_and_stays_finite() {
     }
 }
 
+/// 92 frames: a 90-frame clip and a last one of one step, whose batch of
+/// transitions has an empty half (this panicked in the kernels).
+#[test]
+fn denoising_a_motion_whose_last_clip_is_one_step_long() {
+    let models = Models::embedded(Shipped::Phase).unwrap();
+    let clean = sample(92);
+    let noisy = jitter(&clean, &mut window_rng(0, 1));
+    let mut c = DenoiseConfig::default();
+    c.stage3.schedule.warm_iterations = 3;
+    c.stage3.schedule.latent_iterations = 3;
+    c.stage3.schedule.joint_iterations = 3;
+    let out = denoise(&models, &noisy, &c, &mut Control::none()).unwrap();
+    assert_eq!(
+        out.clips.last().map(|c| c.frames),
+        Some(2),
+        "{:?}",
+        out.clips
+    );
+    assert_eq!(out.motion.frames(), 92);
+    let (before, after) = (
+        mean_joint_error(&noisy, &clean),
+        mean_joint_error(&out.motion, &clean),
+    );
+    assert!(
+        after < before,
+        "denoised {after} m from the clean motion, the noisy one {before} m"
+    );
+}
+
 #[test]
 fn bad_input_gives_typed_errors() {
     let models = Models::embedded(Shipped::NoPhase).unwrap();

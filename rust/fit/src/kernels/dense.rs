@@ -98,6 +98,10 @@ impl Dense {
     pub fn backward_rows_from(&self, rows: usize, from: usize, dy: &[f32], du: &mut [f32]) {
         let (i, o) = (self.inputs, self.outputs);
         assert!(from <= i, "column {from} of {i}");
+        if rows == 0 {
+            // A half of a one-step batch: nothing to add (and `du` may be empty).
+            return;
+        }
         multiply_add(
             rows,
             o,
