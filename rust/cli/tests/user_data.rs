@@ -222,6 +222,8 @@ fn a_folder_of_another_rig_prepares_evaluates_trains_and_batches() {
         !out.status.success(),
         "a failed take gives a failing exit status"
     );
+    // Named as it fails, also when stderr is a log rather than a terminal.
+    assert!(text(&out).contains("failed broken.bvh"), "{}", text(&out));
     let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
     assert_eq!(
         (r["done"].as_u64(), r["failed"].as_u64()),

@@ -193,7 +193,12 @@ pub fn run(a: Args) -> Result<()> {
                     &mut Control::none(),
                 );
                 if let Some(e) = &line.error {
-                    pb.println(format!("failed {take}: {e}"));
+                    // Above the bar on a terminal; a plain line in a log.
+                    if pb.is_hidden() {
+                        eprintln!("failed {take}: {e}");
+                    } else {
+                        pb.println(format!("failed {take}: {e}"));
+                    }
                 }
                 pb.inc(1);
                 line
