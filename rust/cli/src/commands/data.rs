@@ -126,7 +126,7 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     if a.dry_run {
-        println!("dry run: nothing written");
+        println!("dry run: nothing written (without --dry-run: train.txt, val.txt, test.txt and {MANIFEST_FILE})");
         return Ok(());
     }
     for path in dataset::write_lists(&a.dir, &prepared, &manifest)? {
@@ -160,7 +160,7 @@ fn summarise(p: &Prepared) {
         );
     }
     println!(
-        "{} clips listed, {} files left out; clips are read through {MANIFEST_FILE}",
+        "{} clips usable, {} files left out",
         p.clips.len(),
         p.rejected.len()
     );
