@@ -140,9 +140,14 @@ pub fn group_of(name: &str) -> String {
         // dataset-N_content_style_take: drop the take.
         stem.rsplit_once('_').map_or(stem, |(g, _)| g)
     } else {
-        let trimmed = stem.trim_end_matches(|c: char| {
-            c.is_ascii_digit() || matches!(c, '_' | '-' | ' ' | '.' | '(' | ')')
-        });
+        // The trailing take number with the separators around it:
+        // `walk_fwd_003`, `Walking (2)`, and for `01_01` (CMU's subject_trial)
+        // the trial only. A name that is all number is its own group.
+        let separator = |c: char| matches!(c, '_' | '-' | ' ' | '.' | '(' | ')');
+        let trimmed = stem
+            .trim_end_matches(separator)
+            .trim_end_matches(|c: char| c.is_ascii_digit())
+            .trim_end_matches(separator);
         if trimmed.is_empty() {
             stem
         } else {
@@ -155,11 +160,17 @@ pub fn group_of(name: &str) -> String {
     }
 }
 
-/// A stable number in [0, 1) from a group name (FNV-1a, 64 bits).
+/// A stable number in [0, 1) from a group name: FNV-1a (64 bits), then
+/// SplitMix64's finaliser, whose avalanche spreads names that differ only in
+/// their last characters (`take001x`, `take002x`) over the whole range (FNV's
+/// high bits alone cluster them).
 fn unit_hash(group: &str) -> f64 {
-    let h = group.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+    let mut h = group.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
         (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
     });
+    h = (h ^ (h >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    h = (h ^ (h >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    h ^= h >> 31;
     (h >> 11) as f64 / (1u64 << 53) as f64
 }
 
