@@ -14,7 +14,7 @@ use std::time::Instant;
 use phasemp_motion::bvh::{self, ReadOptions, WriteOptions};
 use phasemp_motion::dataset::MODEL_FPS;
 use phasemp_motion::resample::resample;
-use phasemp_motion::retarget::{self, canonical, BoneMap, Preset};
+use phasemp_motion::retarget::{self, canonical, BoneMap, Preset, RigMap};
 use phasemp_motion::Motion;
 
 use crate::control::Control;
@@ -40,6 +40,20 @@ pub enum TakeTask {
 }
 
 impl TakeTask {
+    /// Refuses settings no take could use (keys every 0 frames, a frame rate
+    /// that is not positive), before any take is read.
+    pub fn check(&self) -> Result<()> {
+        match self {
+            TakeTask::Inbetween { every: Some(0) } => Err(FitError::Input(
+                "keys every 0 frames: every must be ≥ 1".into(),
+            )),
+            TakeTask::Convert { fps: Some(f) } if !(f.is_finite() && *f > 0.0) => Err(
+                FitError::Input(format!("fps must be a positive frame rate, got {f}")),
+            ),
+            _ => Ok(()),
+        }
+    }
+
     /// Whether the task runs a fit (and so needs [`Models`]).
     pub fn needs_models(&self) -> bool {
         !matches!(self, TakeTask::Convert { .. })
@@ -56,6 +70,30 @@ pub struct TakeOptions {
     pub scale: Option<f32>,
     /// Stage-3 iterations per clip (`None`: the seed's 70).
     pub iterations: Option<usize>,
+}
+
+impl TakeOptions {
+    /// Sets the rig's map from what a user named (`--map`, `bone_map=`).
+    pub fn with_rig_map(mut self, map: RigMap) -> TakeOptions {
+        match map {
+            RigMap::Preset(p) => self.preset = Some(p),
+            RigMap::Map(m) => self.bone_map = Some(m),
+        }
+        self
+    }
+
+    /// Refuses a unit that is not positive and zero iterations.
+    pub fn check(&self) -> Result<()> {
+        if let Some(s) = self.scale.filter(|s| !(s.is_finite() && *s > 0.0)) {
+            return Err(FitError::Input(format!(
+                "scale must be a positive number of metres per file unit, got {s}"
+            )));
+        }
+        if self.iterations == Some(0) {
+            return Err(FitError::Input("iterations must be at least 1".into()));
+        }
+        Ok(())
+    }
 }
 
 /// What one take gave.

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use phasemp_fit::batch::{run_take, TakeLine, TakeOptions, TakeTask};
 use phasemp_fit::Control;
 use phasemp_motion::dataset::find_bvh_files;
-use phasemp_motion::retarget::{BoneMap, Preset};
+use phasemp_motion::retarget::RigMap;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -32,22 +32,18 @@ pub fn find_takes(py: Python<'_>, folder: PathBuf) -> PyResult<Vec<String>> {
 }
 
 fn take_task(task: &str, every: Option<usize>, fps: Option<f32>) -> Result<TakeTask> {
-    match task {
-        "denoise" => Ok(TakeTask::Denoise),
-        "inbetween" => match every {
-            Some(0) => Err(input("every must be ≥ 1")),
-            every => Ok(TakeTask::Inbetween { every }),
-        },
-        "convert" => match fps {
-            Some(f) if !(f.is_finite() && f > 0.0) => {
-                Err(input(format!("fps must be a positive frame rate, got {f}")))
-            }
-            fps => Ok(TakeTask::Convert { fps }),
-        },
-        other => Err(input(format!(
-            "task '{other}': 'denoise', 'inbetween' or 'convert'"
-        ))),
-    }
+    let task = match task {
+        "denoise" => TakeTask::Denoise,
+        "inbetween" => TakeTask::Inbetween { every },
+        "convert" => TakeTask::Convert { fps },
+        other => {
+            return Err(input(format!(
+                "task '{other}': 'denoise', 'inbetween' or 'convert'"
+            )))
+        }
+    };
+    task.check()?;
+    Ok(task)
 }
 
 /// `bone_map` as the CLI's `--map` (a preset name or a bone-map JSON file) or
@@ -57,32 +53,22 @@ fn take_options(
     scale: Option<f32>,
     iterations: Option<i64>,
 ) -> PyResult<TakeOptions> {
+    let iterations = match iterations {
+        Some(n) if n < 0 => {
+            return Err(input(format!("iterations must be at least 1, got {n}")).into())
+        }
+        n => n.map(|n| n as usize),
+    };
     let mut o = TakeOptions {
         scale,
+        iterations,
         ..TakeOptions::default()
-    };
-    if scale.is_some_and(|s| !(s.is_finite() && s > 0.0)) {
-        return Err(input("scale must be a positive number of metres per file unit").into());
-    }
-    o.iterations = match iterations {
-        None => None,
-        Some(n) if n >= 1 => Some(n as usize),
-        Some(n) => return Err(input(format!("iterations must be at least 1, got {n}")).into()),
     };
     if let Some(m) = bone_map {
         if let Ok(name) = m.extract::<String>() {
-            match Preset::parse(&name) {
-                Some(p) => o.preset = Some(p),
-                None => {
-                    let text = std::fs::read_to_string(&name).map_err(|e| {
-                        input(format!(
-                            "bone_map '{name}' is neither a preset nor a readable bone-map file: {e}"
-                        ))
-                    })?;
-                    o.bone_map =
-                        Some(BoneMap::from_json(&text).map_err(crate::errors::Error::from)?);
-                }
-            }
+            // A name the user typed wrongly is a bad argument here (InputError).
+            let map = RigMap::from_arg(&name).map_err(|e| input(format!("bone_map: {e}")))?;
+            o = o.with_rig_map(map);
         } else {
             let dict: BTreeMap<String, String> = m.extract().map_err(|_| {
                 input("bone_map: a preset name, a bone-map JSON file, or a {canonical joint: take joint} dict")
@@ -90,6 +76,7 @@ fn take_options(
             o.bone_map = Some(to_bone_map(&dict, None));
         }
     }
+    o.check().map_err(crate::errors::Error::from)?;
     Ok(o)
 }
 

@@ -14,7 +14,7 @@ use anyhow::{bail, Context, Result};
 use phasemp_fit::batch::{run_take, TakeLine, TakeOptions, TakeStatus, TakeTask};
 use phasemp_fit::{Control, Models};
 use phasemp_motion::dataset::find_bvh_files;
-use phasemp_motion::retarget::{BoneMap, Preset};
+use phasemp_motion::retarget::RigMap;
 use rayon::prelude::*;
 
 use super::fit_io::PriorArgs;
@@ -69,21 +69,13 @@ pub struct Args {
 }
 
 fn take_task(a: &Args) -> Result<TakeTask> {
-    Ok(match a.task {
+    let task = match a.task {
         Task::Denoise => TakeTask::Denoise,
-        Task::Inbetween => match a.every {
-            Some(0) => bail!("--every must be ≥ 1"),
-            every => TakeTask::Inbetween { every },
-        },
-        Task::Convert => {
-            if let Some(f) = a.fps {
-                if !(f.is_finite() && f > 0.0) {
-                    bail!("--fps must be a positive frame rate, got {f}");
-                }
-            }
-            TakeTask::Convert { fps: a.fps }
-        }
-    })
+        Task::Inbetween => TakeTask::Inbetween { every: a.every },
+        Task::Convert => TakeTask::Convert { fps: a.fps },
+    };
+    task.check()?;
+    Ok(task)
 }
 
 fn take_options(a: &Args) -> Result<TakeOptions> {
@@ -92,23 +84,10 @@ fn take_options(a: &Args) -> Result<TakeOptions> {
         iterations: a.prior.iterations,
         ..TakeOptions::default()
     };
-    if a.scale.is_some_and(|s| !(s.is_finite() && s > 0.0)) {
-        bail!("--scale must be a positive number of metres per unit");
-    }
-    if a.prior.iterations == Some(0) {
-        bail!("--iterations must be at least 1");
-    }
     if let Some(name) = a.map.as_deref() {
-        match Preset::parse(name) {
-            Some(p) => o.preset = Some(p),
-            None => {
-                let text = std::fs::read_to_string(name).with_context(|| {
-                    format!("--map '{name}' is neither a preset nor a readable bone-map file")
-                })?;
-                o.bone_map = Some(BoneMap::from_json(&text)?);
-            }
-        }
+        o = o.with_rig_map(RigMap::from_arg(name).context("--map")?);
     }
+    o.check()?;
     Ok(o)
 }
 

@@ -9,7 +9,7 @@ use phasemp_motion::bvh::ReadOptions;
 use phasemp_motion::dataset::{
     self, DataManifest, PrepareOptions, Prepared, Split, MANIFEST_FILE, MODEL_FPS,
 };
-use phasemp_motion::retarget::{BoneMap, Preset};
+use phasemp_motion::retarget::RigMap;
 
 use crate::progress;
 
@@ -54,17 +54,16 @@ fn manifest(a: &Args) -> Result<DataManifest> {
         fps: MODEL_FPS,
         ..DataManifest::default()
     };
-    match a.map.as_deref() {
+    match a
+        .map
+        .as_deref()
+        .map(RigMap::from_arg)
+        .transpose()
+        .context("--map")?
+    {
         None => {}
-        Some(name) => match Preset::parse(name) {
-            Some(p) => m.preset = Some(p.name().to_string()),
-            None => {
-                let text = std::fs::read_to_string(name).with_context(|| {
-                    format!("--map '{name}' is neither a preset nor a readable bone-map file")
-                })?;
-                m.bone_map = Some(BoneMap::from_json(&text)?);
-            }
-        },
+        Some(RigMap::Preset(p)) => m.preset = Some(p.name().to_string()),
+        Some(RigMap::Map(map)) => m.bone_map = Some(map),
     }
     m.conform()?;
     Ok(m)

@@ -16,10 +16,12 @@ pub mod canonical;
 
 mod bone_map;
 mod presets;
+mod rig_map;
 mod transfer;
 
 pub use bone_map::BoneMap;
 pub use presets::{Preset, PresetScore};
+pub use rig_map::RigMap;
 pub use transfer::{retarget, RetargetPlan};
 
 use crate::error::{MotionError, Result};
