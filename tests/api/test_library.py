@@ -10,6 +10,7 @@ import pickle
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import phasemp
 import pytest
 
@@ -129,6 +130,11 @@ def test_ray_batch_matches_the_cli_batch_bit_for_bit(library: Path, tmp_path: Pa
     cleaned = phasemp.load_bvh(ray_out / "walk_01.bvh")
     assert cleaned.skeleton.names == original.skeleton.names
     assert (cleaned.frames, cleaned.fps) == (original.frames, original.fps)
+    # And near the clean capture it denoises (a unit slip is metres off).
+    scale = phasemp.preset_scale("cmu")
+    a = phasemp.load_bvh(library / "walk_01.bvh", scale=scale).global_positions()
+    b = phasemp.load_bvh(ray_out / "walk_01.bvh", scale=scale).global_positions()
+    assert float(np.linalg.norm(a - b, axis=-1).mean()) < 0.05
 
 
 def test_ray_batch_refuses_bad_options_before_any_task(library: Path, tmp_path: Path) -> None:

@@ -343,4 +343,23 @@ fn batch_inbetween_keeps_each_take_s_own_keys() {
         gap(30) > 2e-3,
         "frame 30 is the input's: the keys file was not read"
     );
+    // ... and it stays near the capture it replaces (keys up to 28 frames apart;
+    // val's MPJPE at K = 30 is about 6 cm): a unit slip or a misplaced root is
+    // metres off.
+    let mean: f32 = (0..=70)
+        .map(|f| {
+            let (a, b) = (original.global_pose(f), filled.global_pose(f));
+            a.positions
+                .iter()
+                .zip(&b.positions)
+                .map(|(p, q)| p.distance(*q))
+                .sum::<f32>()
+                / a.positions.len() as f32
+        })
+        .sum::<f32>()
+        / 71.0;
+    assert!(
+        mean < 0.1,
+        "frames 0–70 are {mean} m from the capture on average"
+    );
 }
