@@ -23,6 +23,7 @@ pub mod dataset;
 pub mod error;
 pub mod fk;
 pub mod heading;
+pub mod keyed;
 pub mod mirror;
 pub mod motion;
 pub mod resample;

@@ -1,9 +1,9 @@
 //! `interp`: root translation LERP and local rotation SLERP between consecutive
 //! known frames.
 
-use phasemp_motion::{rotation, Motion};
+use phasemp_motion::{keyed, Motion};
 
-use super::{hold_known, key_before, known_frames, poses};
+use super::{known_frames, poses};
 use crate::error::Result;
 use crate::task::{Method, Observation, Prediction, TaskKind};
 
@@ -16,24 +16,7 @@ use crate::task::{Method, Observation, Prediction, TaskKind};
 /// `known`: `[frames]`. Fails when its length is wrong or no frame is known.
 pub fn interp_motion(m: &Motion, known: &[bool]) -> Result<Motion> {
     let keys = known_frames(m, known)?;
-    let mut out = hold_known(m, &keys);
-    let n = m.joints();
-    for (f, &is_known) in known.iter().enumerate() {
-        if is_known {
-            continue;
-        }
-        let Some(i) = key_before(&keys, f) else {
-            continue;
-        };
-        let Some(&b) = keys.get(i + 1) else { continue };
-        let a = keys[i];
-        let t = (f - a) as f32 / (b - a) as f32;
-        out.translations[f * n] = rotation::lerp(m.translation(a, 0), m.translation(b, 0), t);
-        for j in 0..n {
-            out.rotations[f * n + j] = rotation::slerp(m.rotation(a, j), m.rotation(b, j), t);
-        }
-    }
-    Ok(out)
+    Ok(keyed::interpolate(m, &keys))
 }
 
 /// The `interp` baseline (transition, keys).

@@ -133,32 +133,7 @@ pub(crate) fn known_frames(m: &Motion, known: &[bool]) -> Result<Vec<usize>> {
     Ok(keys)
 }
 
-/// For frame `f`, the index (into `keys`) of the last key at or before `f`, or
-/// `None` when `f` lies before the first key.
-pub(crate) fn key_before(keys: &[usize], f: usize) -> Option<usize> {
-    match keys.binary_search(&f) {
-        Ok(i) => Some(i),
-        Err(0) => None,
-        Err(i) => Some(i - 1),
-    }
-}
-
-/// Copies the known frames of `src` into a new motion and gives every unknown
-/// frame the pose of the nearest known frame before it (after it, before the
-/// first key). The starting point of the pose baselines: they then overwrite
-/// the root translation and the rotations of the unknown frames.
-pub(crate) fn hold_known(src: &Motion, keys: &[usize]) -> Motion {
-    let n = src.joints();
-    let mut out = src.clone();
-    for f in 0..src.frames() {
-        let k = keys[key_before(keys, f).unwrap_or(0)];
-        if k != f {
-            out.translations[f * n..(f + 1) * n].copy_from_slice(src.frame_translations(k));
-            out.rotations[f * n..(f + 1) * n].copy_from_slice(src.frame_rotations(k));
-        }
-    }
-    out
-}
+pub(crate) use phasemp_motion::keyed::hold_known;
 
 /// Applies a 1D filter to the denoising channels of a motion: the root
 /// translation (x, y, z) and the four components of every joint's local

@@ -18,6 +18,7 @@ use crate::stage3::ClipReport;
 
 pub use denoise::{denoise, DenoiseConfig};
 pub use inbetween::{inbetween, InbetweenConfig, KeyCurve};
+pub use observe::full_poses;
 pub use observed::{check_observations, fit_observed, stage1_only, ObservedConfig, ObservedTask};
 
 /// A task's result: the motion (canonical skeleton) and per-frame diagnostics.
