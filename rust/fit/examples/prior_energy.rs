@@ -234,6 +234,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (mut terms_true, mut terms_interp) = (Terms::default(), Terms::default());
     let scales = [1.0, 100.0, 20000.0];
     let mut wins_at = [0usize; 3];
+    let mut wins_unsmoothed = 0usize;
     'clips: for clip in &clips {
         let motion = retarget::to_canonical(&clip.motion)?;
         let mut s = 0;
@@ -256,6 +257,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             for (s, w) in scales.iter().zip(wins_at.iter_mut()) {
                 *w += usize::from(total_at(&t.terms, *s) < total_at(&i.terms, *s));
             }
+            wins_unsmoothed +=
+                usize::from(t.terms.total() - t.terms.smooth < i.terms.total() - i.terms.smooth);
             nll_true += t.nll;
             lv_true += t.log_var;
             lv_interp += i.log_var;
@@ -366,5 +369,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (s, w) in scales.iter().zip(wins_at) {
         println!("prior weight x{s}: the capture's total energy is lower in {w} of {n} windows");
     }
+    println!("without the smoothness term (HuMoR's stage 3): lower in {wins_unsmoothed} of {n} windows");
     Ok(())
 }
