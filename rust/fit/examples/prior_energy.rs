@@ -20,12 +20,16 @@
 //! * with `--shooting N`: shooting's view on the first `--shooting-windows`
 //!   windows: L-BFGS (`N` evaluations, exact gradient) on `x_0` and the
 //!   latents reproducing every frame of each motion, prior 1e-3 per nat; the
-//!   observation energy left (cm²) and the nats per frame of the latents found.
+//!   observation energy left (cm²) and the nats per frame of the latents found;
+//! * with `--oracle-start M`: on the first `M` windows, stage 3 of
+//!   in-betweening (the fit's config, keys at both ends) started from the
+//!   curve and, as an oracle, from the capture; how far each result lies from
+//!   the capture (mean joint distance, mm).
 //!
 //! ```text
 //! cargo run --release -p phasemp-fit --example prior_energy -- \
 //!     [--span 30] [--windows 200] [--model DIR] [--data ../shared/data/bandai] \
-//!     [--shooting 200 --shooting-windows 100]
+//!     [--shooting 200 --shooting-windows 100] [--oracle-start 100]
 //! ```
 
 use std::path::PathBuf;
@@ -206,6 +210,37 @@ fn height_skating(motion: &phasemp_motion::Motion) -> f64 {
     e / (motion.frames() - 1) as f64
 }
 
+/// Stage 3 of in-betweening (the fit's config) on a window with keys at both
+/// ends, started from `start`'s stage 2; the mean joint distance (mm) of the
+/// positions it scored from the capture's.
+fn fit_from(
+    models: &Models,
+    window: &phasemp_motion::Motion,
+    start: &phasemp_motion::Motion,
+    obs: &Observations,
+    cfg: &InbetweenConfig,
+) -> Result<f64, Box<dyn std::error::Error>> {
+    let init = stage2::initialise(&models.prior, models.pae.as_ref(), start)?;
+    let r = stage3::run(
+        &models.net,
+        models.prior.stats(),
+        &init,
+        obs,
+        &cfg.stage3,
+        &mut Control::none(),
+    )?;
+    Ok(joint_mm(&r.world, &window.global_positions()))
+}
+
+fn joint_mm(a: &[glam::Vec3], b: &[glam::Vec3]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (*p - *q).length() as f64)
+        .sum::<f64>()
+        * 1000.0
+        / a.len() as f64
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let get = |name: &str| {
@@ -276,6 +311,37 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     let k = n.max(1) as f64;
+    if let Some(m) = get("--oracle-start")
+        .map(|v| v.parse::<usize>())
+        .transpose()?
+    {
+        let cfg = InbetweenConfig::default();
+        let (mut e_curve, mut e_from_curve, mut e_from_capture, mut done) = (0.0, 0.0, 0.0, 0usize);
+        'o: for clip in &clips {
+            let motion = retarget::to_canonical(&clip.motion)?;
+            let mut s = 0;
+            while s + span < motion.frames() {
+                if done == m {
+                    break 'o;
+                }
+                let window = motion.slice(s, s + span + 1)?;
+                let mut known = vec![false; span + 1];
+                known[0] = true;
+                known[span] = true;
+                let curve = interp_motion(&window, &known)?;
+                let weight: Vec<f32> = known.iter().map(|k| f32::from(u8::from(*k))).collect();
+                let obs = full_poses(&window, &weight)?;
+                e_curve += joint_mm(&curve.global_positions(), &window.global_positions());
+                e_from_curve += fit_from(&models, &window, &curve, &obs, &cfg)?;
+                e_from_capture += fit_from(&models, &window, &window, &obs, &cfg)?;
+                done += 1;
+                s += span;
+            }
+        }
+        let q = done.max(1) as f64;
+        println!("stage 3 of in-betweening (keys at both ends), {done} windows, mean joint distance from the capture (mm):");
+        println!("  the curve itself {:.2}; stage 3 from the curve {:.2}; stage 3 from the capture {:.2}", e_curve / q, e_from_curve / q, e_from_capture / q);
+    }
     if let Some(evaluations) = get("--shooting").map(|v| v.parse::<usize>()).transpose()? {
         let shoot_windows: usize = get("--shooting-windows")
             .map(|v| v.parse())
@@ -369,6 +435,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (s, w) in scales.iter().zip(wins_at) {
         println!("prior weight x{s}: the capture's total energy is lower in {w} of {n} windows");
     }
-    println!("without the smoothness term (HuMoR's stage 3): lower in {wins_unsmoothed} of {n} windows");
+    println!(
+        "without the smoothness term (HuMoR's stage 3): lower in {wins_unsmoothed} of {n} windows"
+    );
     Ok(())
 }
