@@ -24,12 +24,16 @@
 //! * with `--oracle-start M`: on the first `M` windows, stage 3 of
 //!   in-betweening (the fit's config, keys at both ends) started from the
 //!   curve and, as an oracle, from the capture; how far each result lies from
-//!   the capture (mean joint distance, mm).
+//!   the capture (mean joint distance, mm);
+//! * with `--prior-starts M [--samples 4] [--temperature 0.5]`: stage 3 also
+//!   from the prior's own rollouts from the curve's first frame (its mean,
+//!   then samples), keeping the lowest-energy result: how far that and the
+//!   closest of the results lie from the capture.
 //!
 //! ```text
 //! cargo run --release -p phasemp-fit --example prior_energy -- \
 //!     [--span 30] [--windows 200] [--model DIR] [--data ../shared/data/bandai] \
-//!     [--shooting 200 --shooting-windows 100] [--oracle-start 100]
+//!     [--shooting 200 --shooting-windows 100] [--oracle-start 100] [--prior-starts 100]
 //! ```
 
 use std::path::PathBuf;
@@ -232,6 +236,65 @@ fn fit_from(
     Ok(joint_mm(&r.world, &window.global_positions()))
 }
 
+/// Stage 3 from `start`, as [`fit_from`], returning the total energy of the
+/// result as well.
+fn fit_scored(
+    models: &Models,
+    window: &phasemp_motion::Motion,
+    start: &phasemp_motion::Motion,
+    obs: &Observations,
+    cfg: &InbetweenConfig,
+) -> Result<(f64, f64), Box<dyn std::error::Error>> {
+    let init = stage2::initialise(&models.prior, models.pae.as_ref(), start)?;
+    let r = stage3::run(
+        &models.net,
+        models.prior.stats(),
+        &init,
+        obs,
+        &cfg.stage3,
+        &mut Control::none(),
+    )?;
+    let energy: f64 = r.clips.iter().map(|c| c.best.total()).sum();
+    Ok((energy, joint_mm(&r.world, &window.global_positions())))
+}
+
+/// Motions the prior itself makes from the curve's first frame under the
+/// curve's phase: its mean rollout, then `samples − 1` draws at `temperature`.
+fn prior_starts(
+    models: &Models,
+    curve: &phasemp_motion::Motion,
+    samples: usize,
+    temperature: f32,
+    seed: u64,
+) -> Result<Vec<phasemp_motion::Motion>, Box<dyn std::error::Error>> {
+    use rand::SeedableRng;
+    let init = stage2::initialise(&models.prior, models.pae.as_ref(), curve)?;
+    let raw_phase: Vec<f32> = match &init.track {
+        Some(track) => (0..curve.frames())
+            .flat_map(|t| track.network_features(t))
+            .collect(),
+        None => Vec::new(),
+    };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut out = Vec::with_capacity(samples);
+    for k in 0..samples {
+        let t = if k == 0 { 0.0 } else { temperature };
+        let r = models.prior.sample(
+            init.states.frame(0),
+            &raw_phase,
+            curve.frames(),
+            t,
+            &mut rng,
+        )?;
+        out.push(phasemp_prior::state::decode(
+            &r.states,
+            init.start,
+            curve.skeleton.clone(),
+        )?);
+    }
+    Ok(out)
+}
+
 fn joint_mm(a: &[glam::Vec3], b: &[glam::Vec3]) -> f64 {
     a.iter()
         .zip(b)
@@ -341,6 +404,57 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let q = done.max(1) as f64;
         println!("stage 3 of in-betweening (keys at both ends), {done} windows, mean joint distance from the capture (mm):");
         println!("  the curve itself {:.2}; stage 3 from the curve {:.2}; stage 3 from the capture {:.2}", e_curve / q, e_from_curve / q, e_from_capture / q);
+    }
+    if let Some(m) = get("--prior-starts")
+        .map(|v| v.parse::<usize>())
+        .transpose()?
+    {
+        let samples: usize = get("--samples")
+            .map(|v| v.parse())
+            .transpose()?
+            .unwrap_or(4);
+        let temperature: f32 = get("--temperature")
+            .map(|v| v.parse())
+            .transpose()?
+            .unwrap_or(0.5);
+        let cfg = InbetweenConfig::default();
+        let (mut from_curve, mut picked, mut oracle, mut chose_prior, mut done) =
+            (0.0, 0.0, 0.0, 0usize, 0usize);
+        'p: for clip in &clips {
+            let motion = retarget::to_canonical(&clip.motion)?;
+            let mut s = 0;
+            while s + span < motion.frames() {
+                if done == m {
+                    break 'p;
+                }
+                let window = motion.slice(s, s + span + 1)?;
+                let mut known = vec![false; span + 1];
+                known[0] = true;
+                known[span] = true;
+                let curve = interp_motion(&window, &known)?;
+                let weight: Vec<f32> = known.iter().map(|k| f32::from(u8::from(*k))).collect();
+                let obs = full_poses(&window, &weight)?;
+                let base = fit_scored(&models, &window, &curve, &obs, &cfg)?;
+                let mut best = base;
+                let mut closest = base.1;
+                for start in prior_starts(&models, &curve, samples, temperature, done as u64)? {
+                    let r = fit_scored(&models, &window, &start, &obs, &cfg)?;
+                    closest = closest.min(r.1);
+                    if r.0 < best.0 {
+                        best = r;
+                    }
+                }
+                chose_prior += usize::from(best.0 < base.0);
+                from_curve += base.1;
+                picked += best.1;
+                oracle += closest;
+                done += 1;
+                s += span;
+            }
+        }
+        let q = done.max(1) as f64;
+        println!("stage 3 of in-betweening from the curve and from {samples} of the prior's own rollouts (mean, then temperature {temperature}), {done} windows, mm from the capture:");
+        println!("  from the curve {:.2}; the lowest-energy result {:.2} (a rollout's in {chose_prior}); the closest result {:.2}", from_curve / q, picked / q, oracle / q);
     }
     if let Some(evaluations) = get("--shooting").map(|v| v.parse::<usize>()).transpose()? {
         let shoot_windows: usize = get("--shooting-windows")
