@@ -215,29 +215,8 @@ fn height_skating(motion: &phasemp_motion::Motion) -> f64 {
 }
 
 /// Stage 3 of in-betweening (the fit's config) on a window with keys at both
-/// ends, started from `start`'s stage 2; the mean joint distance (mm) of the
-/// positions it scored from the capture's.
-fn fit_from(
-    models: &Models,
-    window: &phasemp_motion::Motion,
-    start: &phasemp_motion::Motion,
-    obs: &Observations,
-    cfg: &InbetweenConfig,
-) -> Result<f64, Box<dyn std::error::Error>> {
-    let init = stage2::initialise(&models.prior, models.pae.as_ref(), start)?;
-    let r = stage3::run(
-        &models.net,
-        models.prior.stats(),
-        &init,
-        obs,
-        &cfg.stage3,
-        &mut Control::none(),
-    )?;
-    Ok(joint_mm(&r.world, &window.global_positions()))
-}
-
-/// Stage 3 from `start`, as [`fit_from`], returning the total energy of the
-/// result as well.
+/// ends, started from `start`'s stage 2: the total energy of the result and
+/// the mean joint distance (mm) of the positions it scored from the capture's.
 fn fit_scored(
     models: &Models,
     window: &phasemp_motion::Motion,
@@ -304,6 +283,45 @@ fn joint_mm(a: &[glam::Vec3], b: &[glam::Vec3]) -> f64 {
         / a.len() as f64
 }
 
+/// A val window with keys at both ends: the capture, its `interp` curve
+/// (stage 1 of in-betweening) and the keys as observations.
+struct KeyedWindow {
+    capture: phasemp_motion::Motion,
+    curve: phasemp_motion::Motion,
+    keys: Observations,
+}
+
+/// The first `limit` windows of `span + 1` frames of `clips` (canonical
+/// skeleton), one every `span` frames of each clip.
+fn keyed_windows(
+    clips: &[phasemp_motion::dataset::Clip],
+    span: usize,
+    limit: usize,
+) -> Result<Vec<KeyedWindow>, Box<dyn std::error::Error>> {
+    let mut known = vec![false; span + 1];
+    known[0] = true;
+    known[span] = true;
+    let weight: Vec<f32> = known.iter().map(|k| f32::from(u8::from(*k))).collect();
+    let mut out = Vec::new();
+    for clip in clips {
+        let motion = retarget::to_canonical(&clip.motion)?;
+        let mut s = 0;
+        while s + span < motion.frames() {
+            if out.len() == limit {
+                return Ok(out);
+            }
+            let capture = motion.slice(s, s + span + 1)?;
+            out.push(KeyedWindow {
+                curve: interp_motion(&capture, &known)?,
+                keys: full_poses(&capture, &weight)?,
+                capture,
+            });
+            s += span;
+        }
+    }
+    Ok(out)
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let get = |name: &str| {
@@ -333,45 +351,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let scales = [1.0, 100.0, 20000.0];
     let mut wins_at = [0usize; 3];
     let mut wins_unsmoothed = 0usize;
-    'clips: for clip in &clips {
-        let motion = retarget::to_canonical(&clip.motion)?;
-        let mut s = 0;
-        while s + span < motion.frames() {
-            if n == limit {
-                break 'clips;
-            }
-            let window = motion.slice(s, s + span + 1)?;
-            let mut known = vec![false; span + 1];
-            known[0] = true;
-            known[span] = true;
-            let curve = interp_motion(&window, &known)?;
-            let weight: Vec<f32> = known.iter().map(|k| f32::from(u8::from(*k))).collect();
-            let obs = full_poses(&window, &weight)?;
-            let t = score(&models, &window, &curve, &obs, &cfg)?;
-            let own = score(&models, &window, &window, &obs, &cfg)?;
-            let i = score(&models, &curve, &curve, &obs, &cfg)?;
-            add(&mut terms_true, &t.terms);
-            add(&mut terms_interp, &i.terms);
-            for (s, w) in scales.iter().zip(wins_at.iter_mut()) {
-                *w += usize::from(total_at(&t.terms, *s) < total_at(&i.terms, *s));
-            }
-            wins_unsmoothed +=
-                usize::from(t.terms.total() - t.terms.smooth < i.terms.total() - i.terms.smooth);
-            nll_true += t.nll;
-            lv_true += t.log_var;
-            lv_interp += i.log_var;
-            nll_true_own += own.nll;
-            nll_interp += i.nll;
-            res_true += t.residual;
-            res_interp += i.residual;
-            wins += usize::from(t.nll < i.nll);
-            let (hs_t, hs_i) = (height_skating(&window), height_skating(&curve));
-            skate_true += hs_t;
-            skate_interp += hs_i;
-            skate_wins += usize::from(hs_t < hs_i);
-            n += 1;
-            s += span;
+    for kw in keyed_windows(&clips, span, limit)? {
+        let (window, curve, obs) = (&kw.capture, &kw.curve, &kw.keys);
+        let t = score(&models, window, curve, obs, &cfg)?;
+        let own = score(&models, window, window, obs, &cfg)?;
+        let i = score(&models, curve, curve, obs, &cfg)?;
+        add(&mut terms_true, &t.terms);
+        add(&mut terms_interp, &i.terms);
+        for (s, w) in scales.iter().zip(wins_at.iter_mut()) {
+            *w += usize::from(total_at(&t.terms, *s) < total_at(&i.terms, *s));
         }
+        wins_unsmoothed +=
+            usize::from(t.terms.total() - t.terms.smooth < i.terms.total() - i.terms.smooth);
+        nll_true += t.nll;
+        lv_true += t.log_var;
+        lv_interp += i.log_var;
+        nll_true_own += own.nll;
+        nll_interp += i.nll;
+        res_true += t.residual;
+        res_interp += i.residual;
+        wins += usize::from(t.nll < i.nll);
+        let (hs_t, hs_i) = (height_skating(window), height_skating(curve));
+        skate_true += hs_t;
+        skate_interp += hs_i;
+        skate_wins += usize::from(hs_t < hs_i);
+        n += 1;
     }
     let k = n.max(1) as f64;
     if let Some(m) = get("--oracle-start")
@@ -380,26 +384,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     {
         let cfg = InbetweenConfig::default();
         let (mut e_curve, mut e_from_curve, mut e_from_capture, mut done) = (0.0, 0.0, 0.0, 0usize);
-        'o: for clip in &clips {
-            let motion = retarget::to_canonical(&clip.motion)?;
-            let mut s = 0;
-            while s + span < motion.frames() {
-                if done == m {
-                    break 'o;
-                }
-                let window = motion.slice(s, s + span + 1)?;
-                let mut known = vec![false; span + 1];
-                known[0] = true;
-                known[span] = true;
-                let curve = interp_motion(&window, &known)?;
-                let weight: Vec<f32> = known.iter().map(|k| f32::from(u8::from(*k))).collect();
-                let obs = full_poses(&window, &weight)?;
-                e_curve += joint_mm(&curve.global_positions(), &window.global_positions());
-                e_from_curve += fit_from(&models, &window, &curve, &obs, &cfg)?;
-                e_from_capture += fit_from(&models, &window, &window, &obs, &cfg)?;
-                done += 1;
-                s += span;
-            }
+        for kw in keyed_windows(&clips, span, m)? {
+            let (window, curve, obs) = (&kw.capture, &kw.curve, &kw.keys);
+            e_curve += joint_mm(&curve.global_positions(), &window.global_positions());
+            e_from_curve += fit_scored(&models, window, curve, obs, &cfg)?.1;
+            e_from_capture += fit_scored(&models, window, window, obs, &cfg)?.1;
+            done += 1;
         }
         let q = done.max(1) as f64;
         println!("stage 3 of in-betweening (keys at both ends), {done} windows, mean joint distance from the capture (mm):");
@@ -420,37 +410,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let cfg = InbetweenConfig::default();
         let (mut from_curve, mut picked, mut oracle, mut chose_prior, mut done) =
             (0.0, 0.0, 0.0, 0usize, 0usize);
-        'p: for clip in &clips {
-            let motion = retarget::to_canonical(&clip.motion)?;
-            let mut s = 0;
-            while s + span < motion.frames() {
-                if done == m {
-                    break 'p;
+        for kw in keyed_windows(&clips, span, m)? {
+            let (window, curve, obs) = (&kw.capture, &kw.curve, &kw.keys);
+            let base = fit_scored(&models, window, curve, obs, &cfg)?;
+            let mut best = base;
+            let mut closest = base.1;
+            for start in prior_starts(&models, curve, samples, temperature, done as u64)? {
+                let r = fit_scored(&models, window, &start, obs, &cfg)?;
+                closest = closest.min(r.1);
+                if r.0 < best.0 {
+                    best = r;
                 }
-                let window = motion.slice(s, s + span + 1)?;
-                let mut known = vec![false; span + 1];
-                known[0] = true;
-                known[span] = true;
-                let curve = interp_motion(&window, &known)?;
-                let weight: Vec<f32> = known.iter().map(|k| f32::from(u8::from(*k))).collect();
-                let obs = full_poses(&window, &weight)?;
-                let base = fit_scored(&models, &window, &curve, &obs, &cfg)?;
-                let mut best = base;
-                let mut closest = base.1;
-                for start in prior_starts(&models, &curve, samples, temperature, done as u64)? {
-                    let r = fit_scored(&models, &window, &start, &obs, &cfg)?;
-                    closest = closest.min(r.1);
-                    if r.0 < best.0 {
-                        best = r;
-                    }
-                }
-                chose_prior += usize::from(best.0 < base.0);
-                from_curve += base.1;
-                picked += best.1;
-                oracle += closest;
-                done += 1;
-                s += span;
             }
+            chose_prior += usize::from(best.0 < base.0);
+            from_curve += base.1;
+            picked += best.1;
+            oracle += closest;
+            done += 1;
         }
         let q = done.max(1) as f64;
         println!("stage 3 of in-betweening from the curve and from {samples} of the prior's own rollouts (mean, then temperature {temperature}), {done} windows, mm from the capture:");
@@ -463,28 +439,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .unwrap_or(20);
         let (mut m, mut lower) = (0usize, 0usize);
         let (mut o_t, mut o_i, mut p_t, mut p_i) = (0.0, 0.0, 0.0, 0.0);
-        'outer: for clip in &clips {
-            let motion = retarget::to_canonical(&clip.motion)?;
-            let mut s = 0;
-            while s + span < motion.frames() {
-                if m == shoot_windows {
-                    break 'outer;
-                }
-                let window = motion.slice(s, s + span + 1)?;
-                let mut known = vec![false; span + 1];
-                known[0] = true;
-                known[span] = true;
-                let curve = interp_motion(&window, &known)?;
-                let (ot, pt) = shooting_fit(&models, &window, evaluations, 1e-3)?;
-                let (oi, pi) = shooting_fit(&models, &curve, evaluations, 1e-3)?;
-                o_t += ot;
-                o_i += oi;
-                p_t += pt;
-                p_i += pi;
-                lower += usize::from(pt < pi);
-                m += 1;
-                s += span;
-            }
+        for kw in keyed_windows(&clips, span, shoot_windows)? {
+            let (window, curve) = (&kw.capture, &kw.curve);
+            let (ot, pt) = shooting_fit(&models, window, evaluations, 1e-3)?;
+            let (oi, pi) = shooting_fit(&models, curve, evaluations, 1e-3)?;
+            o_t += ot;
+            o_i += oi;
+            p_t += pt;
+            p_i += pi;
+            lower += usize::from(pt < pi);
+            m += 1;
         }
         let q = m.max(1) as f64;
         println!("shooting, L-BFGS {evaluations} evaluations, every frame observed, prior 1e-3/nat, {m} windows:");
