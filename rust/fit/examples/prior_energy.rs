@@ -24,16 +24,19 @@
 //! * with `--oracle-start M`: on the first `M` windows, stage 3 of
 //!   in-betweening (the fit's config, keys at both ends) started from the
 //!   curve and, as an oracle, from the capture; how far each result lies from
-//!   the capture (mean joint distance, mm);
+//!   the capture (mean joint distance, mm), and the lower-energy of the two;
 //! * with `--prior-starts M [--samples 4] [--temperature 0.5]`: stage 3 also
 //!   from the prior's own rollouts from the curve's first frame (its mean,
 //!   then samples), keeping the lowest-energy result: how far that and the
-//!   closest of the results lie from the capture.
+//!   closest of the results lie from the capture. With `--warp` each
+//!   rollout is first warped to pass through both keys
+//!   (`phasemp_motion::keyed::warp_to_keys`). With `--with-capture`: in
+//!   how many windows stage 3 from the capture (an oracle) ends lower still.
 //!
 //! ```text
 //! cargo run --release -p phasemp-fit --example prior_energy -- \
 //!     [--span 30] [--windows 200] [--model DIR] [--data ../shared/data/bandai] \
-//!     [--shooting 200 --shooting-windows 100] [--oracle-start 100] [--prior-starts 100]
+//!     [--shooting 200 --shooting-windows 100] [--oracle-start 100] [--prior-starts 100 [--warp] [--with-capture]]
 //! ```
 
 use std::path::PathBuf;
@@ -384,16 +387,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     {
         let cfg = InbetweenConfig::default();
         let (mut e_curve, mut e_from_curve, mut e_from_capture, mut done) = (0.0, 0.0, 0.0, 0usize);
+        let (mut e_lower, mut capture_lower) = (0.0, 0usize);
         for kw in keyed_windows(&clips, span, m)? {
             let (window, curve, obs) = (&kw.capture, &kw.curve, &kw.keys);
             e_curve += joint_mm(&curve.global_positions(), &window.global_positions());
-            e_from_curve += fit_scored(&models, window, curve, obs, &cfg)?.1;
-            e_from_capture += fit_scored(&models, window, window, obs, &cfg)?.1;
+            let from_curve = fit_scored(&models, window, curve, obs, &cfg)?;
+            let from_capture = fit_scored(&models, window, window, obs, &cfg)?;
+            e_from_curve += from_curve.1;
+            e_from_capture += from_capture.1;
+            let capture_wins = from_capture.0 < from_curve.0;
+            capture_lower += usize::from(capture_wins);
+            e_lower += if capture_wins { from_capture.1 } else { from_curve.1 };
             done += 1;
         }
         let q = done.max(1) as f64;
         println!("stage 3 of in-betweening (keys at both ends), {done} windows, mean joint distance from the capture (mm):");
         println!("  the curve itself {:.2}; stage 3 from the curve {:.2}; stage 3 from the capture {:.2}", e_curve / q, e_from_curve / q, e_from_capture / q);
+        println!("  the lower-energy of the two results {:.2} (the one from the capture in {capture_lower} windows)", e_lower / q);
     }
     if let Some(m) = get("--prior-starts")
         .map(|v| v.parse::<usize>())
@@ -407,20 +417,34 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map(|v| v.parse())
             .transpose()?
             .unwrap_or(0.5);
+        let warp = args.iter().any(|a| a == "--warp");
         let cfg = InbetweenConfig::default();
         let (mut from_curve, mut picked, mut oracle, mut chose_prior, mut done) =
             (0.0, 0.0, 0.0, 0usize, 0usize);
+        let mut starts_mm = 0.0;
+        let oracle_too = args.iter().any(|a| a == "--with-capture");
+        let mut capture_lowest = 0usize;
         for kw in keyed_windows(&clips, span, m)? {
             let (window, curve, obs) = (&kw.capture, &kw.curve, &kw.keys);
             let base = fit_scored(&models, window, curve, obs, &cfg)?;
             let mut best = base;
             let mut closest = base.1;
             for start in prior_starts(&models, curve, samples, temperature, done as u64)? {
+                let start = if warp {
+                    phasemp_motion::keyed::warp_to_keys(&start, curve, &[0, span])
+                } else {
+                    start
+                };
+                starts_mm += joint_mm(&start.global_positions(), &window.global_positions());
                 let r = fit_scored(&models, window, &start, obs, &cfg)?;
                 closest = closest.min(r.1);
                 if r.0 < best.0 {
                     best = r;
                 }
+            }
+            if oracle_too {
+                let own = fit_scored(&models, window, window, obs, &cfg)?;
+                capture_lowest += usize::from(own.0 < best.0);
             }
             chose_prior += usize::from(best.0 < base.0);
             from_curve += base.1;
@@ -430,7 +454,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         let q = done.max(1) as f64;
         println!("stage 3 of in-betweening from the curve and from {samples} of the prior's own rollouts (mean, then temperature {temperature}), {done} windows, mm from the capture:");
+        let how = if warp { "warped to both keys" } else { "as rolled out" };
+        println!("  the starts ({how}) themselves {:.2}", starts_mm / (q * samples as f64));
         println!("  from the curve {:.2}; the lowest-energy result {:.2} (a rollout's in {chose_prior}); the closest result {:.2}", from_curve / q, picked / q, oracle / q);
+        if oracle_too {
+            println!("  stage 3 from the capture ends lower than every one of these in {capture_lowest} windows");
+        }
     }
     if let Some(evaluations) = get("--shooting").map(|v| v.parse::<usize>()).transpose()? {
         let shoot_windows: usize = get("--shooting-windows")

@@ -58,6 +58,50 @@ pub fn interpolate(m: &Motion, keys: &[usize]) -> Motion {
     out
 }
 
+/// Motion warping (displacement mapping, Witkin & Popović 1995): `m` bent
+/// so that it passes through `target`'s poses at `keys` and keeps its own
+/// motion between them. At each key the displacement is the root
+/// translation's offset `target − m` and, per joint, the local rotation
+/// `Δ = q_target · q_m⁻¹`; between consecutive keys the displacement is
+/// interpolated (LERP, shorter-arc SLERP) and applied (`t + d`, `Δ · q`);
+/// before the first and after the last key it is that key's. Key frames are
+/// `target`'s bit for bit. `m` and `target`: the same skeleton and frames;
+/// `keys`: sorted, non-empty, inside the motion.
+pub fn warp_to_keys(m: &Motion, target: &Motion, keys: &[usize]) -> Motion {
+    let n = m.joints();
+    let offsets: Vec<(glam::Vec3, Vec<glam::Quat>)> = keys
+        .iter()
+        .map(|&k| {
+            let d = target.translation(k, 0) - m.translation(k, 0);
+            let r = (0..n)
+                .map(|j| (target.rotation(k, j) * m.rotation(k, j).inverse()).normalize())
+                .collect();
+            (d, r)
+        })
+        .collect();
+    let mut out = m.clone();
+    for f in 0..m.frames() {
+        if keys.binary_search(&f).is_ok() {
+            out.translations[f * n..(f + 1) * n].copy_from_slice(target.frame_translations(f));
+            out.rotations[f * n..(f + 1) * n].copy_from_slice(target.frame_rotations(f));
+            continue;
+        }
+        let (i, j, t) = match key_before(keys, f) {
+            None => (0, 0, 0.0),
+            Some(i) if i + 1 == keys.len() => (i, i, 0.0),
+            Some(i) => (i, i + 1, (f - keys[i]) as f32 / (keys[i + 1] - keys[i]) as f32),
+        };
+        let (da, ra) = &offsets[i];
+        let (db, rb) = &offsets[j];
+        out.translations[f * n] += rotation::lerp(*da, *db, t);
+        for k in 0..n {
+            let delta = rotation::slerp(ra[k], rb[k], t);
+            out.rotations[f * n + k] = (delta * m.rotation(f, k)).normalize();
+        }
+    }
+    out
+}
+
 /// Keys every `every` frames from `first` (`first`, `first + every`, … up to
 /// the last frame).
 pub fn regular_keys(frames: usize, first: usize, every: usize) -> Vec<usize> {
@@ -99,5 +143,32 @@ mod tests {
         assert_eq!(c.translation(0, 0), m.translation(2, 0));
         assert_eq!(c.translation(20, 0), m.translation(18, 0));
         assert_ne!(c.translation(13, 0), m.translation(13, 0));
+    }
+
+    #[test]
+    fn a_warped_motion_meets_the_keys_and_keeps_its_own_motion_between_them() {
+        let m = moving(21);
+        // A target: the same motion shifted and turned by amounts that differ per key.
+        let mut target = m.clone();
+        let n = m.joints();
+        for f in 0..21 {
+            target.translations[f * n] += Vec3::new(0.0, 0.0, 0.05 * f as f32);
+            target.rotations[f * n + 1] = Quat::from_rotation_x(0.01 * f as f32) * m.rotation(f, 1);
+        }
+        let keys = vec![0, 10, 20];
+        let w = warp_to_keys(&m, &target, &keys);
+        for &k in &keys {
+            assert_eq!(w.frame_translations(k), target.frame_translations(k));
+            assert_eq!(w.frame_rotations(k), target.frame_rotations(k));
+        }
+        // The displacement here is linear in time, so the warp recovers the target.
+        for f in 0..21 {
+            assert!((w.translation(f, 0) - target.translation(f, 0)).length() < 1e-5, "frame {f}");
+            assert!(w.rotation(f, 1).dot(target.rotation(f, 1)).abs() > 1.0 - 1e-5, "frame {f}");
+        }
+        // The motion's own wobble (the root's sine) survives between the keys,
+        // where the key curve would have run straight.
+        let c = interpolate(&target, &keys);
+        assert!((w.translation(5, 0) - c.translation(5, 0)).length() > 0.1);
     }
 }
