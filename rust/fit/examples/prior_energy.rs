@@ -25,18 +25,26 @@
 //!   in-betweening (the fit's config, keys at both ends) started from the
 //!   curve and, as an oracle, from the capture; how far each result lies from
 //!   the capture (mean joint distance, mm), and the lower-energy of the two;
+//! * with `--oracle-phase M`: stage 3 from the curve with stage 2's phase
+//!   and, as an oracle, with the capture's phase: mm from the capture;
+//! * with `--goal-model DIR` (a prior trained with `--goal-every`): the
+//!   rollouts of `--prior-starts` are that prior's, reading the keys' goal
+//!   features; with `--goal-fit M` stage 3 runs with it as the prior term
+//!   (phase refinement off), from the curve and from the capture;
 //! * with `--prior-starts M [--samples 4] [--temperature 0.5]`: stage 3 also
 //!   from the prior's own rollouts from the curve's first frame (its mean,
 //!   then samples), keeping the lowest-energy result: how far that and the
 //!   closest of the results lie from the capture. With `--warp` each
 //!   rollout is first warped to pass through both keys
-//!   (`phasemp_motion::keyed::warp_to_keys`). With `--with-capture`: in
+//!   (`phasemp_motion::keyed::warp_to_keys`). With `--capture-phase` the rollouts read the
+//!   capture's phase, with `--capture-state` they start from the capture's
+//!   first state (its velocities: what a transition's context gives). With `--with-capture`: in
 //!   how many windows stage 3 from the capture (an oracle) ends lower still.
 //!
 //! ```text
 //! cargo run --release -p phasemp-fit --example prior_energy -- \
 //!     [--span 30] [--windows 200] [--model DIR] [--data ../shared/data/bandai] \
-//!     [--shooting 200 --shooting-windows 100] [--oracle-start 100] [--prior-starts 100 [--warp] [--with-capture]]
+//!     [--shooting 200 --shooting-windows 100] [--oracle-start 100] [--oracle-phase 100] [--prior-starts 100 [--warp] [--capture-phase] [--capture-state] [--with-capture]]
 //! ```
 
 use std::path::PathBuf;
@@ -227,7 +235,25 @@ fn fit_scored(
     obs: &Observations,
     cfg: &InbetweenConfig,
 ) -> Result<(f64, f64), Box<dyn std::error::Error>> {
-    let init = stage2::initialise(&models.prior, models.pae.as_ref(), start)?;
+    fit_phased(models, window, start, None, obs, cfg)
+}
+
+/// [`fit_scored`], with the phase (stage 2's track and features) taken from
+/// `phase_of` instead of `start` when given.
+fn fit_phased(
+    models: &Models,
+    window: &phasemp_motion::Motion,
+    start: &phasemp_motion::Motion,
+    phase_of: Option<&phasemp_motion::Motion>,
+    obs: &Observations,
+    cfg: &InbetweenConfig,
+) -> Result<(f64, f64), Box<dyn std::error::Error>> {
+    let mut init = stage2::initialise(&models.prior, models.pae.as_ref(), start)?;
+    if let Some(m) = phase_of {
+        let other = stage2::initialise(&models.prior, models.pae.as_ref(), m)?;
+        init.track = other.track;
+        init.phase = other.phase;
+    }
     let r = stage3::run(
         &models.net,
         models.prior.stats(),
@@ -240,41 +266,68 @@ fn fit_scored(
     Ok((energy, joint_mm(&r.world, &window.global_positions())))
 }
 
-/// Motions the prior itself makes from the curve's first frame under the
-/// curve's phase: its mean rollout, then `samples − 1` draws at `temperature`.
+/// The raw (not normalised) phase features stage 2 gives `motion`.
+fn raw_phase_of(
+    models: &Models,
+    motion: &phasemp_motion::Motion,
+) -> Result<Vec<f32>, Box<dyn std::error::Error>> {
+    let init = stage2::initialise(&models.prior, models.pae.as_ref(), motion)?;
+    Ok(match &init.track {
+        Some(track) => (0..motion.frames())
+            .flat_map(|t| track.network_features(t))
+            .collect(),
+        None => Vec::new(),
+    })
+}
+
+/// Motions the prior itself makes from the first frame of `state_from`
+/// (its state, velocities included) under `raw_phase` (raw features per
+/// frame): its mean rollout, then `samples − 1` draws at `temperature`.
 fn prior_starts(
     models: &Models,
-    curve: &phasemp_motion::Motion,
+    state_from: &phasemp_motion::Motion,
+    raw_phase: &[f32],
     samples: usize,
     temperature: f32,
     seed: u64,
 ) -> Result<Vec<phasemp_motion::Motion>, Box<dyn std::error::Error>> {
     use rand::SeedableRng;
-    let init = stage2::initialise(&models.prior, models.pae.as_ref(), curve)?;
-    let raw_phase: Vec<f32> = match &init.track {
-        Some(track) => (0..curve.frames())
-            .flat_map(|t| track.network_features(t))
-            .collect(),
-        None => Vec::new(),
-    };
+    let (states, start) = phasemp_prior::state::encode(state_from)?;
+    let frames = state_from.frames();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut out = Vec::with_capacity(samples);
     for k in 0..samples {
         let t = if k == 0 { 0.0 } else { temperature };
-        let r = models.prior.sample(
-            init.states.frame(0),
-            &raw_phase,
-            curve.frames(),
-            t,
-            &mut rng,
-        )?;
+        let r = models
+            .prior
+            .sample(states.frame(0), raw_phase, frames, t, &mut rng)?;
         out.push(phasemp_prior::state::decode(
             &r.states,
-            init.start,
-            curve.skeleton.clone(),
+            start,
+            state_from.skeleton.clone(),
         )?);
     }
     Ok(out)
+}
+
+/// Stage 2 for a prior whose phase slot reads goal features
+/// (`phasemp train prior --goal-every`): the features of the keys at both
+/// ends of `curve`, the latents from them.
+fn goal_initialise(
+    models: &Models,
+    start: &phasemp_motion::Motion,
+    curve: &phasemp_motion::Motion,
+) -> Result<stage2::Initialisation, Box<dyn std::error::Error>> {
+    let span = curve.frames() - 1;
+    let mut init = stage2::initialise(&models.prior, models.pae.as_ref(), start)?;
+    let mut goal = phasemp_prior::goal::goal_features(curve, &[0, span], span)?;
+    init.latents = models.prior.posterior_latents(&init.states, &goal)?;
+    for f in goal.chunks_mut(phasemp_prior::PHASE_FEATURES) {
+        models.prior.stats().normalise_phase(f);
+    }
+    init.phase = goal;
+    init.track = None;
+    Ok(init)
 }
 
 fn joint_mm(a: &[glam::Vec3], b: &[glam::Vec3]) -> f64 {
@@ -343,6 +396,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(dir) => Models::load(&PathBuf::from(dir), None)?,
         None => Models::embedded(Shipped::Phase)?,
     };
+    let goal_models = get("--goal-model")
+        .map(|dir| Models::load(&PathBuf::from(dir), None))
+        .transpose()?;
     let clips = load_clips(&data, &data.join("val.txt"), &LoadOptions::default())?;
     let (mut n, mut wins) = (0usize, 0usize);
     let (mut nll_true, mut nll_interp, mut res_true, mut res_interp) = (0.0, 0.0, 0.0, 0.0);
@@ -405,6 +461,50 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("  the curve itself {:.2}; stage 3 from the curve {:.2}; stage 3 from the capture {:.2}", e_curve / q, e_from_curve / q, e_from_capture / q);
         println!("  the lower-energy of the two results {:.2} (the one from the capture in {capture_lower} windows)", e_lower / q);
     }
+    if let Some(m) = get("--oracle-phase")
+        .map(|v| v.parse::<usize>())
+        .transpose()?
+    {
+        let cfg = InbetweenConfig::default();
+        let (mut curve_phase, mut true_phase, mut done) = (0.0, 0.0, 0usize);
+        for kw in keyed_windows(&clips, span, m)? {
+            let (window, curve, obs) = (&kw.capture, &kw.curve, &kw.keys);
+            curve_phase += fit_phased(&models, window, curve, None, obs, &cfg)?.1;
+            true_phase += fit_phased(&models, window, curve, Some(window), obs, &cfg)?.1;
+            done += 1;
+        }
+        let q = done.max(1) as f64;
+        println!("stage 3 of in-betweening from the curve, {done} windows, mm from the capture:");
+        println!("  with the curve's phase (stage 2) {:.2}; with the capture's phase (an oracle) {:.2}", curve_phase / q, true_phase / q);
+    }
+    if let (Some(m), Some(g)) = (
+        get("--goal-fit").map(|v| v.parse::<usize>()).transpose()?,
+        &goal_models,
+    ) {
+        let mut cfg = InbetweenConfig::default();
+        cfg.stage3.phase_rate = 0.0;
+        let (mut from_curve, mut goal_curve, mut goal_capture, mut lower, mut done) =
+            (0.0, 0.0, 0.0, 0usize, 0usize);
+        for kw in keyed_windows(&clips, span, m)? {
+            let (window, curve, obs) = (&kw.capture, &kw.curve, &kw.keys);
+            from_curve += fit_scored(&models, window, curve, obs, &InbetweenConfig::default())?.1;
+            let run = |start: &phasemp_motion::Motion| -> Result<(f64, f64), Box<dyn std::error::Error>> {
+                let init = goal_initialise(g, start, curve)?;
+                let r = stage3::run(&g.net, g.prior.stats(), &init, obs, &cfg.stage3, &mut Control::none())?;
+                let energy: f64 = r.clips.iter().map(|c| c.best.total()).sum();
+                Ok((energy, joint_mm(&r.world, &window.global_positions())))
+            };
+            let a = run(curve)?;
+            let b = run(window)?;
+            goal_curve += a.1;
+            goal_capture += b.1;
+            lower += usize::from(b.0 < a.0);
+            done += 1;
+        }
+        let q = done.max(1) as f64;
+        println!("stage 3 of in-betweening with the goal prior as the prior term, {done} windows, mm from the capture:");
+        println!("  the main prior from the curve {:.2}; the goal prior from the curve {:.2}, from the capture {:.2} (that one's energy lower in {lower})", from_curve / q, goal_curve / q, goal_capture / q);
+    }
     if let Some(m) = get("--prior-starts")
         .map(|v| v.parse::<usize>())
         .transpose()?
@@ -423,13 +523,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             (0.0, 0.0, 0.0, 0usize, 0usize);
         let mut starts_mm = 0.0;
         let oracle_too = args.iter().any(|a| a == "--with-capture");
+        let phase_source = args.iter().any(|a| a == "--capture-phase");
+        let state_source = args.iter().any(|a| a == "--capture-state");
         let mut capture_lowest = 0usize;
         for kw in keyed_windows(&clips, span, m)? {
             let (window, curve, obs) = (&kw.capture, &kw.curve, &kw.keys);
             let base = fit_scored(&models, window, curve, obs, &cfg)?;
             let mut best = base;
             let mut closest = base.1;
-            for start in prior_starts(&models, curve, samples, temperature, done as u64)? {
+            let state_from = if state_source { window } else { curve };
+            let starts = match &goal_models {
+                Some(g) => {
+                    let raw = phasemp_prior::goal::goal_features(curve, &[0, span], span)?;
+                    prior_starts(g, state_from, &raw, samples, temperature, done as u64)?
+                }
+                None => {
+                    let raw = raw_phase_of(&models, if phase_source { window } else { curve })?;
+                    prior_starts(&models, state_from, &raw, samples, temperature, done as u64)?
+                }
+            };
+            for start in starts {
                 let start = if warp {
                     phasemp_motion::keyed::warp_to_keys(&start, curve, &[0, span])
                 } else {
@@ -454,7 +567,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         let q = done.max(1) as f64;
         println!("stage 3 of in-betweening from the curve and from {samples} of the prior's own rollouts (mean, then temperature {temperature}), {done} windows, mm from the capture:");
-        let how = if warp { "warped to both keys" } else { "as rolled out" };
+        let how = format!(
+            "{}{}{}{}",
+            if goal_models.is_some() { "the goal prior's, " } else { "" },
+            if warp { "warped to both keys" } else { "as rolled out" },
+            if phase_source { ", the capture's phase" } else { "" },
+            if state_source { ", from the capture's first state" } else { "" },
+        );
         println!("  the starts ({how}) themselves {:.2}", starts_mm / (q * samples as f64));
         println!("  from the curve {:.2}; the lowest-energy result {:.2} (a rollout's in {chose_prior}); the closest result {:.2}", from_curve / q, picked / q, oracle / q);
         if oracle_too {

@@ -157,16 +157,31 @@ fn trimmed_arrays(
 /// a first key in `0..every` picked by the clip's name, so that clips differ
 /// and runs repeat), trimmed as [`trimmed_arrays`] trims.
 fn curve_states(name: &str, motion: &Motion, every: usize) -> Result<Vec<f32>> {
-    let first = name
-        .bytes()
-        .fold(0usize, |h, b| h.wrapping_mul(31).wrapping_add(b as usize))
-        % every;
-    let keys = keyed::regular_keys(motion.frames(), first, every);
+    let keys = keyed::regular_keys(motion.frames(), first_key(name, every), every);
     let curve = keyed::interpolate(motion, &keys);
     let (states, _) = encode(&curve)?;
     let frames = states.frames();
     let trim = (frames as f32 * TRIM_FRACTION).floor() as usize;
     Ok(states.values[trim * STATE_DIM..(frames - trim) * STATE_DIM].to_vec())
+}
+
+/// A first key in `0..every` picked by the clip's name, so that clips differ
+/// and runs repeat.
+fn first_key(name: &str, every: usize) -> usize {
+    name.bytes()
+        .fold(0usize, |h, b| h.wrapping_mul(31).wrapping_add(b as usize))
+        % every
+}
+
+/// The goal features of `motion` for keys every `every` frames
+/// ([`crate::goal`]), trimmed as [`trimmed_arrays`] trims.
+fn goal_phase(name: &str, motion: &Motion, every: usize) -> Result<Vec<f32>> {
+    let keys = keyed::regular_keys(motion.frames(), first_key(name, every), every);
+    let g = crate::goal::goal_features(motion, &keys, every)?;
+    let frames = motion.frames();
+    let trim = (frames as f32 * TRIM_FRACTION).floor() as usize;
+    let p = crate::config::PHASE_FEATURES;
+    Ok(g[trim * p..(frames - trim) * p].to_vec())
 }
 
 /// One split, normalised.
@@ -319,6 +334,9 @@ impl TrainingData {
         let mut done = 0;
         let arrays = |name: &str, motion: &Motion, curve: bool| -> Result<ClipArrays> {
             let mut a = trimmed_arrays(name, motion, &config.model, pae)?;
+            if let Some(every) = config.goal_every {
+                a.phase = goal_phase(name, motion, every)?;
+            }
             if curve {
                 a.curve = curve_states(name, motion, config.curve_every)?;
             }
