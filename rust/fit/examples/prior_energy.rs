@@ -50,13 +50,13 @@
 use std::path::PathBuf;
 
 use phasemp_eval::baselines::interp::interp_motion;
-use phasemp_fit::collocation::dynamics_term;
 use phasemp_fit::control::Control;
 use phasemp_fit::energy::Weights;
 use phasemp_fit::energy::{evaluate, Observations, Terms};
 use phasemp_fit::kernels::Unroll;
 use phasemp_fit::models::Models;
 use phasemp_fit::stage2;
+use phasemp_fit::stage3::collocation::dynamics_term;
 use phasemp_fit::stage3::{self, Formulation, Optimiser, Stage3Config};
 use phasemp_fit::tasks::{full_poses, InbetweenConfig};
 use phasemp_motion::dataset::{load_clips, LoadOptions};
@@ -453,7 +453,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             e_from_capture += from_capture.1;
             let capture_wins = from_capture.0 < from_curve.0;
             capture_lower += usize::from(capture_wins);
-            e_lower += if capture_wins { from_capture.1 } else { from_curve.1 };
+            e_lower += if capture_wins {
+                from_capture.1
+            } else {
+                from_curve.1
+            };
             done += 1;
         }
         let q = done.max(1) as f64;
@@ -475,7 +479,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         let q = done.max(1) as f64;
         println!("stage 3 of in-betweening from the curve, {done} windows, mm from the capture:");
-        println!("  with the curve's phase (stage 2) {:.2}; with the capture's phase (an oracle) {:.2}", curve_phase / q, true_phase / q);
+        println!(
+            "  with the curve's phase (stage 2) {:.2}; with the capture's phase (an oracle) {:.2}",
+            curve_phase / q,
+            true_phase / q
+        );
     }
     if let (Some(m), Some(g)) = (
         get("--goal-fit").map(|v| v.parse::<usize>()).transpose()?,
@@ -488,12 +496,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for kw in keyed_windows(&clips, span, m)? {
             let (window, curve, obs) = (&kw.capture, &kw.curve, &kw.keys);
             from_curve += fit_scored(&models, window, curve, obs, &InbetweenConfig::default())?.1;
-            let run = |start: &phasemp_motion::Motion| -> Result<(f64, f64), Box<dyn std::error::Error>> {
-                let init = goal_initialise(g, start, curve)?;
-                let r = stage3::run(&g.net, g.prior.stats(), &init, obs, &cfg.stage3, &mut Control::none())?;
-                let energy: f64 = r.clips.iter().map(|c| c.best.total()).sum();
-                Ok((energy, joint_mm(&r.world, &window.global_positions())))
-            };
+            let run =
+                |start: &phasemp_motion::Motion| -> Result<(f64, f64), Box<dyn std::error::Error>> {
+                    let init = goal_initialise(g, start, curve)?;
+                    let r = stage3::run(
+                        &g.net,
+                        g.prior.stats(),
+                        &init,
+                        obs,
+                        &cfg.stage3,
+                        &mut Control::none(),
+                    )?;
+                    let energy: f64 = r.clips.iter().map(|c| c.best.total()).sum();
+                    Ok((energy, joint_mm(&r.world, &window.global_positions())))
+                };
             let a = run(curve)?;
             let b = run(window)?;
             goal_curve += a.1;
@@ -569,12 +585,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("stage 3 of in-betweening from the curve and from {samples} of the prior's own rollouts (mean, then temperature {temperature}), {done} windows, mm from the capture:");
         let how = format!(
             "{}{}{}{}",
-            if goal_models.is_some() { "the goal prior's, " } else { "" },
-            if warp { "warped to both keys" } else { "as rolled out" },
-            if phase_source { ", the capture's phase" } else { "" },
-            if state_source { ", from the capture's first state" } else { "" },
+            if goal_models.is_some() {
+                "the goal prior's, "
+            } else {
+                ""
+            },
+            if warp {
+                "warped to both keys"
+            } else {
+                "as rolled out"
+            },
+            if phase_source {
+                ", the capture's phase"
+            } else {
+                ""
+            },
+            if state_source {
+                ", from the capture's first state"
+            } else {
+                ""
+            },
         );
-        println!("  the starts ({how}) themselves {:.2}", starts_mm / (q * samples as f64));
+        println!(
+            "  the starts ({how}) themselves {:.2}",
+            starts_mm / (q * samples as f64)
+        );
         println!("  from the curve {:.2}; the lowest-energy result {:.2} (a rollout's in {chose_prior}); the closest result {:.2}", from_curve / q, picked / q, oracle / q);
         if oracle_too {
             println!("  stage 3 from the capture ends lower than every one of these in {capture_lowest} windows");

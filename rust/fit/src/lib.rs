@@ -4,12 +4,13 @@
 //! * [`kernels`] — hand-written forward/backward passes over the frozen prior
 //!   (the hot loop), checked against burn's autodiff in `tests/parity.rs`.
 //! * [`energy`] — the energies of Eq. 1 and their gradients.
-//! * [`adam`] — the first-order optimiser; [`lbfgs`] — L-BFGS with a strong-Wolfe
-//!   line search (HuMoR's stage 3), for shooting.
+//! * [`optim`] — the optimisers: Adam, and L-BFGS with a strong-Wolfe line
+//!   search (HuMoR's stage 3), for shooting.
 //! * [`stage1`] — alignment to positions or keypoints plus smoothness, no prior (the `stage1` baseline).
 //! * [`stage2`] — phase (PAE + Eq. 10 smoothing) and latents (encoder) of the stage-1 motion.
-//! * [`stage3`] — the clip-by-clip optimisation with the seed's schedule;
-//!   [`collocation`] — the same energies with every state free (the default).
+//! * [`stage3`] — the clip-by-clip optimisation with the seed's schedule, in
+//!   two formulations: shooting (the seed's) and collocation (every state
+//!   free, the default).
 //! * [`tasks`] — one function per task (in-betweening with exact keys, denoising, fitting to 3D positions or 2D keypoints).
 //! * [`method`] — the fit as `phasemp` / `nophase` methods of the benchmark harness.
 //! * [`formats`] — the JSON files of 3D positions and 2D keypoints (COCO-17 too).
@@ -18,17 +19,15 @@
 //!
 //! All motions are on the canonical skeleton at the prior's frame rate (30 fps).
 
-pub mod adam;
 pub mod batch;
-pub mod collocation;
 pub mod control;
 pub mod energy;
 pub mod error;
 pub mod formats;
 pub mod kernels;
-pub mod lbfgs;
 pub mod method;
 pub mod models;
+pub mod optim;
 pub mod stage1;
 pub mod stage2;
 pub mod stage3;

@@ -30,15 +30,14 @@
 
 use glam::{Quat, Vec2, Vec3};
 use phasemp_eval::baselines::interp_motion;
-use phasemp_eval::camera::Camera;
 use phasemp_motion::retarget::canonical;
 use phasemp_motion::{Motion, Skeleton};
 use phasemp_prior::state::JOINTS;
 
-use crate::adam::Adam;
 use crate::control::Control;
-use crate::energy::{Keypoints, Observations};
+use crate::energy::{reprojection, Keypoints, Observations};
 use crate::error::{FitError, Result};
+use crate::optim::adam::Adam;
 
 /// Centimetres per metre.
 const CM: f32 = 100.0;
@@ -391,26 +390,6 @@ impl Solver {
     }
 }
 
-/// The pixel residual `π(p) − k` of a world point and the gradient of its
-/// squared length with respect to `p`; `None` when the point is not in front
-/// of the camera.
-pub fn reprojection(camera: &Camera, p: Vec3, observed: Vec2) -> Option<(Vec2, Vec3)> {
-    let c = camera.to_camera(p);
-    let d = -c.z;
-    if d <= 1e-3 {
-        return None;
-    }
-    let f = camera.focal;
-    let u = camera.principal.x + f * c.x / d;
-    let v = camera.principal.y - f * c.y / d;
-    let r = Vec2::new(u, v) - observed;
-    // ∂u/∂c = (f/d, 0, f·x/d²), ∂v/∂c = (0, −f/d, −f·y/d²).
-    let du = Vec3::new(f / d, 0.0, f * c.x / (d * d));
-    let dv = Vec3::new(0.0, -f / d, -f * c.y / (d * d));
-    let g_cam = (du * r.x + dv * r.y) * 2.0;
-    Some((r, camera.rotation * g_cam))
-}
-
 /// A first guess for a motion seen only through `obs`: the rest pose with the
 /// root placed at the observed Hips (3D) or at the Hips' keypoint
 /// back-projected to the subject's distance (2D, see [`subject_depths`]),
@@ -589,29 +568,4 @@ fn back_project(kp: &Keypoints, t: usize, depth: f32) -> Option<Vec3> {
         -depth,
     );
     Some(cam.position + cam.rotation * local)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn reprojection_gradient_matches_finite_differences() {
-        let cam = Camera::benchmark();
-        let p = Vec3::new(0.3, 1.0, 0.5);
-        let k = Vec2::new(1000.0, 600.0);
-        let (_, g) = reprojection(&cam, p, k).unwrap();
-        let e = |p: Vec3| reprojection(&cam, p, k).unwrap().0.length_squared() as f64;
-        for axis in 0..3 {
-            let mut d = Vec3::ZERO;
-            d[axis] = 1e-3;
-            let fd = (e(p + d) - e(p - d)) / 2e-3;
-            assert!(
-                (fd - g[axis] as f64).abs() < 1e-2 * fd.abs().max(1.0),
-                "axis {axis}: {fd} vs {}",
-                g[axis]
-            );
-        }
-        assert!(reprojection(&cam, Vec3::new(0.0, 1.2, 9.0), k).is_none());
-    }
 }

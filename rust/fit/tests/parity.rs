@@ -182,6 +182,20 @@ fn one_step_matches_burn_autodiff_without_phase() {
 
 #[test]
 fn rollout_gradients_match_finite_differences() {
+    rollout_gradients_match(6);
+}
+
+/// The exact gradient through a rollout as long as a stretch between keys
+/// K = 30 apart.
+#[test]
+fn rollout_gradients_match_finite_differences_over_30_steps() {
+    rollout_gradients_match(30);
+}
+
+/// The kernels' gradient of an energy of a `steps`-step rollout with respect
+/// to `x_0`, the latents and the phase features, against central finite
+/// differences.
+fn rollout_gradients_match(steps: usize) {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let config = small(true);
     let device = phasemp_pae::default_device();
@@ -195,7 +209,6 @@ fn rollout_gradients_match_finite_differences() {
     for (i, s) in stats.state_std.iter_mut().enumerate() {
         *s = 0.2 + 0.01 * (i % 7) as f32;
     }
-    let steps = 6;
     let x0 = random(sd, 1.0, &mut rng);
     let z = random(steps * l, 1.0, &mut rng);
     let phase = random((steps + 1) * p, 1.0, &mut rng);
@@ -430,7 +443,7 @@ fn energy_gradients_match_finite_differences() {
      -> f64 {
         u.forward_free(&net, &stats, xs, z, ph, start, 30.0);
         let mut terms = evaluate(u, &net, &stats, &obs, 0, z, ph, &target, &w, g);
-        phasemp_fit::collocation::dynamics_term(u, sd, rho, &mut terms, g);
+        phasemp_fit::stage3::collocation::dynamics_term(u, sd, rho, &mut terms, g);
         terms.total()
     };
     let e0 = free_energy(&xs, &z, &phase, &mut g, &mut u);

@@ -89,7 +89,11 @@ pub fn warp_to_keys(m: &Motion, target: &Motion, keys: &[usize]) -> Motion {
         let (i, j, t) = match key_before(keys, f) {
             None => (0, 0, 0.0),
             Some(i) if i + 1 == keys.len() => (i, i, 0.0),
-            Some(i) => (i, i + 1, (f - keys[i]) as f32 / (keys[i + 1] - keys[i]) as f32),
+            Some(i) => (
+                i,
+                i + 1,
+                (f - keys[i]) as f32 / (keys[i + 1] - keys[i]) as f32,
+            ),
         };
         let (da, ra) = &offsets[i];
         let (db, rb) = &offsets[j];
@@ -163,8 +167,14 @@ mod tests {
         }
         // The displacement here is linear in time, so the warp recovers the target.
         for f in 0..21 {
-            assert!((w.translation(f, 0) - target.translation(f, 0)).length() < 1e-5, "frame {f}");
-            assert!(w.rotation(f, 1).dot(target.rotation(f, 1)).abs() > 1.0 - 1e-5, "frame {f}");
+            assert!(
+                (w.translation(f, 0) - target.translation(f, 0)).length() < 1e-5,
+                "frame {f}"
+            );
+            assert!(
+                w.rotation(f, 1).dot(target.rotation(f, 1)).abs() > 1.0 - 1e-5,
+                "frame {f}"
+            );
         }
         // The motion's own wobble (the root's sine) survives between the keys,
         // where the key curve would have run straight.

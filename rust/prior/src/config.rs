@@ -283,7 +283,9 @@ impl TrainingConfig {
         if !(0.0..=1.0).contains(&self.curve_share) || self.curve_every < 2 {
             return bad("curve_share must be in [0, 1] and curve_every ≥ 2");
         }
-        if self.goal_every.is_some_and(|k| k < 2) || (self.goal_every.is_some() && !self.model.uses_phase()) {
+        if self.goal_every.is_some_and(|k| k < 2)
+            || (self.goal_every.is_some() && !self.model.uses_phase())
+        {
             return bad("goal_every must be ≥ 2, and it needs the phase slot (not --no-phase)");
         }
         Ok(())

@@ -1,4 +1,4 @@
-//! Stage 3 by collocation: the energies of [`crate::stage3`] with every
+//! Stage 3 by collocation: the energies of [`super`] with every
 //! frame's state a free variable, and the prior's dynamics as a penalty,
 //! `ρ·Σ_t |x̂_t − x_t|²` with `x̂_t = x_{t−1} + a + b ⊙ Δ̂(x_{t−1}, z_t, P_t)`
 //! (normalised state units), next to `−log p(z_t | x_{t−1}, P_t)`.
@@ -15,7 +15,7 @@
 //! prior, i.e. to the seed's parameterisation.
 //!
 //! Clips of `schedule.clip_frames` frames (ending on a key where one is near:
-//! [`crate::stage3::clip_spans`]), each starting from the last frame of the
+//! [`super::clips::clip_spans`]), each starting from the last frame of the
 //! one before (held fixed); every variable moves for
 //! `schedule.iterations_per_clip()` iterations (no warm-up is needed: there
 //! is no rollout to stabilise). The best iterate is kept; a non-finite or
@@ -24,13 +24,14 @@
 use phasemp_prior::state::{Placement, States, JOINTS};
 use phasemp_prior::stats::NormStats;
 
-use crate::adam::Adam;
+use super::clips::{clip_spans, write_contacts, ClipReport, Stage3Result};
+use super::config::Stage3Config;
 use crate::control::Control;
 use crate::energy::{evaluate, Observations, Terms};
 use crate::error::{FitError, Result};
 use crate::kernels::{FrozenPrior, Gradients, Unroll};
+use crate::optim::adam::Adam;
 use crate::stage2::Initialisation;
-use crate::stage3::{write_contacts, ClipReport, Stage3Config, Stage3Result};
 
 /// Adds `ρ·Σ |x̂_t − x_t|²` of the last [`Unroll::forward_free`] to `terms` and its
 /// gradients to `g.states` (free states) and `g.predicted` (predictions).
@@ -80,7 +81,7 @@ pub fn run(
     if s.clip_frames == 0 {
         return Err(FitError::Input("clip_frames must be ≥ 1".into()));
     }
-    let spans = crate::stage3::clip_spans(frames, s.clip_frames, &obs.rotation_weights);
+    let spans = clip_spans(frames, s.clip_frames, &obs.rotation_weights);
     let clips = spans.len();
     let iterations = s.iterations_per_clip();
     let total_iterations = clips * iterations;

@@ -1,240 +1,30 @@
-//! Stage 3 (seed D.3, D.5): optimise `x_0` and `z_{1:T}` through the prior
-//! over clips of 90 frames, each clip starting from the last frame of the one
-//! before. Per clip, the default schedule: the first 15 frames for 30
-//! iterations (`x_0` and their latents), then the latents alone for 25, then
-//! everything for 15. The phase features the rollout reads are refined with
-//! the latents every iteration (gradient steps held near stage 2's phase by
-//! the phase term). Adam; the best iterate of the full-clip iterations is
-//! kept, and a non-finite or exploding energy stops the clip there.
+//! Shooting, the seed's formulation (D.3, D.5): optimise `x_0` and `z_{1:T}`
+//! through the prior over clips of 90 frames ([`super::clips::clip_spans`]),
+//! each clip starting from the last frame of the one before. Per clip, the
+//! default schedule: the first 15 frames for 30 iterations (`x_0` and their
+//! latents), then the latents alone for 25, then everything for 15. The phase
+//! features the rollout reads are refined with the latents every iteration
+//! (gradient steps held near stage 2's phase by the phase term). Adam, or
+//! L-BFGS with a strong-Wolfe line search ([`crate::optim::lbfgs`]); the best
+//! iterate of the full-clip iterations is kept, and a non-finite or exploding
+//! energy stops the clip there.
 
 use phasemp_prior::state::{Placement, States, JOINTS};
 use phasemp_prior::stats::NormStats;
 
-use crate::adam::Adam;
+use super::clips::{clip_spans, write_contacts, ClipReport, Stage3Result};
+use super::config::{Optimiser, Stage3Config};
 use crate::control::Control;
-use crate::energy::{evaluate, Observations, Terms, Weights};
+use crate::energy::{evaluate, Observations, Terms};
 use crate::error::{FitError, Result};
 use crate::kernels::{FrozenPrior, Unroll};
+use crate::optim::adam::Adam;
 use crate::stage2::Initialisation;
 
-/// Iterations of each part of a clip's optimisation.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Schedule {
-    /// Frames per clip (the seed: 90).
-    pub clip_frames: usize,
-    /// Frames of the warm-up part (the seed: 15)…
-    pub warm_frames: usize,
-    /// …and its iterations (30).
-    pub warm_iterations: usize,
-    /// Iterations on the latents alone, `x_0` fixed (25).
-    pub latent_iterations: usize,
-    /// Iterations on everything (15).
-    pub joint_iterations: usize,
-}
-
-impl Default for Schedule {
-    fn default() -> Schedule {
-        Schedule {
-            clip_frames: 90,
-            warm_frames: 15,
-            warm_iterations: 30,
-            latent_iterations: 25,
-            joint_iterations: 15,
-        }
-    }
-}
-
-impl Schedule {
-    pub fn iterations_per_clip(&self) -> usize {
-        self.warm_iterations + self.latent_iterations + self.joint_iterations
-    }
-
-    /// This schedule with `total` iterations per clip (≥ 1), split between its
-    /// three parts in its own proportions (the seed's 30 : 25 : 15); the last
-    /// part gets what rounding leaves. Collocation moves every variable in
-    /// every iteration, so there only the total counts.
-    pub fn with_iterations(self, total: usize) -> Schedule {
-        let total = total.max(1);
-        let own = self.iterations_per_clip().max(1);
-        let part = |n: usize| (n * total + own / 2) / own;
-        let warm_iterations = part(self.warm_iterations).min(total);
-        let latent_iterations = part(self.latent_iterations).min(total - warm_iterations);
-        Schedule {
-            warm_iterations,
-            latent_iterations,
-            joint_iterations: total - warm_iterations - latent_iterations,
-            ..self
-        }
-    }
-}
-
-/// Settings of stage 3.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Stage3Config {
-    pub schedule: Schedule,
-    pub weights: Weights,
-    /// Adam step sizes of `x_0` (normalised state units), of the latents and
-    /// of the phase features (normalised units; 0 keeps stage 2's phase).
-    pub state_rate: f32,
-    pub latent_rate: f32,
-    pub phase_rate: f32,
-    /// Share of the gradient passed back through the decoder's Jacobian with
-    /// respect to the previous state (1 = exact; see
-    /// [`crate::kernels::Unroll::backward`]).
-    pub through_network: f32,
-    /// An energy above this many times the clip's starting energy counts as divergence.
-    pub divergence_factor: f64,
-    pub formulation: Formulation,
-    /// What moves the variables of shooting (collocation always uses Adam).
-    pub optimiser: Optimiser,
-}
-
-/// The optimiser of shooting's stage 3.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Optimiser {
-    /// Adam, one gradient step per iteration of the [`Schedule`].
-    Adam,
-    /// L-BFGS with a strong-Wolfe line search (HuMoR's stage 3, [`crate::lbfgs`]),
-    /// `evaluations` energy-and-gradient evaluations per clip, split between the
-    /// schedule's three parts in its proportions (30 : 25 : 15). It needs the
-    /// exact gradient: pair it with `through_network = 1`.
-    Lbfgs { evaluations: usize },
-}
-
-impl Stage3Config {
-    /// The defaults every task shares (the seed's schedule, Adam steps of
-    /// 0.01 / 0.05 / 0.02 for states, latents and phase, residual-path
-    /// gradients, divergence at 100× the starting energy, collocation with
-    /// dynamics weight 10) with a task's energy weights.
-    pub fn with_weights(weights: Weights) -> Stage3Config {
-        Stage3Config {
-            schedule: Schedule::default(),
-            weights,
-            state_rate: 0.01,
-            latent_rate: 0.05,
-            phase_rate: 0.02,
-            through_network: 0.0,
-            divergence_factor: 100.0,
-            formulation: Formulation::Collocation { dynamics: 10.0 },
-            optimiser: Optimiser::Adam,
-        }
-    }
-
-    /// The same with collocation's dynamics weight set to `dynamics`.
-    pub fn with_dynamics(mut self, dynamics: f32) -> Stage3Config {
-        self.formulation = Formulation::Collocation { dynamics };
-        self
-    }
-}
-
-/// How the motion is parameterised.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Formulation {
-    /// The seed's: `x_0` and `z_{1:T}`, every later state from the rollout.
-    Shooting,
-    /// Every state free, with `dynamics·Σ |x̂_t − x_t|²` (normalised state
-    /// units) tying each to the prior's prediction from the frame before
-    /// ([`crate::collocation`]).
-    Collocation { dynamics: f32 },
-}
-
-/// What stage 3 gives back.
-#[derive(Clone, Debug)]
-pub struct Stage3Result {
-    /// Raw states of every frame.
-    pub states: States,
-    /// Where frame 0 stands (as the initialisation).
-    pub start: Placement,
-    /// `[frames * contacts]` contact probabilities (frame 0 copies frame 1).
-    pub contacts: Vec<f32>,
-    /// `[frames * phase_features]` the refined phase features the rollout read
-    /// (normalised; frame 0 keeps stage 2's).
-    pub phase: Vec<f32>,
-    /// Per clip: energy terms at the start and at the returned iterate.
-    pub clips: Vec<ClipReport>,
-    /// `[frames * JOINTS]` the world joint positions the energies scored
-    /// (from the states' position slices; the rotations of `states` agree
-    /// with them only approximately, see [`crate::tasks::follow_positions`]).
-    pub world: Vec<glam::Vec3>,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ClipReport {
-    pub first_frame: usize,
-    pub frames: usize,
-    pub initial: Terms,
-    pub best: Terms,
-    /// The energy became non-finite or exploded; the best iterate was returned.
-    pub diverged: bool,
-}
-
-/// The clips `(first, last)` (frames, `last` inclusive, each clip starting
-/// where the one before ends) of a motion of `frames` frames: `clip_frames`
-/// each, except that a clip ends on a frame with a full pose (a key) when it
-/// can, so that what comes after it is seen:
-/// * when a full pose lies in the second half of the clip's span, the clip
-///   ends on the last such frame;
-/// * otherwise, when the next full pose is less than `clip_frames` frames
-///   further, the clip runs on to it (at most twice `clip_frames`).
-///
-/// Without full poses (positions, keypoints) or with one at every frame
-/// (denoising), the clips are the plain `clip_frames`-frame ones.
-pub fn clip_spans(frames: usize, clip_frames: usize, full_pose: &[f32]) -> Vec<(usize, usize)> {
-    let end = frames.saturating_sub(1);
-    let is_key = |t: usize| full_pose.get(t).is_some_and(|w| *w > 0.0);
-    let mut spans = Vec::new();
-    let mut first = 0;
-    while first < end {
-        let plain = (first + clip_frames).min(end);
-        let mut last = plain;
-        if plain < end {
-            let second_half = first + clip_frames.div_ceil(2)..=plain;
-            if let Some(k) = second_half.rev().find(|&t| is_key(t)) {
-                last = k;
-            } else if let Some(k) =
-                (plain + 1..=(first + 2 * clip_frames).min(end)).find(|&t| is_key(t))
-            {
-                last = k;
-            }
-        }
-        spans.push((first, last));
-        first = last;
-    }
-    if spans.is_empty() {
-        spans.push((0, end));
-    }
-    spans
-}
-
 /// A scored iterate: total energy, its terms, `x_0`, latents, phase features.
-pub(crate) type Iterate = (f64, Terms, Vec<f32>, Vec<f32>, Vec<f32>);
+type Iterate = (f64, Terms, Vec<f32>, Vec<f32>, Vec<f32>);
 
-fn sigmoid(x: f32) -> f32 {
-    1.0 / (1.0 + (-x).exp())
-}
-
-/// Writes the contact probabilities of a clip's frames `first + 1 … first +
-/// steps` from the last forward pass of `u` into `contacts` (`[frames * c]`);
-/// the motion's frame 0 copies frame 1.
-pub(crate) fn write_contacts(
-    u: &Unroll,
-    first: usize,
-    steps: usize,
-    c: usize,
-    contacts: &mut [f32],
-) {
-    for t in 1..=steps {
-        for (ci, v) in u.logits(t).iter().enumerate() {
-            contacts[(first + t) * c + ci] = sigmoid(*v);
-        }
-    }
-    if first == 0 {
-        let (head, tail) = contacts.split_at_mut(c);
-        head.copy_from_slice(&tail[..c]);
-    }
-}
-
-/// Runs stage 3 over the whole motion of `init`; `obs` covers the same frames.
+/// Runs shooting over the whole motion of `init`; `obs` covers the same frames.
 pub fn run(
     net: &FrozenPrior,
     stats: &NormStats,
@@ -243,9 +33,6 @@ pub fn run(
     cfg: &Stage3Config,
     control: &mut Control,
 ) -> Result<Stage3Result> {
-    if let Formulation::Collocation { dynamics } = cfg.formulation {
-        return crate::collocation::run(net, stats, init, obs, cfg, dynamics, control);
-    }
     let (sd, l, p, c) = (
         net.state_dim(),
         net.latent(),
@@ -631,9 +418,9 @@ impl ClipProblem<'_> {
         );
         let (mut bx, mut bz, mut bp) =
             (x0.to_vec(), z[..nz].to_vec(), phase[..(n + 1) * p].to_vec());
-        let opt = crate::lbfgs::Lbfgs {
+        let opt = crate::optim::lbfgs::Lbfgs {
             max_evaluations: evaluations,
-            ..crate::lbfgs::Lbfgs::default()
+            ..crate::optim::lbfgs::Lbfgs::default()
         };
         opt.minimize(&mut vars, |v: &[f64], grad: &mut [f64]| -> Result<f64> {
             control.tick(*done, total)?;
@@ -692,70 +479,5 @@ impl ClipProblem<'_> {
             *dst = *src as f32;
         }
         Ok(())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn clips_end_on_keys_when_they_can() {
-        let keys = |frames: usize, every: usize| -> Vec<f32> {
-            (0..frames)
-                .map(|t| if t % every == 0 { 1.0 } else { 0.0 })
-                .collect()
-        };
-        // Keys 60 apart: two clips of 60 instead of 90 + 30.
-        assert_eq!(
-            clip_spans(121, 90, &keys(121, 60)),
-            vec![(0, 60), (60, 120)]
-        );
-        // Keys 120 apart: one clip runs on to the far key.
-        assert_eq!(clip_spans(121, 90, &keys(121, 120)), vec![(0, 120)]);
-        // Keys 30 apart over 91 frames: one clip, as before.
-        assert_eq!(clip_spans(91, 90, &keys(91, 30)), vec![(0, 90)]);
-        // Keys 30 apart over 300 frames: clips end on the last key of their span.
-        assert_eq!(
-            clip_spans(300, 90, &keys(300, 30)),
-            vec![(0, 90), (90, 180), (180, 270), (270, 299)]
-        );
-        // No full poses, or one at every frame: plain clips.
-        assert_eq!(
-            clip_spans(200, 90, &[]),
-            vec![(0, 90), (90, 180), (180, 199)]
-        );
-        assert_eq!(
-            clip_spans(200, 90, &vec![1.0; 200]),
-            vec![(0, 90), (90, 180), (180, 199)]
-        );
-        // Keys 1000 apart: plain clips where no key is near.
-        let far = keys(331, 1000);
-        assert_eq!(
-            clip_spans(331, 90, &far),
-            vec![(0, 90), (90, 180), (180, 270), (270, 330)]
-        );
-        assert_eq!(clip_spans(1, 90, &[]), vec![(0, 0)]);
-    }
-
-    #[test]
-    fn a_schedule_scales_in_its_own_proportions() {
-        let seed = Schedule::default();
-        assert_eq!(seed.with_iterations(70), seed);
-        let half = seed.with_iterations(35);
-        assert_eq!(
-            (
-                half.warm_iterations,
-                half.latent_iterations,
-                half.joint_iterations
-            ),
-            (15, 13, 7)
-        );
-        for total in [1, 2, 3, 10, 21, 140] {
-            let s = seed.with_iterations(total);
-            assert_eq!(s.iterations_per_clip(), total, "{total}");
-            assert_eq!((s.clip_frames, s.warm_frames), (90, 15));
-        }
-        assert_eq!(seed.with_iterations(0).iterations_per_clip(), 1);
     }
 }
