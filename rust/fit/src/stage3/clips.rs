@@ -1,10 +1,13 @@
 //! What the formulations share: the clips a motion is fitted in, what stage 3
-//! gives back, and the contact probabilities of a clip's rollout.
+//! gives back, and how a clip's result is written into it.
 
-use phasemp_prior::state::{Placement, States};
+use phasemp_prior::state::{Placement, States, JOINTS};
 
-use crate::energy::Terms;
-use crate::kernels::Unroll;
+use super::config::Schedule;
+use crate::energy::{Observations, Terms};
+use crate::error::{FitError, Result};
+use crate::kernels::{FrozenPrior, Unroll};
+use crate::stage2::Initialisation;
 
 /// What stage 3 gives back.
 #[derive(Clone, Debug)]
@@ -74,28 +77,110 @@ pub fn clip_spans(frames: usize, clip_frames: usize, full_pose: &[f32]) -> Vec<(
     spans
 }
 
+/// The clips of [`clip_spans`] for a fit of `init` to `obs`, after checking
+/// that both cover the same frames and that the schedule's clips are at least
+/// one frame long.
+pub(crate) fn clips_of(
+    init: &Initialisation,
+    obs: &Observations,
+    schedule: &Schedule,
+) -> Result<Vec<(usize, usize)>> {
+    let frames = init.states.frames();
+    if obs.frames() != frames {
+        return Err(FitError::Input(format!(
+            "observations cover {} frames, the motion has {frames}",
+            obs.frames()
+        )));
+    }
+    if schedule.clip_frames == 0 {
+        return Err(FitError::Input("clip_frames must be ≥ 1".into()));
+    }
+    Ok(clip_spans(
+        frames,
+        schedule.clip_frames,
+        &obs.rotation_weights,
+    ))
+}
+
 fn sigmoid(x: f32) -> f32 {
     1.0 / (1.0 + (-x).exp())
 }
 
-/// Writes the contact probabilities of a clip's frames `first + 1 … first +
-/// steps` from the last forward pass of `u` into `contacts` (`[frames * c]`);
-/// the motion's frame 0 copies frame 1.
-pub(crate) fn write_contacts(
-    u: &Unroll,
-    first: usize,
-    steps: usize,
+/// The [`Stage3Result`] as it is written, clip after clip: frames no clip
+/// covers keep the initialisation's states and phase.
+pub(crate) struct ResultWriter {
+    fps: f32,
+    start: Placement,
+    /// State, phase-feature and contact widths.
+    sd: usize,
+    p: usize,
     c: usize,
-    contacts: &mut [f32],
-) {
-    for t in 1..=steps {
-        for (ci, v) in u.logits(t).iter().enumerate() {
-            contacts[(first + t) * c + ci] = sigmoid(*v);
+    states: Vec<f32>,
+    contacts: Vec<f32>,
+    phase: Vec<f32>,
+    clips: Vec<ClipReport>,
+    world: Vec<glam::Vec3>,
+}
+
+impl ResultWriter {
+    pub(crate) fn new(net: &FrozenPrior, init: &Initialisation) -> ResultWriter {
+        let frames = init.states.frames();
+        ResultWriter {
+            fps: init.states.fps,
+            start: init.start,
+            sd: net.state_dim(),
+            p: net.phase_features(),
+            c: net.contacts(),
+            states: init.states.values.clone(),
+            contacts: vec![0.0; frames * net.contacts()],
+            phase: init.phase.clone(),
+            clips: Vec::new(),
+            world: vec![glam::Vec3::ZERO; frames * JOINTS],
         }
     }
-    if first == 0 {
-        let (head, tail) = contacts.split_at_mut(c);
-        head.copy_from_slice(&tail[..c]);
+
+    /// Writes the clip `report` describes (frames `first_frame …
+    /// first_frame + frames − 1`) from the last forward pass of `u`, the kept
+    /// iterate, with the phase features it read (`[frames * p]`, the clip's
+    /// first frame first; that frame keeps what is written); the contact
+    /// probabilities come from `u`'s logits (the motion's frame 0 copies
+    /// frame 1). Returns where the clip's last frame stands: the next clip's
+    /// start.
+    pub(crate) fn write(&mut self, u: &Unroll, phase: &[f32], report: ClipReport) -> Placement {
+        let (sd, p, c) = (self.sd, self.p, self.c);
+        let (first, steps) = (report.first_frame, report.frames - 1);
+        let last = first + steps;
+        self.states[first * sd..(last + 1) * sd].copy_from_slice(&u.raw);
+        self.world[first * JOINTS..(last + 1) * JOINTS].copy_from_slice(&u.world);
+        self.phase[(first + 1) * p..(last + 1) * p].copy_from_slice(&phase[p..]);
+        for t in 1..=steps {
+            for (ci, v) in u.logits(t).iter().enumerate() {
+                self.contacts[(first + t) * c + ci] = sigmoid(*v);
+            }
+        }
+        if first == 0 {
+            let (head, tail) = self.contacts.split_at_mut(c);
+            head.copy_from_slice(&tail[..c]);
+        }
+        self.clips.push(report);
+        Placement {
+            ground: u.grounds[steps],
+            heading: u.headings[steps],
+        }
+    }
+
+    pub(crate) fn finish(self) -> Stage3Result {
+        Stage3Result {
+            states: States {
+                fps: self.fps,
+                values: self.states,
+            },
+            start: self.start,
+            contacts: self.contacts,
+            phase: self.phase,
+            clips: self.clips,
+            world: self.world,
+        }
     }
 }
 

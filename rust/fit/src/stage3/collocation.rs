@@ -21,10 +21,9 @@
 //! is no rollout to stabilise). The best iterate is kept; a non-finite or
 //! exploding energy stops the clip there.
 
-use phasemp_prior::state::{Placement, States, JOINTS};
 use phasemp_prior::stats::NormStats;
 
-use super::clips::{clip_spans, write_contacts, ClipReport, Stage3Result};
+use super::clips::{clips_of, ClipReport, ResultWriter, Stage3Result};
 use super::config::Stage3Config;
 use crate::control::Control;
 use crate::energy::{evaluate, Observations, Terms};
@@ -58,30 +57,15 @@ pub fn run(
     rho: f32,
     control: &mut Control,
 ) -> Result<Stage3Result> {
-    let (sd, l, p, c) = (
-        net.state_dim(),
-        net.latent(),
-        net.phase_features(),
-        net.contacts(),
-    );
-    let frames = init.states.frames();
+    let (sd, l, p) = (net.state_dim(), net.latent(), net.phase_features());
     let fps = init.states.fps;
-    if obs.frames() != frames {
-        return Err(FitError::Input(format!(
-            "observations cover {} frames, the motion has {frames}",
-            obs.frames()
-        )));
-    }
+    let s = cfg.schedule;
+    let spans = clips_of(init, obs, &s)?;
     if !(rho.is_finite() && rho >= 0.0) {
         return Err(FitError::Input(format!(
             "the dynamics weight must be ≥ 0, not {rho}"
         )));
     }
-    let s = cfg.schedule;
-    if s.clip_frames == 0 {
-        return Err(FitError::Input("clip_frames must be ≥ 1".into()));
-    }
-    let spans = clip_spans(frames, s.clip_frames, &obs.rotation_weights);
     let clips = spans.len();
     let iterations = s.iterations_per_clip();
     let total_iterations = clips * iterations;
@@ -91,11 +75,7 @@ pub fn run(
     for frame in normalised.chunks_mut(sd) {
         stats.normalise_state(frame);
     }
-    let mut out = init.states.values.clone();
-    let mut contacts = vec![0.0f32; frames * c];
-    let mut out_phase = init.phase.clone();
-    let mut reports = Vec::with_capacity(clips);
-    let mut world = vec![glam::Vec3::ZERO; frames * JOINTS];
+    let mut result = ResultWriter::new(net, init);
     let mut start = init.start;
 
     for (k, &(first, last)) in spans.iter().enumerate() {
@@ -176,30 +156,16 @@ pub fn run(
             FitError::Input("the energy was not finite at the first iterate (NaN in the observations or the initialisation?)".into())
         })?;
         score(&mut u, &mut g, &best_x, &best_z, &best_p);
-        out[first * sd..(last + 1) * sd].copy_from_slice(&u.raw);
-        world[first * JOINTS..(last + 1) * JOINTS].copy_from_slice(&u.world);
         normalised[first * sd..(last + 1) * sd].copy_from_slice(&best_x);
-        out_phase[(first + 1) * p..(last + 1) * p].copy_from_slice(&best_p[p..]);
-        write_contacts(&u, first, steps, c, &mut contacts);
-        reports.push(ClipReport {
+        let report = ClipReport {
             first_frame: first,
             frames: steps + 1,
             initial,
             best: best_terms,
             diverged,
-        });
-        start = Placement {
-            ground: u.grounds[steps],
-            heading: u.headings[steps],
         };
+        start = result.write(&u, &best_p, report);
     }
     control.tick(total_iterations, total_iterations)?;
-    Ok(Stage3Result {
-        states: States { fps, values: out },
-        start: init.start,
-        contacts,
-        phase: out_phase,
-        clips: reports,
-        world,
-    })
+    Ok(result.finish())
 }

@@ -9,10 +9,10 @@
 //! iterate of the full-clip iterations is kept, and a non-finite or exploding
 //! energy stops the clip there.
 
-use phasemp_prior::state::{Placement, States, JOINTS};
+use phasemp_prior::state::Placement;
 use phasemp_prior::stats::NormStats;
 
-use super::clips::{clip_spans, write_contacts, ClipReport, Stage3Result};
+use super::clips::{clips_of, ClipReport, ResultWriter, Stage3Result};
 use super::config::{Optimiser, Stage3Config};
 use crate::control::Control;
 use crate::energy::{evaluate, Observations, Terms};
@@ -33,27 +33,13 @@ pub fn run(
     cfg: &Stage3Config,
     control: &mut Control,
 ) -> Result<Stage3Result> {
-    let (sd, l, p, c) = (
-        net.state_dim(),
-        net.latent(),
-        net.phase_features(),
-        net.contacts(),
-    );
-    let frames = init.states.frames();
+    let (sd, l, p) = (net.state_dim(), net.latent(), net.phase_features());
     let fps = init.states.fps;
-    if obs.frames() != frames {
-        return Err(FitError::Input(format!(
-            "observations cover {} frames, the motion has {frames}",
-            obs.frames()
-        )));
-    }
     let s = cfg.schedule;
-    if s.clip_frames == 0 || s.warm_frames == 0 {
-        return Err(FitError::Input(
-            "clip_frames and warm_frames must be ≥ 1".into(),
-        ));
+    let spans = clips_of(init, obs, &s)?;
+    if s.warm_frames == 0 {
+        return Err(FitError::Input("warm_frames must be ≥ 1".into()));
     }
-    let spans = clip_spans(frames, s.clip_frames, &obs.rotation_weights);
     let clips = spans.len();
     let per_clip = match cfg.optimiser {
         Optimiser::Adam => s.iterations_per_clip(),
@@ -62,11 +48,7 @@ pub fn run(
     let total_iterations = clips * per_clip;
     let mut done = 0usize;
 
-    let mut out = init.states.values.clone();
-    let mut contacts = vec![0.0f32; frames * c];
-    let mut out_phase = init.phase.clone();
-    let mut reports = Vec::with_capacity(clips);
-    let mut world = vec![glam::Vec3::ZERO; frames * JOINTS];
+    let mut result = ResultWriter::new(net, init);
     let mut x0: Vec<f32> = init.states.frame(0).to_vec();
     stats.normalise_state(&mut x0);
     let mut start = init.start;
@@ -242,33 +224,19 @@ pub fn run(
         };
         let mut u = Unroll::new(net, steps);
         u.forward(net, stats, &bx, &bz, &bp, start, fps);
-        out[first * sd..(last + 1) * sd].copy_from_slice(&u.raw);
-        world[first * JOINTS..(last + 1) * JOINTS].copy_from_slice(&u.world);
-        out_phase[(first + 1) * p..(last + 1) * p].copy_from_slice(&bp[p..]);
-        write_contacts(&u, first, steps, c, &mut contacts);
-        reports.push(ClipReport {
+        let report = ClipReport {
             first_frame: first,
             frames: steps + 1,
             initial,
             best: best_terms,
             diverged,
-        });
-        // The next clip starts from this clip's last frame.
-        x0.copy_from_slice(&u.states[steps * sd..]);
-        start = Placement {
-            ground: u.grounds[steps],
-            heading: u.headings[steps],
         };
+        // The next clip starts from this clip's last frame.
+        start = result.write(&u, &bp, report);
+        x0.copy_from_slice(&u.states[steps * sd..]);
     }
     control.tick(total_iterations, total_iterations)?;
-    Ok(Stage3Result {
-        states: States { fps, values: out },
-        start: init.start,
-        contacts,
-        phase: out_phase,
-        clips: reports,
-        world,
-    })
+    Ok(result.finish())
 }
 
 /// One clip of shooting, as L-BFGS sees it: the variables `[x_0 (when
