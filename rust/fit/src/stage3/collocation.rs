@@ -121,9 +121,7 @@ pub fn run(
                 initial = terms;
                 reference = total;
             }
-            if !total.is_finite()
-                || (reference.is_finite() && total > cfg.divergence_factor * reference.max(1e-6))
-            {
+            if cfg.diverged(total, reference) {
                 diverged = it > 0 || !total.is_finite();
                 break;
             }

@@ -106,6 +106,13 @@ impl Stage3Config {
         }
     }
 
+    /// Whether an iterate's energy `total` ends a clip: not finite, or above
+    /// `divergence_factor` times the clip's starting energy `reference`.
+    pub fn diverged(&self, total: f64, reference: f64) -> bool {
+        !total.is_finite()
+            || (reference.is_finite() && total > self.divergence_factor * reference.max(1e-6))
+    }
+
     /// The same with collocation's dynamics weight set to `dynamics`.
     pub fn with_dynamics(mut self, dynamics: f32) -> Stage3Config {
         self.formulation = Formulation::Collocation { dynamics };

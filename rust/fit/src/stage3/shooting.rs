@@ -17,7 +17,7 @@ use super::config::{Optimiser, Stage3Config};
 use crate::control::Control;
 use crate::energy::{evaluate, Observations, Terms};
 use crate::error::{FitError, Result};
-use crate::kernels::{FrozenPrior, Unroll};
+use crate::kernels::{FrozenPrior, Gradients, Unroll};
 use crate::optim::adam::Adam;
 use crate::stage2::Initialisation;
 
@@ -62,6 +62,22 @@ pub fn run(
         let mut z = init.latents[first * l..last * l].to_vec();
         let target = &init.phase[first * p..(last + 1) * p];
         let mut phase = target.to_vec();
+        // The energy of a rollout of the clip's first `z.len() / l` steps.
+        let score = |u: &mut Unroll, g: &mut Gradients, x0: &[f32], z: &[f32], phase: &[f32]| {
+            u.forward(net, stats, x0, z, phase, start, fps);
+            evaluate(
+                u,
+                net,
+                stats,
+                obs,
+                first,
+                z,
+                phase,
+                &target[..phase.len()],
+                &cfg.weights,
+                g,
+            )
+        };
         let (bx, bz, bp, initial, best_terms, diverged) = if let Optimiser::Lbfgs { evaluations } =
             cfg.optimiser
         {
@@ -102,19 +118,7 @@ pub fn run(
                 control.tick(done, total_iterations)?;
                 done += 1;
                 let wp = (warm + 1) * p;
-                u.forward(net, stats, &x0, &z[..warm * l], &phase[..wp], start, fps);
-                let terms = evaluate(
-                    &u,
-                    net,
-                    stats,
-                    obs,
-                    first,
-                    &z[..warm * l],
-                    &phase[..wp],
-                    &target[..wp],
-                    &cfg.weights,
-                    &mut g,
-                );
+                let terms = score(&mut u, &mut g, &x0, &z[..warm * l], &phase[..wp]);
                 if !terms.total().is_finite() {
                     break;
                 }
@@ -150,28 +154,13 @@ pub fn run(
             for it in 0..s.latent_iterations + s.joint_iterations {
                 control.tick(done, total_iterations)?;
                 done += 1;
-                u.forward(net, stats, &x0, &z, &phase, start, fps);
-                let terms = evaluate(
-                    &u,
-                    net,
-                    stats,
-                    obs,
-                    first,
-                    &z,
-                    &phase,
-                    target,
-                    &cfg.weights,
-                    &mut g,
-                );
+                let terms = score(&mut u, &mut g, &x0, &z, &phase);
                 let total = terms.total();
                 if it == 0 {
                     initial = terms;
                     reference = total;
                 }
-                if !total.is_finite()
-                    || (reference.is_finite()
-                        && total > cfg.divergence_factor * reference.max(1e-6))
-                {
+                if cfg.diverged(total, reference) {
                     diverged = true;
                     break;
                 }
@@ -202,19 +191,7 @@ pub fn run(
             }
             // The last iterate, if it was never scored, gets one more evaluation.
             if !diverged {
-                u.forward(net, stats, &x0, &z, &phase, start, fps);
-                let terms = evaluate(
-                    &u,
-                    net,
-                    stats,
-                    obs,
-                    first,
-                    &z,
-                    &phase,
-                    target,
-                    &cfg.weights,
-                    &mut g,
-                );
+                let terms = score(&mut u, &mut g, &x0, &z, &phase);
                 if terms.total().is_finite() && best.as_ref().is_none_or(|b| terms.total() < b.0) {
                     best = Some((terms.total(), terms, x0.clone(), z.clone(), phase.clone()));
                 }
