@@ -4,11 +4,14 @@
 //! (normalised state units), next to `−log p(z_t | x_{t−1}, P_t)`.
 //!
 //! Why: the seed optimises `x_0` and `z_{1:T}` through the whole rollout
-//! ("shooting"). With the shipped decoder a change of the state grows about
-//! 300× per frame, so a 90-frame rollout drifts far from the stage-1 motion
-//! and its exact gradient overflows; each frame's latent then cannot pull it
-//! back. Collocation (multiple shooting with one-frame segments, a standard
-//! remedy for such stiff dynamics) keeps each frame's decoder step local:
+//! ("shooting"). With an earlier decoder (ω₀ = 60) a change of the state grew
+//! about 300× per frame, so a 90-frame rollout drifted far from the stage-1
+//! motion and its exact gradient overflowed; with the shipped priors a
+//! rollout no longer amplifies a change of its start, but it still drifts
+//! from the motion it starts on (docs/fit.md, "Collocation and shooting"), and
+//! shooting lands far behind collocation on val. Collocation (multiple
+//! shooting with one-frame segments, a standard remedy for stiff dynamics)
+//! keeps each frame's decoder step local:
 //! the optimisation starts at the stage-1 motion, the observations and the
 //! learned dynamics pull on each state directly, and no gradient crosses
 //! more than one step. As `ρ` grows the result tends to a rollout of the
