@@ -254,12 +254,24 @@ fn fit_phased(
         init.track = other.track;
         init.phase = other.phase;
     }
+    stage3_scored(models, &init, obs, &cfg.stage3, window)
+}
+
+/// Stage 3 from `init`: its total energy and how far (mm) its motion lies
+/// from `window`.
+fn stage3_scored(
+    models: &Models,
+    init: &stage2::Initialisation,
+    obs: &Observations,
+    cfg: &Stage3Config,
+    window: &phasemp_motion::Motion,
+) -> Result<(f64, f64), Box<dyn std::error::Error>> {
     let r = stage3::run(
         &models.net,
         models.prior.stats(),
-        &init,
+        init,
         obs,
-        &cfg.stage3,
+        cfg,
         &mut Control::none(),
     )?;
     let energy: f64 = r.clips.iter().map(|c| c.best.total()).sum();
@@ -499,16 +511,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let run =
                 |start: &phasemp_motion::Motion| -> Result<(f64, f64), Box<dyn std::error::Error>> {
                     let init = goal_initialise(g, start, curve)?;
-                    let r = stage3::run(
-                        &g.net,
-                        g.prior.stats(),
-                        &init,
-                        obs,
-                        &cfg.stage3,
-                        &mut Control::none(),
-                    )?;
-                    let energy: f64 = r.clips.iter().map(|c| c.best.total()).sum();
-                    Ok((energy, joint_mm(&r.world, &window.global_positions())))
+                    stage3_scored(g, &init, obs, &cfg.stage3, window)
                 };
             let a = run(curve)?;
             let b = run(window)?;

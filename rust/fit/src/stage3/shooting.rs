@@ -62,37 +62,21 @@ pub fn run(
         let mut z = init.latents[first * l..last * l].to_vec();
         let target = &init.phase[first * p..(last + 1) * p];
         let mut phase = target.to_vec();
-        // The energy of a rollout of the clip's first `z.len() / l` steps.
-        let score = |u: &mut Unroll, g: &mut Gradients, x0: &[f32], z: &[f32], phase: &[f32]| {
-            u.forward(net, stats, x0, z, phase, start, fps);
-            evaluate(
-                u,
-                net,
-                stats,
-                obs,
-                first,
-                z,
-                phase,
-                &target[..phase.len()],
-                &cfg.weights,
-                g,
-            )
+        let clip = ClipProblem {
+            net,
+            stats,
+            obs,
+            cfg,
+            first,
+            steps,
+            start,
+            fps,
+            target,
+            free_x0,
         };
         let (bx, bz, bp, initial, best_terms, diverged) = if let Optimiser::Lbfgs { evaluations } =
             cfg.optimiser
         {
-            let clip = ClipProblem {
-                net,
-                stats,
-                obs,
-                cfg,
-                first,
-                steps,
-                start,
-                fps,
-                target,
-                free_x0,
-            };
             let (initial, best_terms) = clip.lbfgs(
                 evaluations.max(3),
                 &mut x0,
@@ -118,7 +102,7 @@ pub fn run(
                 control.tick(done, total_iterations)?;
                 done += 1;
                 let wp = (warm + 1) * p;
-                let terms = score(&mut u, &mut g, &x0, &z[..warm * l], &phase[..wp]);
+                let terms = clip.score(&mut u, &mut g, &x0, &z[..warm * l], &phase[..wp]);
                 if !terms.total().is_finite() {
                     break;
                 }
@@ -154,7 +138,7 @@ pub fn run(
             for it in 0..s.latent_iterations + s.joint_iterations {
                 control.tick(done, total_iterations)?;
                 done += 1;
-                let terms = score(&mut u, &mut g, &x0, &z, &phase);
+                let terms = clip.score(&mut u, &mut g, &x0, &z, &phase);
                 let total = terms.total();
                 if it == 0 {
                     initial = terms;
@@ -191,7 +175,7 @@ pub fn run(
             }
             // The last iterate, if it was never scored, gets one more evaluation.
             if !diverged {
-                let terms = score(&mut u, &mut g, &x0, &z, &phase);
+                let terms = clip.score(&mut u, &mut g, &x0, &z, &phase);
                 if terms.total().is_finite() && best.as_ref().is_none_or(|b| terms.total() < b.0) {
                     best = Some((terms.total(), terms, x0.clone(), z.clone(), phase.clone()));
                 }
@@ -216,9 +200,9 @@ pub fn run(
     Ok(result.finish())
 }
 
-/// One clip of shooting, as L-BFGS sees it: the variables `[x_0 (when
-/// free), z_{1:n}, P_{0:n}]` (phase only with a phase rate > 0) of the first
-/// `n` steps, packed into one vector.
+/// One clip of shooting: what its energy reads, for Adam and L-BFGS. L-BFGS
+/// sees the variables `[x_0 (when free), z_{1:n}, P_{0:n}]` (phase only with
+/// a phase rate > 0) of the first `n` steps packed into one vector.
 struct ClipProblem<'a> {
     net: &'a FrozenPrior,
     stats: &'a NormStats,
@@ -289,31 +273,38 @@ impl ClipProblem<'_> {
         Ok((initial, self.terms(self.steps, x0, z, phase)))
     }
 
-    fn terms(&self, n: usize, x0: &[f32], z: &[f32], phase: &[f32]) -> Terms {
-        let (l, p) = (self.net.latent(), self.net.phase_features());
-        let mut u = Unroll::new(self.net, n);
-        let mut g = u.gradients(self.net);
-        u.forward(
-            self.net,
-            self.stats,
-            x0,
-            &z[..n * l],
-            &phase[..(n + 1) * p],
-            self.start,
-            self.fps,
-        );
+    /// The energy of the rollout of the clip's first `n` steps from `x0`
+    /// under latents `z` (`[n * l]`) and phase features `phase` (`[(n + 1) *
+    /// p]`), its gradients left in `g`; `u` is an [`Unroll`] of `n` steps.
+    fn score(
+        &self,
+        u: &mut Unroll,
+        g: &mut Gradients,
+        x0: &[f32],
+        z: &[f32],
+        phase: &[f32],
+    ) -> Terms {
+        u.forward(self.net, self.stats, x0, z, phase, self.start, self.fps);
         evaluate(
-            &u,
+            u,
             self.net,
             self.stats,
             self.obs,
             self.first,
-            &z[..n * l],
-            &phase[..(n + 1) * p],
-            &self.target[..(n + 1) * p],
+            z,
+            phase,
+            &self.target[..phase.len()],
             &self.cfg.weights,
-            &mut g,
+            g,
         )
+    }
+
+    /// [`Self::score`] of the first `n` steps of the clip's variables.
+    fn terms(&self, n: usize, x0: &[f32], z: &[f32], phase: &[f32]) -> Terms {
+        let (l, p) = (self.net.latent(), self.net.phase_features());
+        let mut u = Unroll::new(self.net, n);
+        let mut g = u.gradients(self.net);
+        self.score(&mut u, &mut g, x0, &z[..n * l], &phase[..(n + 1) * p])
     }
 
     /// One L-BFGS run over the first `n` steps; `with_x0`: `x_0` moves too
@@ -379,19 +370,7 @@ impl ClipProblem<'_> {
             for (dst, src) in bp[..np].iter_mut().zip(&v[nx + nz..]) {
                 *dst = *src as f32;
             }
-            u.forward(self.net, self.stats, &bx, &bz, &bp, self.start, self.fps);
-            let terms = evaluate(
-                &u,
-                self.net,
-                self.stats,
-                self.obs,
-                self.first,
-                &bz,
-                &bp,
-                &self.target[..(n + 1) * p],
-                &self.cfg.weights,
-                &mut g,
-            );
+            let terms = self.score(&mut u, &mut g, &bx, &bz, &bp);
             let total = terms.total();
             if !total.is_finite() {
                 return Ok(f64::INFINITY);
