@@ -1,5 +1,6 @@
 //! `phasemp train <network>`: training PhaseMP's networks, one module per network.
 
+pub mod completion;
 pub mod pae;
 pub mod prior;
 
@@ -20,12 +21,16 @@ pub enum TrainCommand {
     Pae(pae::Args),
     /// Train the motion prior (phase-conditioned CVAE; --no-phase for the ablation).
     Prior(prior::Args),
+    /// Train the completion network (every task from one model; --no-phase for the ablation,
+    /// --init shipped to fine-tune on your own data).
+    Completion(completion::Args),
 }
 
 pub fn run(a: Args) -> Result<()> {
     match a.command {
         TrainCommand::Pae(a) => pae::run(a),
         TrainCommand::Prior(a) => prior::run(a),
+        TrainCommand::Completion(a) => completion::run(a),
     }
 }
 

@@ -1,0 +1,176 @@
+//! The network's shape ([`CompletionConfig`]) and training settings ([`TrainingConfig`]).
+
+use burn::config::Config;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{CompletionError, Result};
+use crate::features::{INPUT, OUTPUT};
+
+/// Phase features per frame with the default PAE (8 channels).
+pub const PHASE_FEATURES: usize = 24;
+
+/// The completion network: a per-frame embedding, `dilations.len()` residual
+/// temporal blocks (each a kernel-3 convolution over frames at its dilation,
+/// written as a shift-and-concatenate and a two-layer MLP, pre-LayerNorm), a
+/// LayerNorm and a linear output layer (zero at initialisation, so an
+/// untrained network returns the classical fill).
+///
+/// With dilations 1, 2, 4, 8, 16, 32 a frame sees ±63 frames (about 2 s at
+/// 30 fps). `phase_features = 0` is the no-phase ablation.
+#[derive(Config, Debug, PartialEq)]
+pub struct CompletionConfig {
+    #[config(default = 24)]
+    pub phase_features: usize,
+    /// Width of the per-frame features between blocks.
+    #[config(default = 128)]
+    pub width: usize,
+    /// Hidden width of each block's MLP.
+    #[config(default = 256)]
+    pub hidden: usize,
+    /// Dilation of each block's temporal convolution, frames.
+    #[config(default = "vec![1, 2, 4, 8, 16, 32, 1, 4]")]
+    pub dilations: Vec<usize>,
+    /// Frame rate the network works at.
+    #[config(default = 30.0)]
+    pub fps: f32,
+    /// Longest window completed in one pass, frames.
+    #[config(default = 121)]
+    pub max_frames: usize,
+}
+
+impl CompletionConfig {
+    pub fn no_phase() -> CompletionConfig {
+        CompletionConfig::new().with_phase_features(0)
+    }
+
+    pub fn uses_phase(&self) -> bool {
+        self.phase_features > 0
+    }
+
+    /// Input values per frame.
+    pub fn input(&self) -> usize {
+        INPUT + self.phase_features
+    }
+
+    pub fn output(&self) -> usize {
+        OUTPUT
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        let bad = |m: String| Err(CompletionError::Invalid(m));
+        if self.width == 0 || self.hidden == 0 {
+            return bad("width and hidden must be positive".into());
+        }
+        if self.dilations.is_empty() || self.dilations.contains(&0) {
+            return bad("dilations must be a non-empty list of positive frame counts".into());
+        }
+        if !(self.fps > 0.0) {
+            return bad(format!("fps {} must be positive", self.fps));
+        }
+        if self.max_frames < 64 {
+            return bad(format!(
+                "max_frames {} is below the PAE's 61-frame minimum margin (64)",
+                self.max_frames
+            ));
+        }
+        Ok(())
+    }
+
+    /// A fingerprint of the shape, stored with the weights.
+    pub fn signature(&self) -> Vec<f32> {
+        let mut v = vec![
+            self.phase_features as f32,
+            self.width as f32,
+            self.hidden as f32,
+            self.dilations.len() as f32,
+        ];
+        v.extend(self.dilations.iter().map(|&d| d as f32));
+        v
+    }
+}
+
+/// How to train ([`crate::training::train`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainingConfig {
+    pub model: CompletionConfig,
+    /// Windows per optimiser step.
+    pub batch_size: usize,
+    /// Optimiser steps per epoch (validation and a checkpoint after each).
+    pub steps_per_epoch: usize,
+    pub epochs: usize,
+    pub learning_rate: f64,
+    /// Linear warm-up steps before the cosine decay.
+    pub warmup_steps: usize,
+    pub weight_decay: f32,
+    pub grad_clip: f32,
+    /// Window lengths a batch is drawn at (one per batch, in turn).
+    pub window_frames: Vec<usize>,
+    /// Time-warp augmentation: a window plays at a speed drawn from `[1/s, s]`.
+    pub max_speed_factor: f32,
+    /// Left–right mirrored clips join the training set.
+    pub mirror: bool,
+    /// Loss weights: joint positions (per cm), velocities (per cm/frame), rotations (matrix entries).
+    pub position_weight: f32,
+    pub velocity_weight: f32,
+    pub rotation_weight: f32,
+    /// Val windows per part (dataset-1, dataset-2) and task family.
+    pub val_windows: usize,
+    pub seed: u64,
+}
+
+impl TrainingConfig {
+    pub fn new(model: CompletionConfig) -> TrainingConfig {
+        TrainingConfig {
+            model,
+            batch_size: 32,
+            steps_per_epoch: 250,
+            epochs: 40,
+            learning_rate: 1e-3,
+            warmup_steps: 200,
+            weight_decay: 1e-4,
+            grad_clip: 1.0,
+            window_frames: vec![121, 91, 65],
+            max_speed_factor: 1.25,
+            mirror: true,
+            position_weight: 1.0,
+            velocity_weight: 1.0,
+            rotation_weight: 10.0,
+            val_windows: 24,
+            seed: 0,
+        }
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        self.model.validate()?;
+        let bad = |m: String| Err(CompletionError::Invalid(m));
+        if self.batch_size == 0 || self.steps_per_epoch == 0 || self.epochs == 0 {
+            return bad("batch size, steps per epoch and epochs must be positive".into());
+        }
+        if self.window_frames.is_empty()
+            || self
+                .window_frames
+                .iter()
+                .any(|&f| f < 64 || f > self.model.max_frames)
+        {
+            return bad(format!(
+                "window lengths {:?} must lie in 64..={}",
+                self.window_frames, self.model.max_frames
+            ));
+        }
+        if !(self.max_speed_factor >= 1.0) {
+            return bad("the speed factor must be at least 1".into());
+        }
+        Ok(())
+    }
+
+    /// Warm-up then cosine decay to 5 % of the peak.
+    pub fn learning_rate_at(&self, step: usize, total: usize) -> f64 {
+        if step < self.warmup_steps {
+            return self.learning_rate * (step + 1) as f64 / self.warmup_steps as f64;
+        }
+        let t = (step - self.warmup_steps) as f64
+            / (total.saturating_sub(self.warmup_steps)).max(1) as f64;
+        let c = 0.5 * (1.0 + (std::f64::consts::PI * t.min(1.0)).cos());
+        self.learning_rate * (0.05 + 0.95 * c)
+    }
+}

@@ -1,0 +1,138 @@
+//! The completion network as a burn module.
+//!
+//! ```text
+//! input [B, F, INPUT + P] ─ Linear ─> h [B, F, width]
+//! block (×dilations):  h += W₂ · GELU(W₁ · [LN(h)_{f−d}, LN(h)_f, LN(h)_{f+d}])   (zeros past the ends)
+//! LN ─ Linear (zero-initialised) ─> residual [B, F, OUTPUT]
+//! ```
+
+use burn::module::Param;
+use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
+use burn::prelude::*;
+use burn::tensor::activation::gelu;
+use burn::tensor::ops::PadMode;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::config::CompletionConfig;
+use crate::error::{CompletionError, Result};
+
+/// One residual temporal block.
+#[derive(Module, Debug)]
+pub struct TemporalBlock {
+    pub norm: LayerNorm,
+    pub mix: Linear,
+    pub project: Linear,
+    dilation: usize,
+}
+
+impl TemporalBlock {
+    /// # Shapes
+    /// `h`: `[B, F, width]` → `[B, F, width]`.
+    pub fn forward(&self, h: Tensor<3>) -> Tensor<3> {
+        let [_, frames, _] = h.dims();
+        let x = self.norm.forward(h.clone());
+        let d = self.dilation;
+        let padded = x
+            .clone()
+            .pad([(0, 0), (d, d), (0, 0)], PadMode::Constant(0.0));
+        let before = padded.clone().narrow(1, 0, frames); // x[f − d]
+        let after = padded.narrow(1, 2 * d, frames); // x[f + d]
+        let u = Tensor::cat(vec![before, x, after], 2);
+        h + self.project.forward(gelu(self.mix.forward(u)))
+    }
+}
+
+#[derive(Module, Debug)]
+pub struct CompletionNet {
+    pub embed: Linear,
+    pub blocks: Vec<TemporalBlock>,
+    pub norm: LayerNorm,
+    pub output: Linear,
+    /// [`CompletionConfig::signature`], stored with the weights and never trained.
+    signature: Param<Tensor<1>>,
+}
+
+impl CompletionConfig {
+    /// The module with seeded weights (Kaiming-uniform layers, zero output layer).
+    pub fn init(&self, device: &Device) -> CompletionNet {
+        self.init_seeded(device, 0)
+    }
+
+    pub fn init_seeded(&self, device: &Device, seed: u64) -> CompletionNet {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut linear = |i: usize, o: usize, scale: f32| {
+            let mut l = LinearConfig::new(i, o).init(device);
+            let bound = scale / (i as f32).sqrt();
+            let w: Vec<f32> = (0..i * o)
+                .map(|_| rng.random_range(-bound..=bound))
+                .collect();
+            l.weight = Param::from_data(TensorData::new(w, [i, o]), device);
+            l.bias = Some(Param::from_data(
+                TensorData::new(vec![0.0f32; o], [o]),
+                device,
+            ));
+            l
+        };
+        let w = self.width;
+        let embed = linear(self.input(), w, 3f32.sqrt());
+        let blocks = self
+            .dilations
+            .iter()
+            .map(|&dilation| TemporalBlock {
+                norm: LayerNormConfig::new(w).init(device),
+                mix: linear(3 * w, self.hidden, 6f32.sqrt()),
+                // Small so that the residual stream starts near the embedding.
+                project: linear(self.hidden, w, 0.5),
+                dilation,
+            })
+            .collect();
+        let mut output = linear(w, self.output(), 0.0);
+        output.weight = Param::from_data(
+            TensorData::new(vec![0.0f32; w * self.output()], [w, self.output()]),
+            device,
+        );
+        CompletionNet {
+            embed,
+            blocks,
+            norm: LayerNormConfig::new(w).init(device),
+            output,
+            signature: Param::from_tensor(Tensor::from_data(
+                TensorData::new(self.signature(), [self.signature().len()]),
+                device,
+            ))
+            .set_require_grad(false),
+        }
+    }
+}
+
+impl CompletionNet {
+    /// # Shapes
+    /// `input`: `[B, F, INPUT + P]` (normalised) → residual `[B, F, OUTPUT]`.
+    pub fn forward(&self, input: Tensor<3>) -> Tensor<3> {
+        let mut h = self.embed.forward(input);
+        for block in &self.blocks {
+            h = block.forward(h);
+        }
+        self.output.forward(self.norm.forward(h))
+    }
+
+    /// Checks the signature stored in the weights against `config`.
+    pub fn check_signature(&self, config: &CompletionConfig) -> Result<()> {
+        let stored: Vec<f32> = self
+            .signature
+            .val()
+            .into_data()
+            .try_into_vec::<f32>()
+            .map_err(|e| {
+                CompletionError::ConfigMismatch(format!("unreadable weights signature: {e:?}"))
+            })?;
+        let expected = config.signature();
+        if stored != expected {
+            return Err(CompletionError::ConfigMismatch(format!(
+                "the weights were made for the network with signature {stored:?}, not {expected:?}"
+            )));
+        }
+        Ok(())
+    }
+}
