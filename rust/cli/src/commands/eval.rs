@@ -372,6 +372,7 @@ pub fn run(a: Args) -> Result<()> {
     };
 
     let mut results: Vec<TaskResult> = Vec::new();
+    let mut nothing_fits: Vec<String> = Vec::new();
     for task in tasks {
         let variants = match &a.variant {
             Some(v) => vec![Variant::parse(task, v)?],
@@ -398,6 +399,15 @@ pub fn run(a: Args) -> Result<()> {
             eprintln!("note: no method selected runs task '{}'", task.name());
             continue;
         }
+        let (variants, skipped) = fitting_variants(&clips, variants, a.limit);
+        if !skipped.is_empty() {
+            eprintln!("{}", skipped_line(task, &skipped, &clips, &split));
+            nothing_fits.extend(
+                skipped
+                    .iter()
+                    .map(|v| format!("{} / {}", task.name(), v.name())),
+            );
+        }
         for variant in variants {
             for method in &methods {
                 let n = protocol::windows(&clips, variant, a.limit).len();
@@ -423,12 +433,49 @@ pub fn run(a: Args) -> Result<()> {
             }
         }
     }
+    if results.is_empty() && !nothing_fits.is_empty() {
+        bail!(
+            "no window of any variant asked for ({}) fits in a clip of {split} (its longest clip has {} frames)",
+            nothing_fits.join(", "),
+            longest(&clips)
+        );
+    }
     report::print_table(&results);
     if let Some(path) = &a.json {
         report::write_json(path, &results)?;
         println!("\nwrote {}", path.display());
     }
     Ok(())
+}
+
+/// The variants with at least one window in these clips, and those with none
+/// (BENCHMARKS.md keeps a window only if it fits in its clip).
+fn fitting_variants(
+    clips: &[Clip],
+    variants: Vec<Variant>,
+    limit: Option<usize>,
+) -> (Vec<Variant>, Vec<Variant>) {
+    variants
+        .into_iter()
+        .partition(|&v| !protocol::windows(clips, v, limit).is_empty())
+}
+
+fn longest(clips: &[Clip]) -> usize {
+    clips.iter().map(|c| c.motion.frames()).max().unwrap_or(0)
+}
+
+/// One line: which variants of a task are skipped and why.
+fn skipped_line(task: TaskKind, skipped: &[Variant], clips: &[Clip], split: &str) -> String {
+    let what: Vec<String> = skipped
+        .iter()
+        .map(|v| format!("{} ({} frames)", v.name(), v.window().0))
+        .collect();
+    format!(
+        "skipped {} variant {}: no window fits in any clip of {split} (the longest has {} frames)",
+        task.name(),
+        what.join(", "),
+        longest(clips)
+    )
 }
 
 #[cfg(test)]
