@@ -15,6 +15,14 @@ pub enum MotionError {
         line: usize,
         message: String,
     },
+    /// The ASF skeleton or AMC motion text is malformed (`path` is the file
+    /// the line is in: the `.asf` or the `.amc`).
+    #[error("{}line {line}: {message}", path_prefix(.path))]
+    Asf {
+        path: Option<PathBuf>,
+        line: usize,
+        message: String,
+    },
     /// A file could not be read or written.
     #[error("{}: {error}", .path.display())]
     Io {

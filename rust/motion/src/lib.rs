@@ -9,6 +9,8 @@
 //! * [`mirror`] — left–right mirroring (training augmentation).
 //! * [`resample`] — change of frame rate.
 //! * [`bvh`] — BVH reader and writer (any channel order and count, `.bvh.gz`).
+//! * [`asf`] — ASF/AMC reader (CMU's own format, `.amc.gz`).
+//! * [`formats`] — which files hold motion, and reading any of them.
 //! * [`retarget`] — bone maps, presets, the canonical skeleton, retargeting.
 //! * [`contacts`] — foot contact labels.
 //! * [`dataset`] — split lists, clip loading with a binary cache, windows,
@@ -17,11 +19,13 @@
 //! Units: metres, seconds, radians. Y is up. Internally every length is in
 //! metres; the BVH reader and writer convert from and to the file's unit.
 
+pub mod asf;
 pub mod bvh;
 pub mod contacts;
 pub mod dataset;
 pub mod error;
 pub mod fk;
+pub mod formats;
 pub mod heading;
 pub mod keyed;
 pub mod mirror;

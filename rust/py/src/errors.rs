@@ -144,7 +144,7 @@ impl From<Error> for PyErr {
     fn from(e: Error) -> PyErr {
         match e {
             Error::Motion(m) => match m {
-                MotionError::Bvh { .. } | MotionError::Io { .. } => {
+                MotionError::Bvh { .. } | MotionError::Asf { .. } | MotionError::Io { .. } => {
                     BvhError::new_err(m.to_string())
                 }
                 MotionError::BoneMap(_) => BoneMapError::new_err(m.to_string()),

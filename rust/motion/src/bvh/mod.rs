@@ -102,19 +102,32 @@ pub fn parse_bytes(bytes: &[u8], opts: &ReadOptions) -> Result<Motion> {
 /// Reads a `.bvh` file, or a gzip-compressed one (recognised by its magic bytes
 /// `1f 8b`, whatever its name). I/O and decompression errors are
 /// [`MotionError::Io`]; errors in the text are [`MotionError::Bvh`] with `path` set.
+///
+/// An ASF/AMC take (`.amc`, `.amc.gz`) is read too, on the skeleton found beside
+/// it ([`crate::asf::skeleton_beside`]), so that every reader of motion files
+/// takes CMU's own format; [`crate::formats::read`] also names the skeleton
+/// and reports the file's declared unit.
 pub fn read_file(path: &Path, opts: &ReadOptions) -> Result<Motion> {
+    if crate::asf::is_amc_name(path) {
+        return crate::formats::read(path, None, opts).map(|r| r.motion);
+    }
+    let bytes = read_bytes(path)?;
+    parse_bytes(&bytes, opts).map_err(|e| with_path(e, path))
+}
+
+/// The bytes of a file, decompressed when they start with the gzip magic bytes.
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>> {
     let raw = std::fs::read(path).map_err(|e| MotionError::io(path, e))?;
-    let bytes = if raw.starts_with(&[0x1f, 0x8b]) {
+    if raw.starts_with(&[0x1f, 0x8b]) {
         // Mocap text compresses roughly 4–6×; start with room for that.
         let mut out = Vec::with_capacity(raw.len().saturating_mul(5));
         flate2::read::MultiGzDecoder::new(raw.as_slice())
             .read_to_end(&mut out)
             .map_err(|e| MotionError::io(path, e))?;
-        out
+        Ok(out)
     } else {
-        raw
-    };
-    parse_bytes(&bytes, opts).map_err(|e| with_path(e, path))
+        Ok(raw)
+    }
 }
 
 /// Writes a motion as BVH text to `path`, gzip-compressed when the file name

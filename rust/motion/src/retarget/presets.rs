@@ -21,7 +21,10 @@
 //! | Foot_L | Foot_L | LeftFoot | LeftFoot | LeftFoot | DEF-foot.L | left_ankle |
 //! | Toes_L | Toes_L | LeftToe | LeftToeBase | LeftToeBase | DEF-toe.L | left_foot |
 //!
-//! and the same on the right (`_R`, `Right…`, `R…`, `.R`, `right_…`).
+//! and the same on the right (`_R`, `Right…`, `R…`, `.R`, `right_…`). CMU's own
+//! ASF files name the same bones `root`, `upperback`, `thorax`, `lowerneck`,
+//! `head`, `lclavicle`, `lhumerus`, `lradius`, `lwrist`, `lfemur`, `ltibia`,
+//! `lfoot`, `ltoes` (and `r…`); the CMU preset takes either spelling.
 //!
 //! # Matching names
 //! A skeleton's joint name matches a preset name when they are equal after
@@ -129,6 +132,34 @@ const CMU: [(&str, &str); 21] = [
     ("RightToeBase", "Toes_R"),
 ];
 
+/// CMU's own ASF skeleton (`root`, `lfemur`…), as [`crate::asf`] reads it.
+/// Its BVH conversion names the same bones `Hips`, `LeftUpLeg`…: `upperback`
+/// is its `Spine`, `thorax` its `Spine1`, `lowerneck` its `Neck` and `lwrist`
+/// its `LeftHand`.
+const CMU_ASF: [(&str, &str); 21] = [
+    ("root", "Hips"),
+    ("upperback", "Spine"),
+    ("thorax", "Chest"),
+    ("lowerneck", "Neck"),
+    ("head", "Head"),
+    ("lclavicle", "Shoulder_L"),
+    ("lhumerus", "UpperArm_L"),
+    ("lradius", "LowerArm_L"),
+    ("lwrist", "Hand_L"),
+    ("rclavicle", "Shoulder_R"),
+    ("rhumerus", "UpperArm_R"),
+    ("rradius", "LowerArm_R"),
+    ("rwrist", "Hand_R"),
+    ("lfemur", "UpperLeg_L"),
+    ("ltibia", "LowerLeg_L"),
+    ("lfoot", "Foot_L"),
+    ("ltoes", "Toes_L"),
+    ("rfemur", "UpperLeg_R"),
+    ("rtibia", "LowerLeg_R"),
+    ("rfoot", "Foot_R"),
+    ("rtoes", "Toes_R"),
+];
+
 const MIXAMO: [(&str, &str); 21] = [
     ("mixamorig:Hips", "Hips"),
     ("mixamorig:Spine1", "Spine"),
@@ -201,6 +232,12 @@ const SMPL: [(&str, &str); 21] = [
     ("right_foot", "Toes_R"),
 ];
 
+/// A preset's map (source, canonical) and its unmapped standard joints.
+type Spelling = (
+    &'static [(&'static str, &'static str); 21],
+    &'static [&'static str],
+);
+
 // Joints of each standard skeleton that no canonical joint takes; they count
 // towards detection only.
 const LAFAN1_EXTRA: &[&str] = &["Spine"];
@@ -215,6 +252,18 @@ const CMU_EXTRA: &[&str] = &[
     "RightFingerBase",
     "RFingers",
     "RThumb",
+];
+const CMU_ASF_EXTRA: &[&str] = &[
+    "lhipjoint",
+    "rhipjoint",
+    "lowerback",
+    "upperneck",
+    "lhand",
+    "lfingers",
+    "lthumb",
+    "rhand",
+    "rfingers",
+    "rthumb",
 ];
 const MIXAMO_EXTRA: &[&str] = &["mixamorig:Spine"];
 const RIGIFY_EXTRA: &[&str] = &["DEF-spine.001", "DEF-spine.005"];
@@ -273,30 +322,46 @@ impl Preset {
         }
     }
 
-    fn table(self) -> &'static [(&'static str, &'static str); 21] {
+    /// The preset's spellings of its skeleton: the map and the unmapped
+    /// standard joints of each. CMU has two: its BVH conversion's names and its
+    /// own ASF files' names.
+    fn spellings(self) -> &'static [Spelling] {
         match self {
-            Preset::Bandai => &BANDAI,
-            Preset::Lafan1 => &LAFAN1,
-            Preset::Cmu => &CMU,
-            Preset::Mixamo => &MIXAMO,
-            Preset::Rigify => &RIGIFY,
-            Preset::Smpl => &SMPL,
+            Preset::Bandai => &[(&BANDAI, &[])],
+            Preset::Lafan1 => &[(&LAFAN1, LAFAN1_EXTRA)],
+            Preset::Cmu => &[(&CMU, CMU_EXTRA), (&CMU_ASF, CMU_ASF_EXTRA)],
+            Preset::Mixamo => &[(&MIXAMO, MIXAMO_EXTRA)],
+            Preset::Rigify => &[(&RIGIFY, RIGIFY_EXTRA)],
+            Preset::Smpl => &[(&SMPL, SMPL_EXTRA)],
         }
     }
 
-    fn extra(self) -> &'static [&'static str] {
-        match self {
-            Preset::Bandai => &[],
-            Preset::Lafan1 => LAFAN1_EXTRA,
-            Preset::Cmu => CMU_EXTRA,
-            Preset::Mixamo => MIXAMO_EXTRA,
-            Preset::Rigify => RIGIFY_EXTRA,
-            Preset::Smpl => SMPL_EXTRA,
+    /// The spelling `skeleton` fits best (the first on a tie).
+    fn spelling_for(self, skeleton: &Skeleton) -> Spelling {
+        let all = self.spellings();
+        let found = |(table, extra): &Spelling| {
+            table
+                .iter()
+                .map(|p| p.0)
+                .chain(extra.iter().copied())
+                .filter(|n| find_joint(skeleton, n).is_some())
+                .count()
+        };
+        let mut best = all[0];
+        for s in &all[1..] {
+            if found(s) > found(&best) {
+                best = *s;
+            }
         }
+        best
+    }
+
+    fn table(self) -> &'static [(&'static str, &'static str); 21] {
+        self.spellings()[0].0
     }
 
     /// The preset's map onto the canonical skeleton, with the preset's standard
-    /// source names (Mixamo's with the `mixamorig:` prefix).
+    /// source names (Mixamo's with the `mixamorig:` prefix; CMU's BVH names).
     pub fn bone_map(self) -> BoneMap {
         BoneMap::new(self.table().iter().copied())
     }
@@ -306,22 +371,22 @@ impl Preset {
     /// `skeleton` lacks is dropped when its target is optional and kept as it is
     /// when required, so that [`BoneMap::validate`] names it.
     pub fn bone_map_for(self, skeleton: &Skeleton) -> BoneMap {
-        BoneMap::new(self.table().iter().filter_map(|&(src, tgt)| {
-            match find_joint(skeleton, src) {
-                Some(name) => Some((name.to_string(), tgt.to_string())),
-                None if canonical::is_required(tgt) => Some((src.to_string(), tgt.to_string())),
-                None => None,
-            }
-        }))
+        let (table, _) = self.spelling_for(skeleton);
+        BoneMap::new(
+            table
+                .iter()
+                .filter_map(|&(src, tgt)| match find_joint(skeleton, src) {
+                    Some(name) => Some((name.to_string(), tgt.to_string())),
+                    None if canonical::is_required(tgt) => Some((src.to_string(), tgt.to_string())),
+                    None => None,
+                }),
+        )
     }
 
-    /// How well `skeleton` fits this preset.
+    /// How well `skeleton` fits this preset (the spelling it fits best).
     pub fn score(self, skeleton: &Skeleton) -> PresetScore {
-        let names = self
-            .table()
-            .iter()
-            .map(|p| p.0)
-            .chain(self.extra().iter().copied());
+        let (table, extra) = self.spelling_for(skeleton);
+        let names = table.iter().map(|p| p.0).chain(extra.iter().copied());
         let (mut found, mut total) = (0, 0);
         for n in names {
             total += 1;
@@ -329,8 +394,7 @@ impl Preset {
                 found += 1;
             }
         }
-        let missing_required = self
-            .table()
+        let missing_required = table
             .iter()
             .filter(|(src, tgt)| canonical::is_required(tgt) && find_joint(skeleton, src).is_none())
             .map(|(src, _)| *src)
