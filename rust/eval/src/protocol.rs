@@ -166,17 +166,45 @@ impl Variant {
         }
     }
 
-    /// The metric names this variant reports, in order.
+    /// The metric names this variant reports, in order. `foot_skating_gt` is
+    /// the ground truth's own foot skating, beside the method's `foot_skating`.
     pub fn metric_names(self) -> &'static [&'static str] {
         match self.task() {
-            TaskKind::Transition => &["l2q", "l2p", "npss", "mpjpe", "foot_skating"],
-            TaskKind::Keys => &["mpjpe", "l2q", "npss", "foot_skating", "key_change"],
-            TaskKind::Denoise => &["mpjpe", "accel", "jitter", "foot_skating", "l2q"],
+            TaskKind::Transition => &[
+                "l2q",
+                "l2p",
+                "npss",
+                "mpjpe",
+                "foot_skating",
+                "foot_skating_gt",
+            ],
+            TaskKind::Keys => &[
+                "mpjpe",
+                "l2q",
+                "npss",
+                "foot_skating",
+                "foot_skating_gt",
+                "key_change",
+            ],
+            TaskKind::Denoise => &[
+                "mpjpe",
+                "accel",
+                "jitter",
+                "foot_skating",
+                "foot_skating_gt",
+                "l2q",
+            ],
             TaskKind::Occlusion => match self {
                 Variant::Lowerbody => &["mpjpe_occluded", "mpjpe_all"],
                 _ => &["mpjpe_gap", "accel"],
             },
-            TaskKind::Sparse => &["mpjpe_all", "mpjpe_unobserved", "accel", "foot_skating"],
+            TaskKind::Sparse => &[
+                "mpjpe_all",
+                "mpjpe_unobserved",
+                "accel",
+                "foot_skating",
+                "foot_skating_gt",
+            ],
             TaskKind::Video => &["mpjpe_root_rel", "pa_mpjpe", "root_traj", "accel"],
         }
     }
@@ -301,12 +329,16 @@ fn hide(mut positions: Vec<Vec3>, visible: &[bool]) -> Vec<Vec3> {
 }
 
 /// Scores one prediction against the window's ground truth.
+///
+/// `lowest`: the lowest height each toe reaches in the window's clip (foot
+/// contact is judged from it).
 fn score(
     variant: Variant,
     gt: &Motion,
     pred: &Prediction,
     stats: Option<&PositionStats>,
     keep_dump: bool,
+    lowest: &[f32],
 ) -> Result<WindowScore> {
     let s = &gt.skeleton;
     let joints = gt.joints();
@@ -317,6 +349,12 @@ fn score(
     let pp = &pred.positions;
     let mut npss = Npss::new();
     let mut key_change = 0.0;
+    let skating = |frames: Option<&[bool]>| -> Result<[Mean; 2]> {
+        Ok([
+            metrics::foot_skating_above(pp, &gt_p, s, frames, lowest)?,
+            metrics::foot_skating_above(&gt_p, &gt_p, s, frames, lowest)?,
+        ])
+    };
     let rot = |f: &dyn Fn(&[Quat]) -> Result<Mean>| -> Result<Mean> {
         match &pred_q {
             Some(q) => f(q),
@@ -336,13 +374,13 @@ fn score(
             }
             let l2q = rot(&|q| metrics::l2q(q, &gt_q, joints, Some(&mask)))?;
             let mpjpe = metrics::mpjpe(pp, &gt_p, joints, Some(&jmask))?;
-            let skate = metrics::foot_skating(pp, &gt_p, s, Some(&mask))?;
+            let [skate, skate_gt] = skating(Some(&mask))?;
             if variant.task() == TaskKind::Transition {
                 let l2p = match stats {
                     Some(st) => metrics::l2p(pp, &gt_p, st, Some(&mask))?,
                     None => Mean::EMPTY,
                 };
-                vec![l2q, l2p, Mean::EMPTY, mpjpe, skate]
+                vec![l2q, l2p, Mean::EMPTY, mpjpe, skate, skate_gt]
             } else {
                 for f in (0..frames).filter(|&f| !mask[f]) {
                     for j in 0..joints {
@@ -350,16 +388,20 @@ fn score(
                         key_change = f64::max(key_change, (pp[i] - gt_p[i]).length() as f64 * MM);
                     }
                 }
-                vec![mpjpe, l2q, Mean::EMPTY, skate, Mean::EMPTY]
+                vec![mpjpe, l2q, Mean::EMPTY, skate, skate_gt, Mean::EMPTY]
             }
         }
-        TaskKind::Denoise => vec![
-            metrics::mpjpe(pp, &gt_p, joints, None)?,
-            metrics::accel_error(pp, &gt_p, joints)?,
-            metrics::jitter(pp, joints)?,
-            metrics::foot_skating(pp, &gt_p, s, None)?,
-            rot(&|q| metrics::l2q(q, &gt_q, joints, None))?,
-        ],
+        TaskKind::Denoise => {
+            let [skate, skate_gt] = skating(None)?;
+            vec![
+                metrics::mpjpe(pp, &gt_p, joints, None)?,
+                metrics::accel_error(pp, &gt_p, joints)?,
+                metrics::jitter(pp, joints)?,
+                skate,
+                skate_gt,
+                rot(&|q| metrics::l2q(q, &gt_q, joints, None))?,
+            ]
+        }
         TaskKind::Occlusion => match variant {
             Variant::Lowerbody => {
                 let legs = joint_set(s, &LEG_JOINTS)?;
@@ -383,11 +425,13 @@ fn score(
             let trackers = joint_set(s, &SPARSE_TRACKERS)?;
             let hidden: Vec<bool> = trackers.iter().map(|t| !t).collect();
             let mask = frame_joint_mask(&vec![true; frames], &hidden);
+            let [skate, skate_gt] = skating(None)?;
             vec![
                 metrics::mpjpe(pp, &gt_p, joints, None)?,
                 metrics::mpjpe(pp, &gt_p, joints, Some(&mask))?,
                 metrics::accel_error(pp, &gt_p, joints)?,
-                metrics::foot_skating(pp, &gt_p, s, None)?,
+                skate,
+                skate_gt,
             ]
         }
         TaskKind::Video => vec![
@@ -453,6 +497,27 @@ pub fn run(protocol: &Protocol, variant: Variant, method: &dyn Method) -> Result
             protocol.split
         )));
     }
+    // Each clip's lowest toe heights, the floor its contacts are judged from
+    // (only for the clips that have windows and tasks that score skating).
+    let skates = variant.metric_names().contains(&"foot_skating");
+    let mut lowest: Vec<Vec<f32>> = vec![Vec::new(); protocol.clips.len()];
+    if skates {
+        let mut used: Vec<usize> = wins.iter().map(|w| w.clip).collect();
+        used.dedup();
+        let found: Vec<(usize, Vec<f32>)> = used
+            .par_iter()
+            .map(|&c| {
+                let m = &protocol.clips[c].motion;
+                Ok((
+                    c,
+                    metrics::lowest_toe_heights(&m.global_positions(), &m.skeleton)?,
+                ))
+            })
+            .collect::<Result<_>>()?;
+        for (c, h) in found {
+            lowest[c] = h;
+        }
+    }
     let started = Instant::now();
     let done = AtomicUsize::new(0);
     let scored: Vec<Option<WindowScore>> = wins
@@ -468,7 +533,14 @@ pub fn run(protocol: &Protocol, variant: Variant, method: &dyn Method) -> Result
             let obs = observe(variant, &gt, protocol.seed, i)?;
             let pred = method.predict(task, &obs)?;
             check_prediction(method.name(), &gt, &pred)?;
-            let s = score(variant, &gt, &pred, protocol.l2p_stats, protocol.keep_dump)?;
+            let s = score(
+                variant,
+                &gt,
+                &pred,
+                protocol.l2p_stats,
+                protocol.keep_dump,
+                &lowest[w.clip],
+            )?;
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(p) = protocol.progress {
                 p(n, wins.len());

@@ -53,7 +53,10 @@ pub use l2::{l2p, l2q, PositionStats, PositionStatsBuilder};
 pub use npss::{npss, Npss};
 pub use position::{mpjpe, mpjpe_root_relative, root_error};
 pub use procrustes::{pa_mpjpe, similarity_procrustes, Similarity};
-pub use skating::{foot_skating, FOOT_SKATING_JOINTS};
+pub use skating::{
+    foot_skating, foot_skating_above, lowest_toe_heights, CONTACT_ABOVE_LOWEST, CONTACT_SPEED,
+    FOOT_SKATING_JOINTS,
+};
 
 use std::iter::Sum;
 use std::ops::{Add, AddAssign};
