@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use phasemp_motion::bvh::{self, ReadOptions, WriteOptions};
+use phasemp_motion::formats;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyString};
 
@@ -27,12 +28,31 @@ fn write_opts(scale: f32, precision: usize) -> Result<WriteOptions> {
     Ok(WriteOptions { scale, precision })
 }
 
-/// Reads a `.bvh` or `.bvh.gz` file; lengths × `scale` (metres per file unit).
+/// Reads a `.bvh` or `.bvh.gz` file, or an ASF/AMC take (`.amc`, `.amc.gz`) on
+/// `skeleton` (an `.asf`; default: the one beside it, as CMU lays them out);
+/// lengths × `scale` (metres per file unit; default: 0.01 for BVH, the unit
+/// an ASF's `:units` state for AMC).
 #[pyfunction]
-#[pyo3(signature = (path, scale = 0.01))]
-pub fn load_bvh(py: Python<'_>, path: PathBuf, scale: f32) -> PyResult<PyMotion> {
+#[pyo3(signature = (path, scale = None, skeleton = None))]
+pub fn load_bvh(
+    py: Python<'_>,
+    path: PathBuf,
+    scale: Option<f32>,
+    skeleton: Option<PathBuf>,
+) -> PyResult<PyMotion> {
     run(py, || {
-        Ok(PyMotion::wrap(bvh::read_file(&path, &read_opts(scale)?)?))
+        if formats::format_of(&path) == Some(formats::Format::Amc) {
+            let r = formats::read(&path, skeleton.as_deref(), &read_opts(1.0)?)?;
+            let unit = match scale {
+                Some(s) => read_opts(s)?.scale,
+                None => r.unit.unwrap_or(0.01),
+            };
+            return Ok(PyMotion::wrap(r.motion.scaled(unit)));
+        }
+        Ok(PyMotion::wrap(bvh::read_file(
+            &path,
+            &read_opts(scale.unwrap_or(0.01))?,
+        )?))
     })
 }
 

@@ -136,6 +136,21 @@ pub fn run(a: Args) -> Result<()> {
     super::fit_io::writable(&report_path)?;
     let takes = find_bvh_files(&a.input)
         .with_context(|| format!("looking for takes in {}", a.input.display()))?;
+    // AMC takes are read by every other command; batch writes each result
+    // under the take's own name, which for an .amc would be BVH text in an
+    // .amc file, so they are named and left out.
+    let amc: Vec<String> = phasemp_motion::dataset::find_motion_files(&a.input)
+        .unwrap_or_default()
+        .into_iter()
+        .filter(|t| phasemp_motion::asf::is_amc_name(Path::new(t)))
+        .collect();
+    for t in &amc {
+        eprintln!(
+            "not used {t}: batch does not take .amc takes yet; convert it first (phasemp convert {} {}.bvh --to none)",
+            a.input.join(t).display(),
+            t.trim_end_matches(".gz").trim_end_matches(".amc")
+        );
+    }
     if takes.is_empty() {
         bail!("no .bvh or .bvh.gz files under {}", a.input.display());
     }

@@ -9,12 +9,16 @@ use phasemp_motion::resample::resample;
 use phasemp_motion::retarget::{self, canonical, BoneMap, Preset};
 use phasemp_motion::Skeleton;
 
-use crate::input::read_bvh;
+use crate::input::{read_bvh, read_motion};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Input BVH (.bvh or .bvh.gz).
+    /// Input BVH (.bvh or .bvh.gz), or an ASF/AMC take (.amc, .amc.gz).
     pub input: PathBuf,
+    /// The ASF skeleton of an .amc input (default: the one beside it, as CMU
+    /// lays them out: 01/01.asf beside 01/01_01.amc).
+    #[arg(long, value_name = "FILE.asf")]
+    pub skeleton: Option<PathBuf>,
     /// Output BVH (.bvh, or .bvh.gz to compress).
     pub output: PathBuf,
     /// Target skeleton: `canonical` (PhaseMP's T-pose skeleton), `none` (keep the
@@ -69,14 +73,15 @@ fn source_map(
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let (motion, detected) = read_bvh(&a.input, a.scale)?;
+    let input = read_motion(&a.input, a.skeleton.as_deref(), a.scale)?;
+    let (motion, detected) = (input.motion, input.preset);
     let unit_of = |scale: Option<f32>, preset: Option<Preset>| {
         scale.unwrap_or_else(|| preset.map_or(0.01, |p| p.default_scale()))
     };
     let mut out_unit = 0.01;
     let mut out = match a.to.as_str() {
         "none" => {
-            out_unit = unit_of(a.scale, detected);
+            out_unit = input.unit;
             motion
         }
         "canonical" => retarget::retarget(

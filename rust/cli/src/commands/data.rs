@@ -1,6 +1,7 @@
-//! `phasemp data DIR`: makes a folder of BVH files (any rig a preset or a
-//! bone map knows, any frame rate) ready for `phasemp eval` and `phasemp train`:
-//! checks every clip, writes train/val/test lists and `phasemp-data.json`.
+//! `phasemp data DIR`: makes a folder of motion files (BVH, or CMU's ASF/AMC;
+//! any rig a preset or a bone map knows, any frame rate) ready for `phasemp
+//! eval` and `phasemp train`: checks every clip, names every file it does not
+//! use and why, writes train/val/test lists and `phasemp-data.json`.
 
 use std::path::{Path, PathBuf};
 
@@ -19,8 +20,13 @@ const MARK: &str = "written by `phasemp data`";
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Folder of .bvh / .bvh.gz files (searched recursively).
+    /// Folder of .bvh / .bvh.gz files and .amc / .amc.gz takes with their .asf
+    /// (searched recursively).
     pub dir: PathBuf,
+    /// The ASF skeleton of .amc takes that have none beside them (CMU keeps
+    /// 01/01.asf beside 01/01_01.amc); saved in phasemp-data.json.
+    #[arg(long, value_name = "FILE.asf")]
+    pub skeleton: Option<PathBuf>,
     /// Bone map of the folder's rig: a preset name (bandai, lafan1, cmu, mixamo,
     /// rigify, smpl) or a JSON bone-map file. Default: detected per file.
     #[arg(long)]
@@ -37,6 +43,10 @@ pub struct Args {
     /// Clips with fewer frames than this at 30 fps are left out.
     #[arg(long, default_value_t = 31)]
     pub min_frames: usize,
+    /// Split take by take instead of by content group (done anyway when the
+    /// groups are too few to fill both train and val).
+    #[arg(long)]
+    pub by_take: bool,
     /// Check and report only; write nothing.
     #[arg(long)]
     pub dry_run: bool,
@@ -49,9 +59,22 @@ pub struct Args {
 }
 
 fn manifest(a: &Args) -> Result<DataManifest> {
+    let skeleton = match &a.skeleton {
+        None => None,
+        Some(p) => {
+            if !p.is_file() {
+                bail!("--skeleton {}: no such file", p.display());
+            }
+            // Relative to the data folder when it lies inside it.
+            let abs = std::fs::canonicalize(p).with_context(|| p.display().to_string())?;
+            let dir = std::fs::canonicalize(&a.dir).with_context(|| a.dir.display().to_string())?;
+            Some(abs.strip_prefix(&dir).map(Path::to_path_buf).unwrap_or(abs))
+        }
+    };
     let mut m = DataManifest {
         scale: a.scale,
         fps: MODEL_FPS,
+        skeleton,
         ..DataManifest::default()
     };
     match a
@@ -96,8 +119,8 @@ pub fn run(a: Args) -> Result<()> {
     if !a.dry_run {
         check_lists(&a.dir, a.force)?;
     }
-    let files = dataset::find_bvh_files(&a.dir)
-        .with_context(|| format!("looking for BVH files in {}", a.dir.display()))?;
+    let files = dataset::find_motion_files(&a.dir)
+        .with_context(|| format!("looking for motion files in {}", a.dir.display()))?;
     let pb = progress::bar(files.len() as u64, "checking");
     let cb = |done: usize, _: usize| pb.set_position(done as u64);
     let prepared = dataset::prepare_folder(
@@ -107,6 +130,7 @@ pub fn run(a: Args) -> Result<()> {
             val: a.val,
             test: a.test,
             min_frames: a.min_frames,
+            by_take: a.by_take,
             read: ReadOptions::default(),
             progress: Some(&cb),
         },
@@ -131,16 +155,54 @@ pub fn run(a: Args) -> Result<()> {
     for path in dataset::write_lists(&a.dir, &prepared, &manifest)? {
         println!("wrote {}", path.display());
     }
+    let eval_list = if prepared.list(Split::Val).is_empty() {
+        // One take only: nothing to hold out.
+        println!("val is empty (one usable take); the next step evaluates on train.txt");
+        " --list train.txt"
+    } else {
+        ""
+    };
     println!(
-        "next: phasemp eval keys --data {0}   |   phasemp train prior --data {0} --out runs/prior",
+        "next: phasemp eval keys --data {0}{eval_list}   |   phasemp train prior --data {0} --out runs/prior",
         a.dir.display()
     );
     Ok(())
 }
 
+/// The files not used, one line each; many of one kind (e.g. the label files
+/// beside every take) share a line that names the first few, and the JSON
+/// report (`--json`) names them all.
+fn report_ignored(ignored: &[(String, String)]) {
+    const EACH: usize = 8;
+    let mut by_reason: Vec<(&str, Vec<&str>)> = Vec::new();
+    for (name, why) in ignored {
+        match by_reason.iter_mut().find(|(w, _)| *w == why.as_str()) {
+            Some((_, names)) => names.push(name),
+            None => by_reason.push((why, vec![name])),
+        }
+    }
+    for (why, names) in by_reason {
+        if names.len() <= EACH {
+            for n in names {
+                eprintln!("not used {n}: {why}");
+            }
+        } else {
+            eprintln!(
+                "not used: {} files, {}, …: {why} (--json FILE names them all)",
+                names.len(),
+                names[..3].join(", ")
+            );
+        }
+    }
+}
+
 fn summarise(p: &Prepared) {
     for (name, why) in &p.rejected {
         eprintln!("left out {name}: {why}");
+    }
+    report_ignored(&p.ignored);
+    if let Some(why) = &p.by_take {
+        println!("split take by take, not by content group: {why}; takes of one content can then sit in train and val, so val figures can flatter a model");
     }
     for split in [Split::Train, Split::Val, Split::Test] {
         let clips: Vec<_> = p.clips.iter().filter(|c| c.split == split).collect();
@@ -158,9 +220,17 @@ fn summarise(p: &Prepared) {
             frames as f64 / MODEL_FPS as f64 / 60.0
         );
     }
+    let amc = p
+        .clips
+        .iter()
+        .filter(|c| phasemp_motion::asf::is_amc_name(Path::new(&c.name)))
+        .count();
     println!(
-        "{} clips usable, {} files left out",
+        "{} clips usable ({} BVH, {} AMC), {} motion files left out, {} other files not used",
         p.clips.len(),
-        p.rejected.len()
+        p.clips.len() - amc,
+        amc,
+        p.rejected.len(),
+        p.ignored.len()
     );
 }

@@ -13,14 +13,19 @@ use phasemp_motion::retarget;
 use phasemp_motion::Motion;
 use phasemp_prior::embedded::Shipped;
 
-use crate::input::read_bvh;
+use crate::input::read_motion;
 use crate::progress;
 
 /// Options every fitting subcommand takes.
 #[derive(clap::Args, Debug)]
 pub struct FitArgs {
-    /// Input BVH file (.bvh or .bvh.gz) on any skeleton a bone-map preset knows, at 30 fps.
+    /// Input BVH file (.bvh or .bvh.gz), or an ASF/AMC take (.amc, .amc.gz), on
+    /// any skeleton a bone-map preset knows, at 30 fps.
     pub input: PathBuf,
+    /// The ASF skeleton of an .amc input (default: the one beside it, as CMU
+    /// lays them out: 01/01.asf beside 01/01_01.amc).
+    #[arg(long, value_name = "FILE.asf")]
+    pub skeleton: Option<PathBuf>,
     /// Output BVH file, on the input's skeleton (the input is never changed).
     #[arg(long, short)]
     pub out: PathBuf,
@@ -52,7 +57,8 @@ pub fn read(a: &FitArgs) -> Result<Input> {
     if let Some(json) = &a.json {
         writable(json)?;
     }
-    let (original, preset) = read_bvh(&a.input, a.scale)?;
+    let input = read_motion(&a.input, a.skeleton.as_deref(), a.scale)?;
+    let original = input.motion;
     let canonical = retarget::to_canonical(&original)
         .with_context(|| format!("mapping {} onto the canonical skeleton", a.input.display()))?;
     if (canonical.fps - 30.0).abs() > 1e-3 {
@@ -63,9 +69,7 @@ pub fn read(a: &FitArgs) -> Result<Input> {
             a.input.display()
         );
     }
-    let unit = a
-        .scale
-        .unwrap_or_else(|| preset.map_or(0.01, |p| p.default_scale()));
+    let unit = input.unit;
     Ok(Input {
         original,
         canonical,

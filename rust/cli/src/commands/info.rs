@@ -1,14 +1,18 @@
-//! `phasemp info FILE.bvh`
+//! `phasemp info FILE.bvh` (or an ASF/AMC take `FILE.amc`)
 
 use std::path::PathBuf;
 
-use crate::input::read_bvh;
+use crate::input::read_motion;
 use anyhow::Result;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A BVH file (.bvh or .bvh.gz).
+    /// A BVH file (.bvh or .bvh.gz), or an ASF/AMC take (.amc, .amc.gz).
     pub file: PathBuf,
+    /// The ASF skeleton of an .amc take (default: the one beside it, as CMU
+    /// lays them out: 01/01.asf beside 01/01_01.amc).
+    #[arg(long, value_name = "FILE.asf")]
+    pub skeleton: Option<PathBuf>,
     /// File length unit in metres (0.01 for centimetres); default: the detected
     /// preset's unit.
     #[arg(long)]
@@ -16,7 +20,8 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let (m, preset) = read_bvh(&a.file, a.scale)?;
+    let input = read_motion(&a.file, a.skeleton.as_deref(), a.scale)?;
+    let (m, preset) = (input.motion, input.preset);
     let s = &m.skeleton;
     println!("{}", a.file.display());
     println!(

@@ -36,6 +36,10 @@ pub struct DataManifest {
     /// Frame rate every clip is resampled to.
     #[serde(default = "model_fps")]
     pub fps: f32,
+    /// The ASF skeleton of `.amc` takes that have none beside them (relative
+    /// to the data folder unless absolute).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub skeleton: Option<std::path::PathBuf>,
 }
 
 fn model_fps() -> f32 {
@@ -49,11 +53,23 @@ impl Default for DataManifest {
             bone_map: None,
             scale: None,
             fps: MODEL_FPS,
+            skeleton: None,
         }
     }
 }
 
 impl DataManifest {
+    /// The skeleton for `.amc` takes of the folder `dir`, as a path.
+    pub fn skeleton_in(&self, dir: &Path) -> Option<std::path::PathBuf> {
+        self.skeleton.as_ref().map(|s| {
+            if s.is_absolute() {
+                s.clone()
+            } else {
+                dir.join(s)
+            }
+        })
+    }
+
     /// Reads `dir/phasemp-data.json`; `Ok(None)` when the folder has none.
     pub fn read(dir: &Path) -> Result<Option<DataManifest>> {
         let path = dir.join(MANIFEST_FILE);
@@ -132,6 +148,19 @@ impl Conform {
     /// preset detected from its names, in that order. Errors name what is
     /// missing: no preset fits, a required joint unmapped.
     pub fn apply(&self, motion: Motion, read_scale: f32) -> Result<Motion> {
+        self.apply_declared(motion, read_scale, None)
+    }
+
+    /// [`Conform::apply`] for a file that declares its own unit (`declared`
+    /// metres per file unit: an ASF's `:units`), which then stands in for the
+    /// preset's guess (`self.scale` still decides when set).
+    pub fn apply_declared(
+        &self,
+        motion: Motion,
+        read_scale: f32,
+        declared: Option<f32>,
+    ) -> Result<Motion> {
+        let scale = self.scale.or(declared);
         let named_canonically = canonical::JOINT_NAMES
             .iter()
             .all(|n| motion.skeleton.index_of(n).is_some());
@@ -139,7 +168,7 @@ impl Conform {
             && self.bone_map.is_none()
             && matches!(self.preset, None | Some(Preset::Bandai));
         let motion = if keep_skeleton {
-            match self.scale {
+            match scale {
                 Some(s) => motion.scaled(s / read_scale),
                 None => motion,
             }
@@ -148,8 +177,7 @@ impl Conform {
                 Some(p) => Some(p),
                 None => Preset::detect(&motion.skeleton),
             };
-            let unit = self
-                .scale
+            let unit = scale
                 .or(preset.map(|p| p.default_scale()))
                 .unwrap_or(read_scale);
             let motion = if unit == read_scale {

@@ -9,14 +9,15 @@ use super::cache;
 use super::clip::{fold_root_into_child, Clip, Labels};
 use super::conform::{Conform, DataManifest};
 use super::split::read_split;
-use crate::bvh::{self, ReadOptions};
+use crate::bvh::ReadOptions;
 use crate::error::{MotionError, Result};
+use crate::formats;
 
 /// How to load a split.
 pub struct LoadOptions<'a> {
     /// Where the binary cache lives; `None` disables it.
     pub cache_dir: Option<PathBuf>,
-    /// BVH length unit → metres.
+    /// BVH length unit → metres (an AMC take's `:units` decide for it).
     pub read: ReadOptions,
     /// Fold a root with one child (Bandai's `joint_Root`) into that child.
     pub fold_root: bool,
@@ -45,15 +46,16 @@ impl Default for LoadOptions<'_> {
 /// another rig retargeted onto the canonical skeleton, see [`Conform::apply`]).
 pub fn load_clips(data_dir: &Path, list: &Path, opts: &LoadOptions) -> Result<Vec<Clip>> {
     let entries = read_split(list)?;
-    let conform = match &opts.conform {
-        Some(c) => c.clone(),
-        None => match DataManifest::read(data_dir)? {
-            Some(m) => m.conform()?,
-            None => Conform::default(),
-        },
+    let manifest = DataManifest::read(data_dir)?;
+    let conform = match (&opts.conform, &manifest) {
+        (Some(c), _) => c.clone(),
+        (None, Some(m)) => m.conform()?,
+        (None, None) => Conform::default(),
     };
+    // The skeleton of `.amc` takes with none beside them.
+    let skeleton = manifest.as_ref().and_then(|m| m.skeleton_in(data_dir));
     let tag = format!(
-        "scale={} fold_root={} conform={conform:?}",
+        "scale={} fold_root={} conform={conform:?} skeleton={skeleton:?}",
         opts.read.scale, opts.fold_root
     );
     let cache_file = match &opts.cache_dir {
@@ -71,15 +73,15 @@ pub fn load_clips(data_dir: &Path, list: &Path, opts: &LoadOptions) -> Result<Ve
     let clips = entries
         .par_iter()
         .map(|rel| {
-            let motion = bvh::read_file(&data_dir.join(rel), &opts.read)?;
+            let read = formats::read(&data_dir.join(rel), skeleton.as_deref(), &opts.read)?;
             let motion = if opts.fold_root {
-                fold_root_into_child(&motion)?
+                fold_root_into_child(&read.motion)?
             } else {
-                motion
+                read.motion
             };
             let name = rel.to_string_lossy().replace('\\', "/");
             let motion = conform
-                .apply(motion, opts.read.scale)
+                .apply_declared(motion, opts.read.scale, read.unit)
                 .map_err(|e| MotionError::Dataset(format!("{name}: {e}")))?;
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(p) = opts.progress {

@@ -18,8 +18,9 @@ use rayon::prelude::*;
 
 use super::clip::{fold_root_into_child, Labels};
 use super::conform::{Conform, DataManifest, MANIFEST_FILE};
-use crate::bvh::{self, ReadOptions};
+use crate::bvh::ReadOptions;
 use crate::error::{MotionError, Result};
+use crate::{asf, formats};
 
 /// Which split a clip goes to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -39,6 +40,8 @@ pub struct PrepareOptions<'a> {
     pub test: f64,
     /// Clips shorter than this (after resampling) are left out.
     pub min_frames: usize,
+    /// Split take by take instead of by content group (see [`Prepared::by_take`]).
+    pub by_take: bool,
     /// BVH unit when the manifest names none and no preset is detected.
     pub read: ReadOptions,
     /// Called with (files checked, files in all).
@@ -52,6 +55,7 @@ impl Default for PrepareOptions<'_> {
             val: 0.1,
             test: 0.1,
             min_frames: 31,
+            by_take: false,
             read: ReadOptions::default(),
             progress: None,
         }
@@ -73,8 +77,15 @@ pub struct PreparedClip {
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Prepared {
     pub clips: Vec<PreparedClip>,
-    /// Files left out, with the reason.
+    /// Motion files left out, with the reason.
     pub rejected: Vec<(String, String)>,
+    /// Every other file that is not used, with the reason (formats that are not
+    /// read, skeletons no take uses, files that are not motion).
+    pub ignored: Vec<(String, String)>,
+    /// Why the clips were split take by take rather than by content group
+    /// (`--by-take`, or too few groups to fill train and val); `None` when
+    /// split by group.
+    pub by_take: Option<String>,
 }
 
 impl Prepared {
@@ -91,6 +102,25 @@ impl Prepared {
 /// Every `.bvh` / `.bvh.gz` file under `dir` (recursively), relative to it,
 /// `/`-separated, in name order.
 pub fn find_bvh_files(dir: &Path) -> Result<Vec<String>> {
+    Ok(all_files(dir)?
+        .into_iter()
+        .filter(|f| is_bvh_name(Path::new(f)))
+        .collect())
+}
+
+/// Every motion file that is read ([`formats::is_motion_name`]: BVH and AMC
+/// takes) under `dir` (recursively), relative to it, `/`-separated, in name
+/// order.
+pub fn find_motion_files(dir: &Path) -> Result<Vec<String>> {
+    Ok(all_files(dir)?
+        .into_iter()
+        .filter(|f| formats::is_motion_name(Path::new(f)))
+        .collect())
+}
+
+/// Every file under `dir` (recursively), relative to it, `/`-separated, in
+/// name order.
+fn all_files(dir: &Path) -> Result<Vec<String>> {
     fn walk(root: &Path, dir: &Path, out: &mut Vec<String>) -> Result<()> {
         let entries = std::fs::read_dir(dir).map_err(|e| MotionError::io(dir, e))?;
         for entry in entries {
@@ -99,7 +129,7 @@ pub fn find_bvh_files(dir: &Path) -> Result<Vec<String>> {
             let kind = entry.file_type().map_err(|e| MotionError::io(&path, e))?;
             if kind.is_dir() {
                 walk(root, &path, out)?;
-            } else if is_bvh_name(&path) {
+            } else {
                 let rel = path.strip_prefix(root).unwrap_or(&path);
                 out.push(rel.to_string_lossy().replace('\\', "/"));
             }
@@ -110,6 +140,41 @@ pub fn find_bvh_files(dir: &Path) -> Result<Vec<String>> {
     walk(dir, dir, &mut out)?;
     out.sort();
     Ok(out)
+}
+
+/// Files of the folder that are not motion files read, with why, except what
+/// `phasemp data` itself writes and hidden files. `skeletons` are the `.asf`
+/// files the takes use.
+fn not_used(files: &[String], motions: &[String], skeletons: &[String]) -> Vec<(String, String)> {
+    let own = ["train.txt", "val.txt", "test.txt", MANIFEST_FILE];
+    let stem = |n: &str| {
+        let l = n.to_ascii_lowercase();
+        let l = l.strip_suffix(".gz").unwrap_or(&l).to_string();
+        l.rsplit_once('.').map_or(l.clone(), |(s, _)| s.to_string())
+    };
+    let motion_stems: std::collections::HashSet<String> = motions.iter().map(|m| stem(m)).collect();
+    files
+        .iter()
+        .filter(|f| !formats::is_motion_name(Path::new(f.as_str())))
+        .filter(|f| {
+            let base = f.rsplit('/').next().unwrap_or(f);
+            !own.contains(&base) && !base.starts_with('.')
+        })
+        .filter(|f| !skeletons.contains(f))
+        .map(|f| {
+            let path = Path::new(f.as_str());
+            let why = if let Some(advice) = formats::not_read(path) {
+                advice.to_string()
+            } else if asf::is_asf_name(path) {
+                "an ASF skeleton that no .amc take here uses".to_string()
+            } else if f.to_ascii_lowercase().ends_with(".json") && motion_stems.contains(&stem(f)) {
+                "labels beside a take (not read: a take's group comes from its name)".to_string()
+            } else {
+                "not a motion file (read: .bvh, .bvh.gz, .amc, .amc.gz with its .asf)".to_string()
+            };
+            (f.clone(), why)
+        })
+        .collect()
 }
 
 /// True for `*.bvh` and `*.bvh.gz` (any case).
@@ -128,9 +193,9 @@ pub fn group_of(name: &str) -> String {
         None => (None, name),
     };
     let lower = file.to_ascii_lowercase();
-    let stem_len = if lower.ends_with(".bvh.gz") {
+    let stem_len = if lower.ends_with(".bvh.gz") || lower.ends_with(".amc.gz") {
         file.len() - 7
-    } else if lower.ends_with(".bvh") {
+    } else if lower.ends_with(".bvh") || lower.ends_with(".amc") {
         file.len() - 4
     } else {
         file.len()
@@ -221,9 +286,13 @@ fn assign(groups: &[String], val: f64, test: f64) -> Vec<Split> {
     split
 }
 
-/// Checks every BVH file under `dir` and assigns each usable clip a split.
-/// A file that does not read, does not map onto the canonical joints, or is
-/// shorter than `min_frames` is rejected with its reason; nothing is written.
+/// Checks every motion file under `dir` (BVH, and AMC takes on their ASF
+/// skeleton) and assigns each usable clip a split. A file that does not read,
+/// does not map onto the canonical joints, or is shorter than `min_frames` is
+/// rejected with its reason; every other file that is not used is named in
+/// [`Prepared::ignored`]. Clips are split by content group, or take by take
+/// when asked or when the groups are too few to fill both train and val
+/// ([`Prepared::by_take`]). Nothing is written.
 pub fn prepare_folder(dir: &Path, opts: &PrepareOptions) -> Result<Prepared> {
     if !dir.is_dir() {
         return Err(MotionError::Dataset(format!(
@@ -232,18 +301,34 @@ pub fn prepare_folder(dir: &Path, opts: &PrepareOptions) -> Result<Prepared> {
         )));
     }
     let conform: Conform = opts.manifest.conform()?;
-    let files = find_bvh_files(dir)?;
+    let skeleton = opts.manifest.skeleton_in(dir);
+    let all = all_files(dir)?;
+    let files: Vec<String> = all
+        .iter()
+        .filter(|f| formats::is_motion_name(Path::new(f.as_str())))
+        .cloned()
+        .collect();
     if files.is_empty() {
+        let others: Vec<String> = not_used(&all, &[], &[])
+            .into_iter()
+            .filter(|(f, _)| formats::not_read(Path::new(f)).is_some())
+            .map(|(f, why)| format!("{f}: {why}"))
+            .collect();
         return Err(MotionError::Dataset(format!(
-            "no .bvh or .bvh.gz files under {}",
-            dir.display()
+            "no .bvh, .bvh.gz, .amc or .amc.gz files under {}{}",
+            dir.display(),
+            if others.is_empty() {
+                String::new()
+            } else {
+                format!("; {}", others.join("; "))
+            }
         )));
     }
     let done = AtomicUsize::new(0);
-    let checked: Vec<std::result::Result<usize, String>> = files
+    let checked: Vec<std::result::Result<(usize, Option<PathBuf>), String>> = files
         .par_iter()
         .map(|name| {
-            let r = check(&dir.join(name), &conform, opts);
+            let r = check(&dir.join(name), skeleton.as_deref(), &conform, opts);
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(p) = opts.progress {
                 p(n, files.len());
@@ -253,44 +338,94 @@ pub fn prepare_folder(dir: &Path, opts: &PrepareOptions) -> Result<Prepared> {
         .collect();
     let mut kept = Vec::new();
     let mut rejected = Vec::new();
-    for (name, r) in files.into_iter().zip(checked) {
+    let mut skeletons: Vec<String> = Vec::new();
+    for (name, r) in files.iter().cloned().zip(checked) {
         match r {
-            Ok(frames) => kept.push((name, frames)),
+            Ok((frames, asf)) => {
+                if let Some(rel) = asf.as_deref().and_then(|a| a.strip_prefix(dir).ok()) {
+                    skeletons.push(rel.to_string_lossy().replace('\\', "/"));
+                }
+                kept.push((name, frames));
+            }
             Err(why) => rejected.push((name, why)),
         }
     }
-    let mut groups: Vec<String> = kept.iter().map(|(n, _)| group_of(n)).collect();
+    // A skeleton counts as used when a take reads on it, or would but failed
+    // for another reason.
+    for (name, _) in &rejected {
+        let path = dir.join(name);
+        if asf::is_amc_name(&path) {
+            if let Some(rel) = skeleton
+                .clone()
+                .or_else(|| asf::skeleton_beside(&path).ok())
+                .as_deref()
+                .and_then(|a| a.strip_prefix(dir).ok().map(|r| r.to_path_buf()))
+            {
+                skeletons.push(rel.to_string_lossy().replace('\\', "/"));
+            }
+        }
+    }
+    skeletons.sort();
+    skeletons.dedup();
+    let ignored = not_used(&all, &files, &skeletons);
+
+    let group_names: Vec<String> = kept.iter().map(|(n, _)| group_of(n)).collect();
+    let mut groups = group_names.clone();
     groups.sort();
     groups.dedup();
-    let splits = assign(&groups, opts.val, opts.test);
+    let by_take = if opts.by_take {
+        Some("asked for (--by-take)".to_string())
+    } else if groups.len() < 2 && kept.len() >= 2 && opts.val > 0.0 {
+        Some(format!(
+            "all {} takes fall in one content group ({}), which cannot fill both train and val",
+            kept.len(),
+            groups.first().map_or("", |g| g.as_str())
+        ))
+    } else {
+        None
+    };
+    let keys: Vec<String> = if by_take.is_some() {
+        let mut k: Vec<String> = kept.iter().map(|(n, _)| n.clone()).collect();
+        k.sort();
+        k
+    } else {
+        groups
+    };
+    let splits = assign(&keys, opts.val, opts.test);
     let clips = kept
         .into_iter()
-        .map(|(name, frames)| {
-            let group = group_of(&name);
-            let i = groups
-                .binary_search(&group)
-                .expect("every group was listed");
+        .zip(group_names)
+        .map(|((name, frames), group)| {
+            let key = if by_take.is_some() { &name } else { &group };
+            let i = keys.binary_search(key).expect("every key was listed");
             PreparedClip {
+                split: splits[i],
                 name,
                 group,
-                split: splits[i],
                 frames,
             }
         })
         .collect();
-    Ok(Prepared { clips, rejected })
+    Ok(Prepared {
+        clips,
+        rejected,
+        ignored,
+        by_take,
+    })
 }
 
-/// Frames of one file once conformed, or why it cannot be used.
+/// Frames of one file once conformed and the skeleton file it was read on, or
+/// why it cannot be used.
 fn check(
     path: &Path,
+    skeleton: Option<&Path>,
     conform: &Conform,
     opts: &PrepareOptions,
-) -> std::result::Result<usize, String> {
-    let motion = bvh::read_file(path, &opts.read).map_err(|e| e.to_string())?;
-    let motion = fold_root_into_child(&motion).map_err(|e| e.to_string())?;
+) -> std::result::Result<(usize, Option<PathBuf>), String> {
+    let read = formats::read(path, skeleton, &opts.read).map_err(|e| e.to_string())?;
+    let motion = fold_root_into_child(&read.motion).map_err(|e| e.to_string())?;
     let motion = conform
-        .apply(motion, opts.read.scale)
+        .apply_declared(motion, opts.read.scale, read.unit)
         .map_err(|e| e.to_string())?;
     let frames = motion.frames();
     if frames < opts.min_frames {
@@ -299,7 +434,7 @@ fn check(
             conform.fps, opts.min_frames
         ));
     }
-    Ok(frames)
+    Ok((frames, read.skeleton))
 }
 
 /// Writes `train.txt`, `val.txt`, `test.txt` and `phasemp-data.json` into
@@ -347,6 +482,8 @@ mod tests {
         assert_eq!(group_of("subject01/walk_fwd_003.bvh"), "subject01/walk_fwd");
         assert_eq!(group_of("Walking (2).BVH"), "Walking");
         assert_eq!(group_of("01_01.bvh"), "01");
+        assert_eq!(group_of("01/01_05.amc.gz"), "01/01");
+        assert_eq!(group_of("01/01_05.AMC"), "01/01");
         assert_eq!(group_of("1234.bvh"), "1234");
     }
 
