@@ -87,7 +87,7 @@ mod tests {
         match cli.command {
             Command::Train(t) => match t.command {
                 TrainCommand::Pae(a) => a,
-                TrainCommand::Prior(_) => unreachable!(),
+                _ => unreachable!(),
             },
             _ => unreachable!(),
         }

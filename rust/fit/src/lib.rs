@@ -20,6 +20,7 @@
 //! All motions are on the canonical skeleton at the prior's frame rate (30 fps).
 
 pub mod batch;
+pub mod completion_method;
 pub mod control;
 pub mod energy;
 pub mod error;

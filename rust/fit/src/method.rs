@@ -43,16 +43,20 @@ impl FitMethod {
     }
 }
 
-fn failed(e: impl std::fmt::Display) -> EvalError {
+pub(crate) fn failed(e: impl std::fmt::Display) -> EvalError {
     EvalError::Invalid(format!("fit: {e}"))
 }
 
 /// Back onto the window's own skeleton.
-fn back(fitted: &Motion, like: &Motion) -> Result<Motion, EvalError> {
+pub(crate) fn back(fitted: &Motion, like: &Motion) -> Result<Motion, EvalError> {
     onto(fitted, like.skeleton.clone(), like.fps)
 }
 
-fn onto(fitted: &Motion, skeleton: Arc<Skeleton>, fps: f32) -> Result<Motion, EvalError> {
+pub(crate) fn onto(
+    fitted: &Motion,
+    skeleton: Arc<Skeleton>,
+    fps: f32,
+) -> Result<Motion, EvalError> {
     let mut m = from_canonical(fitted, skeleton).map_err(failed)?;
     m.fps = fps;
     Ok(m)

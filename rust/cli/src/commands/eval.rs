@@ -8,6 +8,10 @@ use phasemp_eval::metrics::PositionStats;
 use phasemp_eval::protocol::{self, Protocol, Variant};
 use phasemp_eval::report::{self, TaskResult};
 use phasemp_eval::task::{Method, TaskKind};
+use std::sync::Arc;
+
+use phasemp_completion::Completer;
+use phasemp_fit::completion_method::CompletionMethod;
 use phasemp_fit::method::{FitMethod, Stage1Method};
 use phasemp_fit::Models;
 use phasemp_motion::dataset::{self, default_cache_dir, Clip, LoadOptions};
@@ -85,6 +89,13 @@ pub struct Args {
     /// A no-phase prior folder for the `nophase` method (default: the embedded one).
     #[arg(long, value_name = "DIR")]
     pub nophase_prior: Option<PathBuf>,
+    /// A completion network folder from `phasemp train completion` for the
+    /// `completion` method (default: the embedded one).
+    #[arg(long, value_name = "DIR")]
+    pub completion_model: Option<PathBuf>,
+    /// A no-phase completion network folder for `completion-nophase`.
+    #[arg(long, value_name = "DIR")]
+    pub completion_nophase_model: Option<PathBuf>,
 }
 
 /// How the learned methods' stage 3 is set up (tuning on val.txt).
@@ -102,6 +113,9 @@ struct FitTuning<'a> {
     /// Trained prior folders replacing the embedded `phasemp` / `nophase` priors.
     prior: Option<&'a Path>,
     nophase_prior: Option<&'a Path>,
+    /// Completion network folders for `completion` / `completion-nophase`.
+    completion: Option<&'a Path>,
+    completion_nophase: Option<&'a Path>,
 }
 
 impl FitTuning<'_> {
@@ -252,10 +266,59 @@ fn l2p_stats(data: &Path, train: &Path, no_cache: bool) -> Result<Option<Positio
 
 /// The project's fit: stage 1 alone, and the whole fit with the shipped
 /// phase prior and with the no-phase ablation.
-const LEARNED: [&str; 3] = ["stage1", "phasemp", "nophase"];
+const LEARNED: [&str; 5] = [
+    "stage1",
+    "phasemp",
+    "nophase",
+    "completion",
+    "completion-nophase",
+];
+
+/// The completion network alone (`completion`, `completion-nophase`).
+fn completion(name: &str, tuning: FitTuning<'_>) -> Result<Option<Box<dyn Method>>> {
+    let want_phase = name == "completion";
+    let dir = if want_phase {
+        tuning.completion
+    } else {
+        tuning.completion_nophase
+    };
+    let completer = match dir {
+        Some(dir) => Completer::load(dir)
+            .with_context(|| format!("loading the completion network from {}", dir.display()))?,
+        None if want_phase => phasemp_completion::embedded::default_model()
+            .context("loading the embedded completion network")?,
+        None => bail!("the `completion-nophase` method needs --completion-nophase-model DIR (a network from `phasemp train completion --no-phase`)"),
+    };
+    if completer.uses_phase() != want_phase {
+        bail!(
+            "the completion network {} {} phase; the `{name}` method needs one that {}",
+            dir.map_or("embedded".to_string(), |d| d.display().to_string()),
+            if completer.uses_phase() {
+                "reads"
+            } else {
+                "does not read"
+            },
+            if want_phase { "does" } else { "does not" }
+        );
+    }
+    Ok(Some(Box::new(CompletionMethod::new(
+        name,
+        Arc::new(completer),
+    ))))
+}
+
+/// Whether `all` can run this learned method (a network it needs is there).
+fn available(name: &str, tuning: FitTuning<'_>) -> bool {
+    match name {
+        "completion" => tuning.completion.is_some() || phasemp_completion::embedded::is_embedded(),
+        "completion-nophase" => tuning.completion_nophase.is_some(),
+        _ => true,
+    }
+}
 
 fn learned(name: &str, tuning: FitTuning<'_>) -> Result<Option<Box<dyn Method>>> {
     let which = match name {
+        "completion" | "completion-nophase" => return completion(name, tuning),
         "stage1" => return Ok(Some(Box::new(Stage1Method::new()))),
         "phasemp" => Shipped::Phase,
         "nophase" => Shipped::NoPhase,
@@ -304,7 +367,7 @@ fn methods_for(task: TaskKind, spec: &str, tuning: FitTuning<'_>) -> Result<Vec<
             .into_iter()
             .filter(|m| m.supports(task))
             .collect();
-        for name in LEARNED {
+        for name in LEARNED.into_iter().filter(|n| available(n, tuning)) {
             if let Some(m) = learned(name, tuning)?.filter(|m| m.supports(task)) {
                 all.push(m);
             }
@@ -393,6 +456,8 @@ pub fn run(a: Args) -> Result<()> {
             weight_scale: &weight_scale,
             prior: a.prior.as_deref(),
             nophase_prior: a.nophase_prior.as_deref(),
+            completion: a.completion_model.as_deref(),
+            completion_nophase: a.completion_nophase_model.as_deref(),
         };
         let methods = methods_for(task, &a.method, tuning)?;
         if methods.is_empty() {

@@ -1,0 +1,132 @@
+//! The completion network as methods of the benchmark harness (`phasemp
+//! eval … --method completion|completion-nophase`): windows on the Bandai
+//! skeleton are retargeted onto the canonical skeleton and completed in one
+//! network pass. Poses (keys, transitions) and noisy poses go in as they are;
+//! 3D positions (occlusion, sparse trackers) and 2D keypoints (video) first
+//! through stage 1 of the fit, whose pose the network then reads as noisy
+//! where the joints were seen and as unobserved where they were not.
+
+use std::sync::Arc;
+
+use phasemp_completion::{Completer, Observed, JOINTS};
+use phasemp_eval::task::{Method, Observation, Prediction, TaskKind};
+use phasemp_eval::EvalError;
+use phasemp_motion::retarget::{canonical, to_canonical};
+
+use crate::control::Control;
+use crate::method::{back, canonical_observations, failed, onto};
+use crate::stage1::Stage1Config;
+use crate::tasks::{stage1_only, ObservedConfig, ObservedTask};
+
+/// The completion network alone.
+pub struct CompletionMethod {
+    name: String,
+    completer: Arc<Completer>,
+    pub positions: Stage1Config,
+    pub keypoints: Stage1Config,
+}
+
+impl CompletionMethod {
+    pub fn new(name: &str, completer: Arc<Completer>) -> CompletionMethod {
+        CompletionMethod {
+            name: name.to_string(),
+            completer,
+            positions: ObservedConfig::for_task(ObservedTask::Fill).stage1,
+            keypoints: ObservedConfig::for_task(ObservedTask::Lift2d).stage1,
+        }
+    }
+}
+
+/// Which local rotations stage 1 could read off visible positions: a joint's
+/// rotation when it and at least one child are seen (a leaf's when it is seen).
+/// `visible`: `[frames * JOINTS]` canonical → `[frames * JOINTS]`.
+pub fn rotations_seen(visible: &[bool]) -> Vec<bool> {
+    let frames = visible.len() / JOINTS;
+    let mut out = vec![false; visible.len()];
+    for f in 0..frames {
+        let v = &visible[f * JOINTS..(f + 1) * JOINTS];
+        for j in 0..JOINTS {
+            let mut children = (0..JOINTS)
+                .filter(|&c| canonical::PARENTS[c] == Some(j))
+                .peekable();
+            let leaf = children.peek().is_none();
+            out[f * JOINTS + j] = v[j] && (leaf || children.any(|c| v[c]));
+        }
+    }
+    out
+}
+
+impl Method for CompletionMethod {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn supports(&self, task: TaskKind) -> bool {
+        matches!(
+            task,
+            TaskKind::Transition
+                | TaskKind::Keys
+                | TaskKind::Denoise
+                | TaskKind::Occlusion
+                | TaskKind::Sparse
+                | TaskKind::Video
+        )
+    }
+
+    fn predict(&self, task: TaskKind, observation: &Observation) -> Result<Prediction, EvalError> {
+        match observation {
+            Observation::Poses { motion, known } => {
+                let source = to_canonical(motion).map_err(failed)?;
+                let out = self
+                    .completer
+                    .complete(&Observed::keys(source, known))
+                    .map_err(failed)?;
+                let mut m = back(&out, motion)?;
+                // Known frames come back bit for bit on the window's own skeleton too.
+                let n = m.joints();
+                for (k, _) in known.iter().enumerate().filter(|(_, k)| **k) {
+                    m.translations[k * n..(k + 1) * n]
+                        .copy_from_slice(&motion.translations[k * n..(k + 1) * n]);
+                    m.rotations[k * n..(k + 1) * n]
+                        .copy_from_slice(&motion.rotations[k * n..(k + 1) * n]);
+                }
+                Ok(Prediction::from_motion(m))
+            }
+            Observation::Noisy { motion } => {
+                let source = to_canonical(motion).map_err(failed)?;
+                let out = self
+                    .completer
+                    .complete(&Observed::noisy(source))
+                    .map_err(failed)?;
+                Ok(Prediction::from_motion(back(&out, motion)?))
+            }
+            Observation::Positions { .. } | Observation::Keypoints { .. } => {
+                let Some((obs, skeleton, fps)) = canonical_observations(observation)? else {
+                    return Err(EvalError::Unsupported {
+                        method: self.name.clone(),
+                        task: task.name().to_string(),
+                    });
+                };
+                let config = if obs.keypoints.is_some() {
+                    &self.keypoints
+                } else {
+                    &self.positions
+                };
+                let pose = stage1_only(&obs, fps, config, &mut Control::none()).map_err(failed)?;
+                let frames = pose.frames();
+                let mut observed = Observed::noisy(pose);
+                if obs.keypoints.is_none() {
+                    let visible: Vec<bool> = obs.weights.iter().map(|&w| w > 0.0).collect();
+                    observed.rotation_seen = rotations_seen(&visible);
+                    observed.root_seen = (0..frames).map(|f| visible[f * JOINTS]).collect();
+                    if !observed.root_seen.iter().any(|&s| s) {
+                        // Hips never seen: stage 1 still placed them.
+                        observed.root_seen = vec![true; frames];
+                    }
+                }
+                let out = self.completer.complete(&observed).map_err(failed)?;
+                Ok(Prediction::from_motion(onto(&out, skeleton, fps)?))
+            }
+        }
+    }
+}
