@@ -1,4 +1,4 @@
-//! `phasemp bench`: speed benchmarks (`fit`: see `bench_fit`).
+//! `phasemp bench`: speed benchmarks (`fit`: see `bench_fit`; `completion`: see `bench_completion`).
 //!
 //! `phasemp bench io` measures BVH parse throughput (one thread, text already
 //! in memory) and the time to load a whole split from disk without the cache
@@ -48,6 +48,21 @@ pub enum What {
         #[arg(long)]
         iterations: Option<usize>,
     },
+    /// The completion network: one window, a batch, a long denoise, a training step, peak memory.
+    Completion {
+        /// A clip of at least 121 frames at 30 fps (any rig a preset knows).
+        #[arg(long, default_value = "samples/bandai/dataset-1_walk_proud_001.bvh.gz")]
+        clip: PathBuf,
+        /// A network folder from `phasemp train completion` (default: the embedded one).
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Runs per figure (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        runs: usize,
+        /// Frames of the long denoise.
+        #[arg(long, default_value_t = 3000)]
+        long_frames: usize,
+    },
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -63,6 +78,12 @@ pub fn run(a: Args) -> Result<()> {
             long_frames,
             iterations,
         } => super::bench_fit::run(clip, runs.max(1), long_frames, iterations),
+        What::Completion {
+            clip,
+            model,
+            runs,
+            long_frames,
+        } => super::bench_completion::run(clip, model, runs.max(1), long_frames),
     }
 }
 

@@ -21,12 +21,12 @@ use phasemp_prior::state::STATE_DIM;
 
 use crate::input::read_bvh;
 
-fn median(mut v: Vec<f64>) -> f64 {
+pub(crate) fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
     v[v.len() / 2]
 }
 
-fn time<T>(runs: usize, mut f: impl FnMut() -> Result<T>) -> Result<f64> {
+pub(crate) fn time<T>(runs: usize, mut f: impl FnMut() -> Result<T>) -> Result<f64> {
     let mut t = Vec::with_capacity(runs);
     for _ in 0..runs {
         let s = Instant::now();
@@ -37,7 +37,7 @@ fn time<T>(runs: usize, mut f: impl FnMut() -> Result<T>) -> Result<f64> {
 }
 
 /// Peak resident memory of this process (Linux), MiB.
-fn peak_mib() -> Option<f64> {
+pub(crate) fn peak_mib() -> Option<f64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
     let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
@@ -45,7 +45,7 @@ fn peak_mib() -> Option<f64> {
 }
 
 /// `frames` frames of `clip`, played forwards and backwards as often as needed.
-fn long_motion(clip: &Motion, frames: usize) -> Result<Motion> {
+pub(crate) fn long_motion(clip: &Motion, frames: usize) -> Result<Motion> {
     let n = clip.joints();
     let mut out = Motion::rest(clip.skeleton.clone(), clip.fps, frames);
     for t in 0..frames {

@@ -39,6 +39,10 @@ pub struct Args {
     /// One variant (e.g. 30, jitter, gap60); default: every variant.
     #[arg(long)]
     pub variant: Option<String>,
+    /// Only the clips whose file name starts with this (e.g. `dataset-1`: val's
+    /// part with the unseen style; `dataset-2`).
+    #[arg(long)]
+    pub part: Option<String>,
     /// Keep only the first N windows (quick runs).
     #[arg(long)]
     pub limit: Option<usize>,
@@ -423,11 +427,23 @@ pub fn run(a: Args) -> Result<()> {
     }
     let weight_scale = parse_weight_scales(&a.weight_scale)?;
     let list = resolve(&a.data, &a.list);
-    let clips = load(&a.data, &list, a.no_cache, "clips")?;
-    let split = list
+    let mut clips = load(&a.data, &list, a.no_cache, "clips")?;
+    let mut split = list
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
+    if let Some(part) = &a.part {
+        let before = clips.len();
+        clips.retain(|c| {
+            let name = c.name.rsplit('/').next().unwrap_or(&c.name);
+            name.starts_with(part.as_str())
+        });
+        if clips.is_empty() {
+            bail!("--part {part}: none of the {before} clips of {split} has a file name starting with it");
+        }
+        eprintln!("part {part}: {} of {before} clips of {split}", clips.len());
+        split = format!("{split} ({part})");
+    }
     let stats = if tasks.contains(&TaskKind::Transition) {
         l2p_stats(&a.data, &resolve(&a.data, &a.train_list), a.no_cache)?
     } else {

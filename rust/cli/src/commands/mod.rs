@@ -2,6 +2,7 @@
 
 pub mod batch;
 pub mod bench;
+pub mod bench_completion;
 pub mod bench_fit;
 pub mod convert;
 pub mod data;
