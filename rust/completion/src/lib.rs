@@ -11,6 +11,7 @@
 //! * [`model`] — the network: residual dilated temporal blocks.
 //! * [`fk`] — forward kinematics and 6D rotations on tensors.
 //! * [`masks`] — observations drawn from every task family, noise.
+//! * [`matching`] — database matching: the nearest library window, warped to the keys.
 //! * [`data`] — clips, random windows (time warp, mirroring), batches.
 //! * [`stats`] — input normalisation.
 //! * [`validation`] — the val figures per part (dataset-1, dataset-2) and task.
@@ -33,6 +34,7 @@ pub mod fill;
 pub mod fk;
 pub mod infer;
 pub mod masks;
+pub mod matching;
 pub mod model;
 pub mod observed;
 pub mod predict;

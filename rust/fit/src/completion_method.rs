@@ -8,6 +8,7 @@
 
 use std::sync::Arc;
 
+use phasemp_completion::matching::MotionDatabase;
 use phasemp_completion::{Completer, Observed, JOINTS};
 use phasemp_eval::task::{Method, Observation, Prediction, TaskKind};
 use phasemp_eval::EvalError;
@@ -128,5 +129,49 @@ impl Method for CompletionMethod {
                 Ok(Prediction::from_motion(onto(&out, skeleton, fps)?))
             }
         }
+    }
+}
+
+/// Database matching (`match`): the nearest window of a motion library by
+/// the key poses, aligned and warped to them; keys and transitions only.
+pub struct MatchMethod {
+    database: Arc<MotionDatabase>,
+}
+
+impl MatchMethod {
+    pub fn new(database: Arc<MotionDatabase>) -> MatchMethod {
+        MatchMethod { database }
+    }
+}
+
+impl Method for MatchMethod {
+    fn name(&self) -> &str {
+        "match"
+    }
+
+    fn supports(&self, task: TaskKind) -> bool {
+        matches!(task, TaskKind::Transition | TaskKind::Keys)
+    }
+
+    fn predict(&self, task: TaskKind, observation: &Observation) -> Result<Prediction, EvalError> {
+        let Observation::Poses { motion, known } = observation else {
+            return Err(EvalError::Unsupported {
+                method: "match".into(),
+                task: task.name().to_string(),
+            });
+        };
+        let source = to_canonical(motion).map_err(failed)?;
+        let out = self
+            .database
+            .complete(&Observed::keys(source, known))
+            .map_err(failed)?;
+        let mut m = back(&out, motion)?;
+        let n = m.joints();
+        for (k, _) in known.iter().enumerate().filter(|(_, k)| **k) {
+            m.translations[k * n..(k + 1) * n]
+                .copy_from_slice(&motion.translations[k * n..(k + 1) * n]);
+            m.rotations[k * n..(k + 1) * n].copy_from_slice(&motion.rotations[k * n..(k + 1) * n]);
+        }
+        Ok(Prediction::from_motion(m))
     }
 }

@@ -10,8 +10,9 @@ use phasemp_eval::report::{self, TaskResult};
 use phasemp_eval::task::{Method, TaskKind};
 use std::sync::Arc;
 
+use phasemp_completion::matching::MotionDatabase;
 use phasemp_completion::Completer;
-use phasemp_fit::completion_method::CompletionMethod;
+use phasemp_fit::completion_method::{CompletionMethod, MatchMethod};
 use phasemp_fit::method::{FitMethod, Stage1Method};
 use phasemp_fit::Models;
 use phasemp_motion::dataset::{self, default_cache_dir, Clip, LoadOptions};
@@ -120,6 +121,10 @@ struct FitTuning<'a> {
     /// Completion network folders for `completion` / `completion-nophase`.
     completion: Option<&'a Path>,
     completion_nophase: Option<&'a Path>,
+    /// The matching database's clips (`match`): the training split.
+    data: &'a Path,
+    train_list: &'a Path,
+    no_cache: bool,
 }
 
 impl FitTuning<'_> {
@@ -270,13 +275,27 @@ fn l2p_stats(data: &Path, train: &Path, no_cache: bool) -> Result<Option<Positio
 
 /// The project's fit: stage 1 alone, and the whole fit with the shipped
 /// phase prior and with the no-phase ablation.
-const LEARNED: [&str; 5] = [
+const LEARNED: [&str; 6] = [
     "stage1",
     "phasemp",
     "nophase",
     "completion",
     "completion-nophase",
+    "match",
 ];
+
+/// Database matching against the training split's clips.
+fn matching(tuning: FitTuning<'_>) -> Result<Option<Box<dyn Method>>> {
+    let clips = load(
+        tuning.data,
+        &resolve(tuning.data, tuning.train_list),
+        tuning.no_cache,
+        "matching database (train split)",
+    )?;
+    let set = phasemp_completion::data::ClipSet::from_clips(&clips, 30.0, false)?;
+    let db = MotionDatabase::new(set.motions, 30.0)?;
+    Ok(Some(Box::new(MatchMethod::new(Arc::new(db)))))
+}
 
 /// The completion network alone (`completion`, `completion-nophase`).
 fn completion(name: &str, tuning: FitTuning<'_>) -> Result<Option<Box<dyn Method>>> {
@@ -323,6 +342,7 @@ fn available(name: &str, tuning: FitTuning<'_>) -> bool {
 fn learned(name: &str, tuning: FitTuning<'_>) -> Result<Option<Box<dyn Method>>> {
     let which = match name {
         "completion" | "completion-nophase" => return completion(name, tuning),
+        "match" => return matching(tuning),
         "stage1" => return Ok(Some(Box::new(Stage1Method::new()))),
         "phasemp" => Shipped::Phase,
         "nophase" => Shipped::NoPhase,
@@ -474,6 +494,9 @@ pub fn run(a: Args) -> Result<()> {
             nophase_prior: a.nophase_prior.as_deref(),
             completion: a.completion_model.as_deref(),
             completion_nophase: a.completion_nophase_model.as_deref(),
+            data: &a.data,
+            train_list: &a.train_list,
+            no_cache: a.no_cache,
         };
         let methods = methods_for(task, &a.method, tuning)?;
         if methods.is_empty() {
