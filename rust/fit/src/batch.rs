@@ -168,7 +168,7 @@ pub fn run_take(
     control: &mut Control,
 ) -> TakeLine {
     let started = Instant::now();
-    let out = output_dir.join(take);
+    let out = output_dir.join(output_name(take));
     let mut line = TakeLine {
         take: take.to_string(),
         status: TakeStatus::Done,
@@ -303,7 +303,21 @@ pub fn process_take(
     })
 }
 
-/// The key file of a take: its path with `.bvh` / `.bvh.gz` replaced by
+/// Where a take's result goes, relative to the output folder: the take's own
+/// path, with an AMC take's `.amc` / `.amc.gz` written as `.bvh` / `.bvh.gz`
+/// (the result is BVH).
+pub fn output_name(take: &str) -> String {
+    let lower = take.to_ascii_lowercase();
+    if lower.ends_with(".amc.gz") {
+        format!("{}.bvh.gz", &take[..take.len() - ".amc.gz".len()])
+    } else if lower.ends_with(".amc") {
+        format!("{}.bvh", &take[..take.len() - ".amc".len()])
+    } else {
+        take.to_string()
+    }
+}
+
+/// The key file of a take: its path with `.bvh` / `.bvh.gz` (or `.amc` / `.amc.gz`) replaced by
 /// `.keys`. It lists 0-based frame numbers, separated by commas, spaces or
 /// new lines; `#` starts a comment.
 pub fn keys_file_of(take: &Path) -> PathBuf {
@@ -312,7 +326,7 @@ pub fn keys_file_of(take: &Path) -> PathBuf {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let lower = name.to_ascii_lowercase();
-    let stem = [".bvh.gz", ".bvh"]
+    let stem = [".bvh.gz", ".bvh", ".amc.gz", ".amc"]
         .iter()
         .find(|ext| lower.ends_with(*ext))
         .map_or(name.as_str(), |ext| &name[..name.len() - ext.len()]);
@@ -448,6 +462,17 @@ mod tests {
         assert_eq!(keys_every(30, 91).unwrap(), vec![0, 30, 60, 90]);
         assert_eq!(keys_every(30, 100).unwrap(), vec![0, 30, 60, 90, 99]);
         assert!(keys_every(0, 10).is_err());
+    }
+
+    #[test]
+    fn an_amc_take_s_result_is_written_as_bvh() {
+        assert_eq!(output_name("01/01_01.amc"), "01/01_01.bvh");
+        assert_eq!(output_name("01/01_02.AMC.gz"), "01/01_02.bvh.gz");
+        assert_eq!(output_name("walk.bvh.gz"), "walk.bvh.gz");
+        assert_eq!(
+            keys_file_of(Path::new("01/01_01.amc.gz")),
+            Path::new("01/01_01.keys")
+        );
     }
 
     #[test]

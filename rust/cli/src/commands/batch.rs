@@ -13,7 +13,6 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use phasemp_fit::batch::{run_take, TakeLine, TakeOptions, TakeStatus, TakeTask};
 use phasemp_fit::{Control, Models};
-use phasemp_motion::dataset::find_bvh_files;
 use phasemp_motion::retarget::RigMap;
 use rayon::prelude::*;
 
@@ -134,25 +133,14 @@ pub fn run(a: Args) -> Result<()> {
         .unwrap_or_else(|| a.output.join(REPORT_FILE));
     // A report that cannot be written is found now, not after every take.
     super::fit_io::writable(&report_path)?;
-    let takes = find_bvh_files(&a.input)
+    // BVH and AMC takes; an AMC take's result is written as .bvh.
+    let takes = phasemp_motion::dataset::find_motion_files(&a.input)
         .with_context(|| format!("looking for takes in {}", a.input.display()))?;
-    // AMC takes are read by every other command; batch writes each result
-    // under the take's own name, which for an .amc would be BVH text in an
-    // .amc file, so they are named and left out.
-    let amc: Vec<String> = phasemp_motion::dataset::find_motion_files(&a.input)
-        .unwrap_or_default()
-        .into_iter()
-        .filter(|t| phasemp_motion::asf::is_amc_name(Path::new(t)))
-        .collect();
-    for t in &amc {
-        eprintln!(
-            "not used {t}: batch does not take .amc takes yet; convert it first (phasemp convert {} {}.bvh --to none)",
-            a.input.join(t).display(),
-            t.trim_end_matches(".gz").trim_end_matches(".amc")
-        );
-    }
     if takes.is_empty() {
-        bail!("no .bvh or .bvh.gz files under {}", a.input.display());
+        bail!(
+            "no .bvh, .bvh.gz, .amc or .amc.gz files under {}",
+            a.input.display()
+        );
     }
     let models: Option<Models> = if task.needs_models() {
         Some(a.prior.models()?)
