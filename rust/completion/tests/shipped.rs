@@ -1,0 +1,83 @@
+//! The shipped network against the capture on a fixed handful of val
+//! windows (the two sample clips of `samples/bandai`, both of val's
+//! dataset-1 part, the unseen style): keys every 30 frames and a 30-frame
+//! transition against the classical curve, jitter noise against its input.
+
+use std::path::Path;
+
+use phasemp_completion::masks::add_noise;
+use phasemp_completion::{embedded, Observed, JOINTS};
+use phasemp_motion::bvh::{self, ReadOptions};
+use phasemp_motion::dataset::fold_root_into_child;
+use phasemp_motion::resample::resample;
+use phasemp_motion::retarget::to_canonical;
+use phasemp_motion::{keyed, Motion};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+fn samples() -> Vec<Motion> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../samples/bandai");
+    ["dataset-1_walk_proud_001.bvh.gz", "dataset-1_run_proud_001.bvh.gz"]
+        .iter()
+        .map(|f| {
+            let m = bvh::read_file(&dir.join(f), &ReadOptions::default()).unwrap();
+            let m = to_canonical(&fold_root_into_child(&m).unwrap()).unwrap();
+            resample(&m, 30.0).unwrap()
+        })
+        .collect()
+}
+
+/// Mean joint position error over `frames`, mm.
+fn mpjpe(a: &Motion, b: &Motion, frames: &[usize]) -> f64 {
+    let (pa, pb) = (a.global_positions(), b.global_positions());
+    let mut sum = 0.0;
+    for &f in frames {
+        for j in 0..JOINTS {
+            sum += (pa[f * JOINTS + j] - pb[f * JOINTS + j]).length() as f64;
+        }
+    }
+    1000.0 * sum / (frames.len() * JOINTS) as f64
+}
+
+#[test]
+fn the_shipped_network_beats_the_classical_fill_on_val_windows() {
+    assert!(embedded::is_embedded(), "rust/completion/model holds no network");
+    let net = embedded::default_model().unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let (mut keys, mut transition, mut noise) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+    for clip in samples() {
+        for start in (0..clip.frames().saturating_sub(121)).step_by(90).take(3) {
+            let w = clip.slice(start, start + 91).unwrap();
+            // Keys every 30 frames: the network against the key curve; keys exact.
+            let known: Vec<bool> = (0..91).map(|f| f % 30 == 0).collect();
+            let out = net.complete(&Observed::keys(w.clone(), &known)).unwrap();
+            for k in [0, 30, 60, 90] {
+                assert_eq!(out.frame_rotations(k), w.frame_rotations(k));
+            }
+            let between: Vec<usize> = (0..91).filter(|f| f % 30 != 0).collect();
+            keys[0] += mpjpe(&out, &w, &between);
+            keys[1] += mpjpe(&keyed::interpolate(&w, &[0, 30, 60, 90]), &w, &between);
+            // A 30-frame transition after 10 context frames.
+            let w = clip.slice(start, start + 65).unwrap();
+            let known: Vec<bool> = (0..65).map(|f| f < 10 || f == 40).collect();
+            let out = net.complete(&Observed::keys(w.clone(), &known)).unwrap();
+            let gap: Vec<usize> = (10..40).collect();
+            let mut key_frames: Vec<usize> = (0..10).collect();
+            key_frames.push(40);
+            transition[0] += mpjpe(&out, &w, &gap);
+            transition[1] += mpjpe(&keyed::interpolate(&w, &key_frames), &w, &gap);
+            // Jitter: 4° on every rotation, 1 cm on the root.
+            let w = clip.slice(start, start + 120).unwrap();
+            let mut noisy = w.clone();
+            add_noise(&mut noisy, &mut rng, 4.0, 0.01, false);
+            let out = net.complete(&Observed::noisy(noisy.clone())).unwrap();
+            let all: Vec<usize> = (0..120).collect();
+            noise[0] += mpjpe(&out, &w, &all);
+            noise[1] += mpjpe(&noisy, &w, &all);
+        }
+    }
+    eprintln!("keys K=30 {keys:?}, transition T=30 {transition:?}, jitter {noise:?} (network, classical; mm summed over windows)");
+    assert!(keys[0] < 0.9 * keys[1], "keys: {keys:?}");
+    assert!(transition[0] < 0.9 * transition[1], "transition: {transition:?}");
+    assert!(noise[0] < 0.85 * noise[1], "jitter: {noise:?}");
+}
