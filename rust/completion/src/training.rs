@@ -240,7 +240,12 @@ pub fn train(
         (net, optim, state)
     } else {
         let net = match start.init {
-            Some(n) => n.to_device(&device),
+            // Through its bytes, so that the weights become trainable leaves on this device.
+            Some(n) => {
+                let origin = Path::new("<the network fine-tuning starts from>");
+                let bytes = n.into_record().into_bytes().map_err(|e| CompletionError::record(origin, e))?;
+                store::load_weights_bytes(&config.model, bytes.to_vec(), origin, &device)?
+            }
             None => config.model.init_seeded(&device, config.seed),
         };
         let state = CheckpointState {
