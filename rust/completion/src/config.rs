@@ -4,7 +4,7 @@ use burn::config::Config;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{CompletionError, Result};
-use crate::features::{INPUT, OUTPUT};
+use crate::features::{INPUT, OUTPUT, POSITION_INPUT};
 
 /// Phase features per frame with the default PAE (8 channels).
 pub const PHASE_FEATURES: usize = 24;
@@ -36,6 +36,11 @@ pub struct CompletionConfig {
     /// Longest window completed in one pass, frames.
     #[config(default = 121)]
     pub max_frames: usize,
+    /// The network also reads observed joint positions ([`POSITION_INPUT`]
+    /// values per frame after the phase features): markers, trackers, a lifted
+    /// video. Off in networks made before it existed.
+    #[config(default = false)]
+    pub observed_positions: bool,
 }
 
 impl CompletionConfig {
@@ -49,7 +54,13 @@ impl CompletionConfig {
 
     /// Input values per frame.
     pub fn input(&self) -> usize {
-        INPUT + self.phase_features
+        INPUT
+            + self.phase_features
+            + if self.observed_positions {
+                POSITION_INPUT
+            } else {
+                0
+            }
     }
 
     pub fn output(&self) -> usize {
@@ -85,6 +96,10 @@ impl CompletionConfig {
             self.dilations.len() as f32,
         ];
         v.extend(self.dilations.iter().map(|&d| d as f32));
+        if self.observed_positions {
+            // Appended only when set, so that older networks keep their signature.
+            v.push(POSITION_INPUT as f32);
+        }
         v
     }
 }
@@ -113,6 +128,11 @@ pub struct TrainingConfig {
     pub position_weight: f32,
     pub velocity_weight: f32,
     pub rotation_weight: f32,
+    /// Loss weight of the feet's velocity error (cm/frame) at the frames
+    /// where the capture's foot is planted (moves under
+    /// [`crate::training::CONTACT_SPEED`]): in-betweens that step, not glide.
+    #[serde(default)]
+    pub contact_weight: f32,
     /// Val windows per part (dataset-1, dataset-2) and task family.
     pub val_windows: usize,
     pub seed: u64,
@@ -135,6 +155,7 @@ impl TrainingConfig {
             position_weight: 1.0,
             velocity_weight: 1.0,
             rotation_weight: 10.0,
+            contact_weight: 2.0,
             val_windows: 24,
             seed: 0,
         }

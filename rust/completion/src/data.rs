@@ -131,8 +131,14 @@ pub struct Sample {
 }
 
 impl Sample {
-    pub fn new(clean: &Motion, observed: Observed, pae: Option<&PhaseModel>) -> Result<Sample> {
-        let arrays = window_arrays(&observed, pae)?;
+    /// `positions`: the network reads observed positions ([`crate::CompletionConfig::observed_positions`]).
+    pub fn new(
+        clean: &Motion,
+        observed: Observed,
+        pae: Option<&PhaseModel>,
+        positions: bool,
+    ) -> Result<Sample> {
+        let arrays = window_arrays(&observed, pae, positions)?;
         let clean = arrays.heading.apply(clean);
         Ok(Sample {
             arrays,
@@ -219,6 +225,7 @@ pub fn random_samples(
     frames: usize,
     max_speed: f32,
     pae: Option<&PhaseModel>,
+    positions: bool,
     seed: u64,
 ) -> Result<Vec<Sample>> {
     if set.is_empty() {
@@ -232,9 +239,9 @@ pub fn random_samples(
             let mut rng =
                 ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x9E37_79B9).wrapping_add(i as u64));
             let clean = set.random_window(frames, max_speed, &mut rng);
-            let family = Family::draw(&mut rng);
+            let family = Family::draw(&mut rng, positions);
             let obs = observe(&clean, family, &mut rng);
-            Sample::new(&clean, obs, pae)
+            Sample::new(&clean, obs, pae, positions)
         })
         .collect()
 }

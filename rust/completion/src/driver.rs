@@ -37,7 +37,9 @@ pub struct TrainRequest {
     pub max_epochs: Option<usize>,
     /// Use only the first N train clips (and N/8 val clips): quick checks.
     pub limit_clips: Option<usize>,
-    /// Fine-tune from this network (its config and input statistics are kept).
+    /// Fine-tune from this network (its config and input statistics are kept;
+    /// a network that reads no positions is widened to read them when
+    /// `config` does, see [`crate::CompletionNet::widened`]).
     pub init: Option<InitFrom>,
     /// The command line, for the model card.
     pub command: String,
@@ -48,7 +50,7 @@ impl TrainRequest {
         TrainRequest {
             data,
             out,
-            config: TrainingConfig::new(CompletionConfig::new()),
+            config: TrainingConfig::new(CompletionConfig::new().with_observed_positions(true)),
             resume: false,
             max_epochs: None,
             limit_clips: None,
@@ -121,8 +123,10 @@ pub fn run(
         Some(InitFrom::Shipped) => Some(crate::embedded::default_model()?),
         Some(InitFrom::Folder(dir)) => Some(Completer::load(dir)?),
     };
+    let wants_positions = config.model.observed_positions;
     if let Some(c) = &init {
         config.model = c.meta().config.clone();
+        config.model.observed_positions |= wants_positions;
     }
     config.validate()?;
     let opts = LoadOptions::default();
@@ -157,11 +161,30 @@ pub fn run(
         None
     };
     let pae_ref: Option<&PhaseModel> = pae.as_ref();
-    let val = ValSet::new(&val_set, config.val_windows, pae_ref)?;
+    let val = ValSet::new(
+        &val_set,
+        config.val_windows,
+        pae_ref,
+        config.model.observed_positions,
+    )?;
     let (init_net, stats) = match init {
-        Some(c) => {
+        Some(c) if c.meta().config == config.model => {
             let stats = c.meta().stats.clone();
             (Some(c.into_net()), stats)
+        }
+        Some(c) => {
+            // Widened to read positions: the old inputs keep their statistics.
+            let from = c.meta().config.clone();
+            let old = c.meta().stats.clone();
+            let mut stats = input_stats(&train_set, &config, pae_ref, 16)?;
+            stats.mean[..old.width()].copy_from_slice(&old.mean);
+            stats.std[..old.width()].copy_from_slice(&old.std);
+            log(&format!(
+                "widened the starting network from {} to {} inputs (observed positions)",
+                from.input(),
+                config.model.input()
+            ));
+            (Some(c.into_net().widened(&from, &config.model)?), stats)
         }
         None => {
             let t = Instant::now();

@@ -16,6 +16,8 @@
 //! | 1 | observed with noise (0/1) |
 //! | 2 | seconds since the last / until the next frame with the root observed (at most 2) |
 //! | P | the PAE's phase features of the fill (with phase only) |
+//! | 63 | observed joint positions minus the fill's, metres (0 where unseen; with observed positions only) |
+//! | 21 | position observed, per joint (0/1; with observed positions only) |
 //!
 //! # Output (per frame, [`OUTPUT`] values)
 //! The residual over the fill: Hips position (3, metres) then the 6D of every
@@ -32,6 +34,8 @@ use crate::observed::{Observed, JOINTS};
 
 /// Input values per frame without phase.
 pub const INPUT: usize = 3 + 3 + 6 * JOINTS + 3 * JOINTS + 3 * JOINTS + JOINTS + 1 + 1 + 2;
+/// Input values per frame read off observed joint positions (see the layout).
+pub const POSITION_INPUT: usize = 3 * JOINTS + JOINTS;
 /// Output (residual) values per frame: Hips position, then 6D per joint.
 pub const OUTPUT: usize = 3 + 6 * JOINTS;
 /// Cap of the time-to-observed features, seconds.
@@ -133,8 +137,13 @@ fn velocity(p: &[Vec3], f: usize, frames: usize, stride: usize, j: usize, fps: f
 }
 
 /// Builds the network's arrays for `obs` (validated by the caller). With a
-/// phase model, the fill's phase features follow the fixed inputs.
-pub fn window_arrays(obs: &Observed, pae: Option<&PhaseModel>) -> Result<WindowArrays> {
+/// phase model, the fill's phase features follow the fixed inputs; with
+/// `positions`, the [`POSITION_INPUT`] values follow them.
+pub fn window_arrays(
+    obs: &Observed,
+    pae: Option<&PhaseModel>,
+    positions_input: bool,
+) -> Result<WindowArrays> {
     let frames = obs.frames();
     let raw_fill = classical_fill(obs);
     let heading = Heading::at(&raw_fill, reference_frame(obs));
@@ -154,7 +163,9 @@ pub fn window_arrays(obs: &Observed, pae: Option<&PhaseModel>) -> Result<WindowA
         }
         None => None,
     };
-    let width = INPUT + phase.as_ref().map_or(0, |p| p[0].len());
+    let width = INPUT
+        + phase.as_ref().map_or(0, |p| p[0].len())
+        + if positions_input { POSITION_INPUT } else { 0 };
     let mut input = Vec::with_capacity(frames * width);
     for f in 0..frames {
         let root = positions[f * JOINTS];
@@ -178,6 +189,20 @@ pub fn window_arrays(obs: &Observed, pae: Option<&PhaseModel>) -> Result<WindowA
         input.push(seconds(after[f]));
         if let Some(p) = &phase {
             input.extend_from_slice(&p[f]);
+        }
+        if positions_input {
+            for j in 0..JOINTS {
+                let i = f * JOINTS + j;
+                let d = if obs.position_seen[i] {
+                    heading.turn * (obs.positions[i] - heading.origin) - positions[i]
+                } else {
+                    Vec3::ZERO
+                };
+                input.extend(d.to_array());
+            }
+            for j in 0..JOINTS {
+                input.push(obs.position_seen[f * JOINTS + j] as u8 as f32);
+            }
         }
     }
     debug_assert_eq!(input.len(), frames * width);

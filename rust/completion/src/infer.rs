@@ -105,7 +105,14 @@ impl Completer {
         }
         let samples: Vec<Sample> = windows
             .iter()
-            .map(|w| Sample::new(&w.motion, w.clone(), self.pae.as_ref()))
+            .map(|w| {
+                Sample::new(
+                    &w.motion,
+                    w.clone(),
+                    self.pae.as_ref(),
+                    self.meta.config.observed_positions,
+                )
+            })
             .collect::<Result<_>>()?;
         let mut out: Vec<Option<Motion>> = vec![None; windows.len()];
         let mut lengths: Vec<usize> = windows.iter().map(|w| w.frames()).collect();
@@ -170,7 +177,8 @@ impl Completer {
         let usable: Vec<usize> = (0..windows.len())
             .filter(|&i| {
                 windows[i].root_seen.iter().any(|&s| s)
-                    && windows[i].rotation_seen.iter().any(|&s| s)
+                    && (windows[i].rotation_seen.iter().any(|&s| s)
+                        || windows[i].position_seen.iter().any(|&s| s))
             })
             .collect();
         let done = self.complete_windows(
@@ -244,6 +252,8 @@ pub fn sub_window(obs: &Observed, start: usize, end: usize) -> Result<Observed> 
         rotation_seen: obs.rotation_seen[start * JOINTS..end * JOINTS].to_vec(),
         root_seen: obs.root_seen[start..end].to_vec(),
         noisy: obs.noisy[start..end].to_vec(),
+        positions: obs.positions[start * JOINTS..end * JOINTS].to_vec(),
+        position_seen: obs.position_seen[start * JOINTS..end * JOINTS].to_vec(),
     })
 }
 

@@ -32,6 +32,7 @@ pub mod error;
 pub mod features;
 pub mod fill;
 pub mod fk;
+pub mod ik;
 pub mod infer;
 pub mod masks;
 pub mod matching;

@@ -1,9 +1,11 @@
 //! What a training window shows the network: an observation drawn from
 //! every protocol family of BENCHMARKS.md and beyond it — keys every K and at
 //! irregular frames, transition context and target, temporal gaps, joints
-//! never seen (lower body, upper body, arms, random), and jitter and spike
-//! noise. Only the observation is drawn here; the window itself comes from
-//! [`crate::data`].
+//! never seen (lower body, upper body, arms, random), jitter and spike noise,
+//! and, for networks that read positions, 3D joint positions with joints
+//! hidden (the lower body, six trackers…), with gaps, or with the slow heavy
+//! noise and dropped points of a pose lifted from video. Only the observation
+//! is drawn here; the window itself comes from [`crate::data`].
 
 use glam::{Quat, Vec3};
 use phasemp_motion::Motion;
@@ -34,40 +36,98 @@ pub enum Family {
     HiddenJoints,
     /// Every joint unobserved for 5–60 frames; the others with light noise.
     Gap,
+    /// 3D positions of every joint but a hidden set (legs, upper body, arms,
+    /// random joints), or of six trackers (Hips, Head, hands, feet) only.
+    PositionsHidden,
+    /// 3D positions of every joint, none for 5–60 frames.
+    PositionsGap,
+    /// 3D positions of every joint with slowly varying noise of several
+    /// centimetres and 5 % of the points dropped (a pose lifted from video).
+    PositionsNoisy,
 }
 
 impl Family {
-    pub const ALL: [Family; 6] = [
+    pub const ALL: [Family; 9] = [
         Family::RegularKeys,
         Family::IrregularKeys,
         Family::Transition,
         Family::Noise,
         Family::HiddenJoints,
         Family::Gap,
+        Family::PositionsHidden,
+        Family::PositionsGap,
+        Family::PositionsNoisy,
     ];
 
-    /// Share of training windows.
+    /// The family observes 3D positions rather than rotations.
+    pub fn observes_positions(self) -> bool {
+        matches!(
+            self,
+            Family::PositionsHidden | Family::PositionsGap | Family::PositionsNoisy
+        )
+    }
+
+    /// Share of training windows (of a network that reads positions; the
+    /// rotation families' shares are scaled up to 1 for one that does not).
     pub fn share(self) -> f32 {
         match self {
-            Family::RegularKeys => 0.25,
-            Family::IrregularKeys => 0.1,
-            Family::Transition => 0.15,
-            Family::Noise => 0.2,
-            Family::HiddenJoints => 0.2,
-            Family::Gap => 0.1,
+            Family::RegularKeys => 0.2,
+            Family::IrregularKeys => 0.08,
+            Family::Transition => 0.13,
+            Family::Noise => 0.14,
+            Family::HiddenJoints => 0.06,
+            Family::Gap => 0.06,
+            Family::PositionsHidden => 0.17,
+            Family::PositionsGap => 0.09,
+            Family::PositionsNoisy => 0.07,
         }
     }
 
-    pub fn draw(rng: &mut impl Rng) -> Family {
-        let mut u: f32 = rng.random();
-        for f in Family::ALL {
+    /// A family by its share; `positions`: position families too.
+    pub fn draw(rng: &mut impl Rng, positions: bool) -> Family {
+        let usable = || {
+            Family::ALL
+                .into_iter()
+                .filter(move |f| positions || !f.observes_positions())
+        };
+        let total: f32 = usable().map(Family::share).sum();
+        let mut u: f32 = rng.random::<f32>() * total;
+        for f in usable() {
             u -= f.share();
             if u <= 0.0 {
                 return f;
             }
         }
-        Family::Gap
+        Family::RegularKeys
     }
+}
+
+/// Six trackers: Hips, Head, both hands, both feet (BENCHMARKS.md's `sparse`).
+pub const TRACKERS: [usize; 6] = [0, 4, 8, 12, 15, 19];
+
+/// `clean`'s global positions with N(0, σ) noise per axis.
+fn noisy_positions(clean: &Motion, sigma: f32, rng: &mut impl Rng) -> Vec<Vec3> {
+    let normal = Normal::new(0.0, sigma).expect("σ ≥ 0");
+    clean
+        .global_positions()
+        .into_iter()
+        .map(|p| p + Vec3::new(normal.sample(rng), normal.sample(rng), normal.sample(rng)))
+        .collect()
+}
+
+/// Offsets varying slowly over `frames`: N(0, σ) per axis at knots every
+/// `every` frames, linear between.
+fn slow_offsets(frames: usize, every: usize, sigma: f32, rng: &mut impl Rng) -> Vec<Vec3> {
+    let normal = Normal::new(0.0, sigma).expect("σ ≥ 0");
+    let knots: Vec<Vec3> = (0..frames / every + 2)
+        .map(|_| Vec3::new(normal.sample(rng), normal.sample(rng), normal.sample(rng)))
+        .collect();
+    (0..frames)
+        .map(|f| {
+            let (k, t) = (f / every, (f % every) as f32 / every as f32);
+            knots[k].lerp(knots[k + 1], t)
+        })
+        .collect()
 }
 
 /// A rotation of uniformly random axis and angle drawn from N(0, σ).
@@ -162,6 +222,9 @@ pub fn observe(clean: &Motion, family: Family, rng: &mut impl Rng) -> Observed {
             add_noise(&mut m, rng, rot, root, spikes);
             Observed::noisy(m)
         }
+        Family::PositionsHidden | Family::PositionsGap | Family::PositionsNoisy => {
+            observe_positions(clean, family, rng)
+        }
         Family::HiddenJoints | Family::Gap => {
             let mut m = clean.clone();
             let light = rng.random::<f32>() < 0.7;
@@ -201,6 +264,61 @@ pub fn observe(clean: &Motion, family: Family, rng: &mut impl Rng) -> Observed {
             obs
         }
     }
+}
+
+/// An observation of `clean`'s 3D joint positions from a position family.
+fn observe_positions(clean: &Motion, family: Family, rng: &mut impl Rng) -> Observed {
+    let frames = clean.frames();
+    let fps = clean.fps;
+    let mut seen = vec![true; frames * JOINTS];
+    let (positions, noisy) = match family {
+        Family::PositionsNoisy => {
+            let white = log_uniform(rng, 0.005, 0.03);
+            let slow = log_uniform(rng, 0.01, 0.08);
+            let mut p = noisy_positions(clean, white, rng);
+            let body = slow_offsets(frames, 15, log_uniform(rng, 0.005, 0.15), rng);
+            for j in 0..JOINTS {
+                let own = slow_offsets(frames, 10, slow, rng);
+                for f in 0..frames {
+                    p[f * JOINTS + j] += own[f] + body[f];
+                }
+            }
+            for s in seen.iter_mut() {
+                *s = rng.random::<f32>() >= 0.05;
+            }
+            (p, true)
+        }
+        _ => {
+            let sigma = if rng.random::<f32>() < 0.3 {
+                0.0
+            } else {
+                log_uniform(rng, 0.003, 0.03)
+            };
+            (noisy_positions(clean, sigma, rng), sigma > 0.0)
+        }
+    };
+    if family == Family::PositionsHidden {
+        let visible: Vec<bool> = match rng.random_range(0..10) {
+            0..=3 => (0..JOINTS).map(|j| !LEGS.contains(&j)).collect(),
+            4..=6 => (0..JOINTS).map(|j| TRACKERS.contains(&j)).collect(),
+            7 => (0..JOINTS).map(|j| !UPPER.contains(&j)).collect(),
+            8 => (0..JOINTS).map(|j| !ARMS.contains(&j)).collect(),
+            _ => (0..JOINTS)
+                .map(|j| j == 0 || rng.random::<f32>() >= 0.3)
+                .collect(),
+        };
+        for f in 0..frames {
+            seen[f * JOINTS..(f + 1) * JOINTS].copy_from_slice(&visible);
+        }
+    } else if family == Family::PositionsGap {
+        let g = rng.random_range(5..=60usize).min(frames - 2);
+        let start = rng.random_range(1..frames - g);
+        seen[start * JOINTS..(start + g) * JOINTS].fill(false);
+    }
+    if !seen.iter().step_by(JOINTS).any(|&s| s) {
+        seen[0] = true; // something must place the body
+    }
+    Observed::positions(positions, seen, fps, noisy)
 }
 
 #[cfg(test)]

@@ -117,6 +117,43 @@ impl CompletionNet {
         self.output.forward(self.norm.forward(h))
     }
 
+    /// This network reading `config`'s wider input (observed positions added
+    /// after the inputs it reads): the new inputs' weights are zero, so the
+    /// widened network computes what this one does until it is trained.
+    /// `config` must equal this network's but for
+    /// [`CompletionConfig::observed_positions`].
+    pub fn widened(
+        self,
+        from: &CompletionConfig,
+        config: &CompletionConfig,
+    ) -> Result<CompletionNet> {
+        let mut same = config.clone();
+        same.observed_positions = from.observed_positions;
+        if &same != from || config.input() < from.input() {
+            return Err(CompletionError::ConfigMismatch(
+                "a network can only be widened to read observed positions besides what it reads"
+                    .into(),
+            ));
+        }
+        let [rows, width] = self.embed.weight.dims();
+        if rows != from.input() {
+            return Err(CompletionError::ConfigMismatch(format!(
+                "the network reads {rows} inputs, its config says {}",
+                from.input()
+            )));
+        }
+        let device = self.embed.weight.device();
+        let added = Tensor::<2>::zeros([config.input() - rows, width], &device);
+        let weight = Tensor::cat(vec![self.embed.weight.val(), added], 0);
+        let mut out = config.init_seeded(&device, 0);
+        out.embed.weight = Param::from_tensor(weight);
+        out.embed.bias = self.embed.bias;
+        out.blocks = self.blocks;
+        out.norm = self.norm;
+        out.output = self.output;
+        Ok(out)
+    }
+
     /// Checks the signature stored in the weights against `config`.
     pub fn check_signature(&self, config: &CompletionConfig) -> Result<()> {
         let stored: Vec<f32> = self

@@ -1,10 +1,13 @@
 //! What the network is told about a window: a motion on the canonical
 //! skeleton and, per frame and joint, whether its local rotation is observed,
 //! per frame whether the root position is observed and whether what is
-//! observed there carries noise.
+//! observed there carries noise; and, per frame and joint, global joint
+//! positions where those are what was observed (markers, trackers, a lifted
+//! video), with the rotations read off them by [`crate::ik`].
 //!
-//! Unobserved entries of `motion` are never read.
+//! Unobserved entries of `motion` and `positions` are never read.
 
+use glam::Vec3;
 use phasemp_motion::retarget::canonical;
 use phasemp_motion::Motion;
 
@@ -23,12 +26,16 @@ pub const JOINTS: usize = 21;
 /// * `root_seen`: `[frames]`, the Hips position is observed.
 /// * `noisy`: `[frames]`, what is observed at this frame is noisy (denoising,
 ///   a pose fitted to noisy markers); otherwise it is exact (keys, context).
+/// * `positions`: `[frames * JOINTS]` global joint positions, metres (the
+///   motion's world), read where `position_seen` (`[frames * JOINTS]`) is set.
 #[derive(Clone, Debug)]
 pub struct Observed {
     pub motion: Motion,
     pub rotation_seen: Vec<bool>,
     pub root_seen: Vec<bool>,
     pub noisy: Vec<bool>,
+    pub positions: Vec<Vec3>,
+    pub position_seen: Vec<bool>,
 }
 
 impl Observed {
@@ -44,6 +51,24 @@ impl Observed {
             rotation_seen,
             root_seen: known.to_vec(),
             noisy: vec![false; frames],
+            positions: vec![Vec3::ZERO; frames * JOINTS],
+            position_seen: vec![false; frames * JOINTS],
+        }
+    }
+
+    /// Global joint positions (`[frames * JOINTS]`, metres, canonical joint
+    /// order) seen where `seen` is set, `noisy` or exact; the rotations come
+    /// from [`crate::ik::pose_from_positions`].
+    pub fn positions(positions: Vec<Vec3>, seen: Vec<bool>, fps: f32, noisy: bool) -> Observed {
+        let frames = seen.len() / JOINTS;
+        let pose = crate::ik::pose_from_positions(&positions, &seen, fps);
+        Observed {
+            motion: pose.motion,
+            rotation_seen: pose.rotation_seen,
+            root_seen: pose.root_seen,
+            noisy: vec![noisy; frames],
+            positions,
+            position_seen: seen,
         }
     }
 
@@ -55,6 +80,8 @@ impl Observed {
             rotation_seen: vec![true; frames * JOINTS],
             root_seen: vec![true; frames],
             noisy: vec![true; frames],
+            positions: vec![Vec3::ZERO; frames * JOINTS],
+            position_seen: vec![false; frames * JOINTS],
         }
     }
 
@@ -104,12 +131,16 @@ impl Observed {
         if self.root_seen.len() != frames
             || self.noisy.len() != frames
             || self.rotation_seen.len() != frames * JOINTS
+            || self.position_seen.len() != frames * JOINTS
+            || self.positions.len() != frames * JOINTS
         {
             return Err(CompletionError::Observation(format!(
-                "masks of {} / {} / {} entries for {frames} frames of {JOINTS} joints",
+                "masks of {} / {} / {} / {} entries and {} positions for {frames} frames of {JOINTS} joints",
                 self.rotation_seen.len(),
                 self.root_seen.len(),
-                self.noisy.len()
+                self.noisy.len(),
+                self.position_seen.len(),
+                self.positions.len()
             )));
         }
         if !self.root_seen.iter().any(|&s| s) {
@@ -117,10 +148,19 @@ impl Observed {
                 "the mask observes the root position at no frame: nothing places the body".into(),
             ));
         }
-        if !self.rotation_seen.iter().any(|&s| s) {
+        if !self.rotation_seen.iter().any(|&s| s) && !self.position_seen.iter().any(|&s| s) {
             return Err(CompletionError::Observation(
-                "the mask observes no rotation at any frame".into(),
+                "the mask observes no rotation and no joint position at any frame".into(),
             ));
+        }
+        for (i, p) in self.positions.iter().enumerate() {
+            if self.position_seen[i] && !p.is_finite() {
+                return Err(CompletionError::Observation(format!(
+                    "frame {}, joint {}: the observed position is not finite",
+                    i / JOINTS,
+                    canonical::JOINT_NAMES[i % JOINTS]
+                )));
+            }
         }
         for f in 0..frames {
             if self.root_seen[f] && !self.motion.translation(f, 0).is_finite() {

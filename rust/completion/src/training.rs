@@ -79,6 +79,11 @@ struct CheckpointState {
     history: Vec<EpochReport>,
 }
 
+/// A foot joint moving less than this between frames (metres) is planted.
+pub const CONTACT_SPEED: f32 = 0.005;
+/// Foot and toe joints of the canonical skeleton, left then right.
+const FEET: [usize; 4] = [15, 16, 19, 20];
+
 /// The device training runs on: the PAE's default device with autodiff.
 pub fn training_device() -> Device {
     phasemp_pae::default_device().autodiff()
@@ -128,10 +133,33 @@ pub fn batch_loss(
     let g4 = gt_pos.reshape([bs, frames, JOINTS, 3]);
     let v = p4.clone().narrow(1, 1, frames - 1) - p4.narrow(1, 0, frames - 1);
     let vg = g4.clone().narrow(1, 1, frames - 1) - g4.narrow(1, 0, frames - 1);
-    let velocity = (v - vg).abs().mean().mul_scalar(100.0);
-    let total = position_cm.clone().mul_scalar(config.position_weight)
+    let dv = (v - vg.clone()).abs();
+    let velocity = dv.clone().mean().mul_scalar(100.0);
+    let mut total = position_cm.clone().mul_scalar(config.position_weight)
         + velocity.mul_scalar(config.velocity_weight)
         + rotation.mul_scalar(config.rotation_weight);
+    if config.contact_weight > 0.0 {
+        // Planted feet of the capture: their velocity error, cm/frame, over the planted entries.
+        let feet = |t: Tensor<4>| {
+            Tensor::cat(
+                vec![t.clone().narrow(2, FEET[0], 2), t.narrow(2, FEET[2], 2)],
+                2,
+            )
+        };
+        let planted = feet(vg)
+            .powf_scalar(2.0)
+            .sum_dim(3)
+            .lower_elem(CONTACT_SPEED * CONTACT_SPEED)
+            .float();
+        let count = planted.clone().sum().add_scalar(1.0);
+        let err = feet(dv)
+            .sum_dim(3)
+            .mul(planted)
+            .sum()
+            .div(count)
+            .mul_scalar(100.0);
+        total = total + err.mul_scalar(config.contact_weight);
+    }
     Loss { total, position_cm }
 }
 
@@ -152,6 +180,7 @@ pub fn input_stats(
             frames,
             config.max_speed_factor,
             pae,
+            config.model.observed_positions,
             config.seed ^ 0x5EED_0000 ^ i as u64,
         )?;
         for s in samples {
@@ -243,7 +272,10 @@ pub fn train(
             // Through its bytes, so that the weights become trainable leaves on this device.
             Some(n) => {
                 let origin = Path::new("<the network fine-tuning starts from>");
-                let bytes = n.into_record().into_bytes().map_err(|e| CompletionError::record(origin, e))?;
+                let bytes = n
+                    .into_record()
+                    .into_bytes()
+                    .map_err(|e| CompletionError::record(origin, e))?;
                 store::load_weights_bytes(&config.model, bytes.to_vec(), origin, &device)?
             }
             None => config.model.init_seeded(&device, config.seed),
@@ -287,6 +319,7 @@ pub fn train(
                 frames,
                 config.max_speed_factor,
                 pae,
+                config.model.observed_positions,
                 seed,
             )?;
             let b = host_batch(&samples, &normalise);

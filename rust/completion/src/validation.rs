@@ -1,8 +1,10 @@
 //! Validation during training: fixed windows of `val.txt`, split into its
 //! dataset-1 part (the unseen style) and dataset-2 part, for four tasks —
 //! keys every 30 frames, a 30-frame transition, jitter noise and the legs
-//! never seen — scored as MPJPE (mm) of the network's poses against the
-//! capture, beside the classical fill's on the same input.
+//! never seen; with observed positions also the legs never seen among 3D
+//! positions with 1 cm noise and six trackers — scored as MPJPE (mm) of the
+//! network's poses against the capture, beside the classical fill's on the
+//! same input.
 
 use burn::prelude::*;
 use rand::SeedableRng;
@@ -12,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::data::{host_batch, is_dataset1, ClipSet, Sample};
 use crate::error::Result;
 use crate::fk::Kinematics;
-use crate::masks::{add_noise, LEGS};
+use crate::masks::{add_noise, LEGS, TRACKERS};
 use crate::model::CompletionNet;
 use crate::observed::{Observed, JOINTS};
 use crate::predict::{batch_tensors, predicted_pose};
@@ -21,6 +23,8 @@ use phasemp_pae::PhaseModel;
 
 /// The validation tasks.
 pub const TASKS: [&str; 4] = ["keys30", "transition30", "jitter", "legs"];
+/// The validation tasks of a network that reads positions, after [`TASKS`].
+pub const POSITION_TASKS: [&str; 2] = ["legs-positions", "sparse"];
 
 /// Figures of one task on one part.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -87,7 +91,17 @@ fn windows_of(set: &ClipSet, frames: usize, count: usize) -> Vec<phasemp_motion:
 
 impl ValSet {
     /// `count` windows per task from each part of `val` (parts without clips are left out).
-    pub fn new(val: &ClipSet, count: usize, pae: Option<&PhaseModel>) -> Result<ValSet> {
+    pub fn new(
+        val: &ClipSet,
+        count: usize,
+        pae: Option<&PhaseModel>,
+        positions: bool,
+    ) -> Result<ValSet> {
+        let tasks_of: Vec<&str> = TASKS
+            .iter()
+            .chain(if positions { &POSITION_TASKS[..] } else { &[] })
+            .copied()
+            .collect();
         let mut parts = Vec::new();
         for (part, want1) in [("dataset-1", true), ("dataset-2", false)] {
             let mut sub = ClipSet::default();
@@ -102,7 +116,7 @@ impl ValSet {
             }
             let mut rng = ChaCha8Rng::seed_from_u64(7);
             let mut tasks = Vec::new();
-            for task in TASKS {
+            for &task in &tasks_of {
                 let frames = match task {
                     "keys30" => 91,
                     "transition30" => 65,
@@ -125,6 +139,37 @@ impl ValSet {
                             add_noise(&mut m, &mut rng, 4.0, 0.01, false);
                             Observed::noisy(m)
                         }
+                        "legs-positions" | "sparse" => {
+                            let normal = rand_distr::Normal::new(0.0f32, 0.01).expect("σ > 0");
+                            let noise = task == "legs-positions";
+                            let p = clean
+                                .global_positions()
+                                .into_iter()
+                                .map(|p| {
+                                    use rand_distr::Distribution;
+                                    if noise {
+                                        p + glam::Vec3::new(
+                                            normal.sample(&mut rng),
+                                            normal.sample(&mut rng),
+                                            normal.sample(&mut rng),
+                                        )
+                                    } else {
+                                        p
+                                    }
+                                })
+                                .collect();
+                            let seen = (0..frames * JOINTS)
+                                .map(|i| {
+                                    let j = i % JOINTS;
+                                    if noise {
+                                        !LEGS.contains(&j)
+                                    } else {
+                                        TRACKERS.contains(&j)
+                                    }
+                                })
+                                .collect();
+                            Observed::positions(p, seen, clean.fps, noise)
+                        }
                         _ => {
                             let mut m = clean.clone();
                             add_noise(&mut m, &mut rng, 1.0, 0.005, false);
@@ -137,7 +182,7 @@ impl ValSet {
                             o
                         }
                     };
-                    samples.push(Sample::new(&clean, obs, pae)?);
+                    samples.push(Sample::new(&clean, obs, pae, positions)?);
                 }
                 for f in 0..frames {
                     for j in 0..JOINTS {
@@ -145,6 +190,7 @@ impl ValSet {
                             "keys30" => f % 30 != 0,
                             "transition30" => (10..40).contains(&f),
                             "jitter" => true,
+                            "sparse" => !TRACKERS.contains(&j),
                             _ => LEGS.contains(&j),
                         };
                     }

@@ -17,14 +17,17 @@ use rand_chacha::ChaCha8Rng;
 
 fn samples() -> Vec<Motion> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../samples/bandai");
-    ["dataset-1_walk_proud_001.bvh.gz", "dataset-1_run_proud_001.bvh.gz"]
-        .iter()
-        .map(|f| {
-            let m = bvh::read_file(&dir.join(f), &ReadOptions::default()).unwrap();
-            let m = to_canonical(&fold_root_into_child(&m).unwrap()).unwrap();
-            resample(&m, 30.0).unwrap()
-        })
-        .collect()
+    [
+        "dataset-1_walk_proud_001.bvh.gz",
+        "dataset-1_run_proud_001.bvh.gz",
+    ]
+    .iter()
+    .map(|f| {
+        let m = bvh::read_file(&dir.join(f), &ReadOptions::default()).unwrap();
+        let m = to_canonical(&fold_root_into_child(&m).unwrap()).unwrap();
+        resample(&m, 30.0).unwrap()
+    })
+    .collect()
 }
 
 /// Mean joint position error over `frames`, mm.
@@ -41,7 +44,10 @@ fn mpjpe(a: &Motion, b: &Motion, frames: &[usize]) -> f64 {
 
 #[test]
 fn the_shipped_network_beats_the_classical_fill_on_val_windows() {
-    assert!(embedded::is_embedded(), "rust/completion/model holds no network");
+    assert!(
+        embedded::is_embedded(),
+        "rust/completion/model holds no network"
+    );
     let net = embedded::default_model().unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let (mut keys, mut transition, mut noise) = ([0.0; 2], [0.0; 2], [0.0; 2]);
@@ -78,6 +84,9 @@ fn the_shipped_network_beats_the_classical_fill_on_val_windows() {
     }
     eprintln!("keys K=30 {keys:?}, transition T=30 {transition:?}, jitter {noise:?} (network, classical; mm summed over windows)");
     assert!(keys[0] < 0.9 * keys[1], "keys: {keys:?}");
-    assert!(transition[0] < 0.9 * transition[1], "transition: {transition:?}");
+    assert!(
+        transition[0] < 0.9 * transition[1],
+        "transition: {transition:?}"
+    );
     assert!(noise[0] < 0.85 * noise[1], "jitter: {noise:?}");
 }

@@ -1,10 +1,12 @@
 //! The completion network as methods of the benchmark harness (`phasemp
 //! eval … --method completion|completion-nophase`): windows on the Bandai
 //! skeleton are retargeted onto the canonical skeleton and completed in one
-//! network pass. Poses (keys, transitions) and noisy poses go in as they are;
-//! 3D positions (occlusion, sparse trackers) and 2D keypoints (video) first
-//! through stage 1 of the fit, whose pose the network then reads as noisy
-//! where the joints were seen and as unobserved where they were not.
+//! network pass. Poses (keys, transitions) and noisy poses go in as they are.
+//! A network that reads observed positions gets 3D positions (occlusion,
+//! sparse trackers) as they are and 2D keypoints (video) as the joint
+//! positions of stage 1's lifted pose, marked noisy; an older network reads
+//! stage 1's pose as noisy rotations where the joints were seen and as
+//! unobserved where they were not.
 
 use std::sync::Arc;
 
@@ -113,8 +115,24 @@ impl Method for CompletionMethod {
                 } else {
                     &self.positions
                 };
+                let reads_positions = self.completer.meta().config.observed_positions;
+                if reads_positions && obs.keypoints.is_none() {
+                    let seen: Vec<bool> = obs.weights.iter().map(|&w| w > 0.0).collect();
+                    // Occlusion's markers carry noise, sparse trackers do not (BENCHMARKS.md).
+                    let noisy = task != TaskKind::Sparse;
+                    let observed = Observed::positions(obs.positions.clone(), seen, fps, noisy);
+                    let out = self.completer.complete(&observed).map_err(failed)?;
+                    return Ok(Prediction::from_motion(onto(&out, skeleton, fps)?));
+                }
                 let pose = stage1_only(&obs, fps, config, &mut Control::none()).map_err(failed)?;
                 let frames = pose.frames();
+                if reads_positions {
+                    // Video: the lifted pose's joints as noisy positions, every joint seen.
+                    let p = pose.global_positions();
+                    let observed = Observed::positions(p, vec![true; frames * JOINTS], fps, true);
+                    let out = self.completer.complete(&observed).map_err(failed)?;
+                    return Ok(Prediction::from_motion(onto(&out, skeleton, fps)?));
+                }
                 let mut observed = Observed::noisy(pose);
                 if obs.keypoints.is_none() {
                     let visible: Vec<bool> = obs.weights.iter().map(|&w| w > 0.0).collect();

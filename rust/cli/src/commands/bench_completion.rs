@@ -89,8 +89,9 @@ pub fn run(clip: PathBuf, model: Option<PathBuf>, runs: usize, long_frames: usiz
     let samples: Vec<Sample> = (0..config.batch_size)
         .map(|_| {
             let w = canon.slice(0, 121).expect("121 frames");
-            let obs = observe(&w, Family::draw(&mut rng), &mut rng);
-            Sample::new(&w, obs, pae.as_ref())
+            let positions = config.model.observed_positions;
+            let obs = observe(&w, Family::draw(&mut rng, positions), &mut rng);
+            Sample::new(&w, obs, pae.as_ref(), positions)
         })
         .collect::<phasemp_completion::Result<_>>()?;
     let stats = &completer.meta().stats;

@@ -33,6 +33,9 @@ pub struct Args {
     /// Train the ablation without phase inputs (otherwise identical).
     #[arg(long)]
     pub no_phase: bool,
+    /// A network that reads no observed 3D positions (rotations only, as before they existed).
+    #[arg(long)]
+    pub no_positions: bool,
     /// Fine-tune from a network: `shipped` (the embedded one) or a model folder.
     #[arg(long, value_name = "shipped|DIR")]
     pub init: Option<String>,
@@ -86,6 +89,9 @@ impl Args {
         c.model.hidden = self.hidden;
         if self.no_phase {
             c.model.phase_features = 0;
+        }
+        if self.no_positions {
+            c.model.observed_positions = false;
         }
         req.init = self.init.as_ref().map(|s| {
             if s == "shipped" {
