@@ -155,7 +155,7 @@ impl TrainingConfig {
             position_weight: 1.0,
             velocity_weight: 1.0,
             rotation_weight: 10.0,
-            contact_weight: 2.0,
+            contact_weight: 0.0,
             val_windows: 24,
             seed: 0,
         }

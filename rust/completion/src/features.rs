@@ -11,7 +11,7 @@
 //! | 126 | fill: 6D of every local rotation (the Hips' global) |
 //! | 63 | fill: joint positions by FK, minus the Hips' ground point (x, z) |
 //! | 63 | fill: joint velocities, m/s |
-//! | 21 | rotation observed, per joint (0/1) |
+//! | 21 | rotation observed, per joint (0/1; 0 where it was read off an observed position) |
 //! | 1 | root position observed (0/1) |
 //! | 1 | observed with noise (0/1) |
 //! | 2 | seconds since the last / until the next frame with the root observed (at most 2) |
@@ -180,7 +180,9 @@ pub fn window_arrays(
             input.extend(velocity(&positions, f, frames, JOINTS, j, fps).to_array());
         }
         for j in 0..JOINTS {
-            input.push(obs.rotation_seen[f * JOINTS + j] as u8 as f32);
+            // A rotation read off positions is the fill's, not an observation.
+            let i = f * JOINTS + j;
+            input.push((obs.rotation_seen[i] && !obs.position_seen[i]) as u8 as f32);
         }
         input.push(obs.root_seen[f] as u8 as f32);
         input.push(obs.noisy[f] as u8 as f32);

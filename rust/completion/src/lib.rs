@@ -24,7 +24,9 @@
 //!
 //! The backend is a build feature, as in `phasemp-pae`: `flex` (default), `wgpu`, `cuda`.
 
+pub mod confidence;
 pub mod config;
+pub mod curves;
 pub mod data;
 pub mod driver;
 pub mod embedded;

@@ -6,8 +6,9 @@
 //! checkpoint; the best epoch by the dataset-1 part (the unseen style) is kept.
 //!
 //! `out` holds `checkpoint/{model.bpk, optim.bpk, state.json}` (written after
-//! every epoch, so an interrupted run resumes where it stopped) and
-//! `best/{completion.bpk, completion.json}`.
+//! every epoch, so an interrupted run resumes where it stopped),
+//! `best/{completion.bpk, completion.json}` and `val_curves.png` (the val
+//! figures against training time, [`crate::curves`]).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -385,6 +386,15 @@ pub fn train(
         state.epochs_done = epoch + 1;
         let text = serde_json::to_string_pretty(&state).expect("checkpoint state serialises");
         write_atomic(&paths.state, text.as_bytes())?;
+        // A figure, not a checkpoint: a run goes on without it.
+        let curves = out.join("val_curves.png");
+        if let Err(e) = crate::curves::plot_val_curves(
+            &state.history,
+            "completion network: val during training",
+            &curves,
+        ) {
+            eprintln!("warning: {e}");
+        }
         progress(&Progress::Epoch(report));
     }
     let best_epoch = state

@@ -10,8 +10,10 @@
 
 use std::sync::Arc;
 
+use phasemp_completion::confidence::observed_displacement;
 use phasemp_completion::matching::MotionDatabase;
 use phasemp_completion::{Completer, Observed, JOINTS};
+use phasemp_eval::baselines::butterworth_motion;
 use phasemp_eval::task::{Method, Observation, Prediction, TaskKind};
 use phasemp_eval::EvalError;
 use phasemp_motion::retarget::{canonical, to_canonical};
@@ -27,7 +29,14 @@ pub struct CompletionMethod {
     completer: Arc<Completer>,
     pub positions: Stage1Config,
     pub keypoints: Stage1Config,
+    /// Denoising falls back to the classical filter (Butterworth, 3 Hz, order
+    /// 4) where the network moves the noisy input by more than this, metres
+    /// ([`observed_displacement`]): the window is unlike anything it learned.
+    pub fallback_displacement: Option<f32>,
 }
+
+/// The default of [`CompletionMethod::fallback_displacement`], metres.
+pub const FALLBACK_DISPLACEMENT: f32 = 0.085;
 
 impl CompletionMethod {
     pub fn new(name: &str, completer: Arc<Completer>) -> CompletionMethod {
@@ -36,6 +45,7 @@ impl CompletionMethod {
             completer,
             positions: ObservedConfig::for_task(ObservedTask::Fill).stage1,
             keypoints: ObservedConfig::for_task(ObservedTask::Lift2d).stage1,
+            fallback_displacement: Some(FALLBACK_DISPLACEMENT),
         }
     }
 }
@@ -97,10 +107,19 @@ impl Method for CompletionMethod {
             }
             Observation::Noisy { motion } => {
                 let source = to_canonical(motion).map_err(failed)?;
-                let out = self
-                    .completer
-                    .complete(&Observed::noisy(source))
-                    .map_err(failed)?;
+                let observed = Observed::noisy(source);
+                let out = self.completer.complete(&observed).map_err(failed)?;
+                let moved = observed_displacement(&observed, &out);
+                if std::env::var_os("PHASEMP_DEBUG_DISPLACEMENT").is_some() {
+                    eprintln!("displacement {:?}", moved);
+                }
+                if let (Some(d), Some(limit)) = (moved, self.fallback_displacement) {
+                    if d > limit {
+                        return Ok(Prediction::from_motion(
+                            butterworth_motion(motion, 3.0, 4).map_err(failed)?,
+                        ));
+                    }
+                }
                 Ok(Prediction::from_motion(back(&out, motion)?))
             }
             Observation::Positions { .. } | Observation::Keypoints { .. } => {

@@ -21,10 +21,11 @@ use crate::pca::Pca;
 use crate::smoothing::wrap_half;
 use crate::track::PhaseTrack;
 
-const FONT: &str = "sans-serif";
+/// The family name text is drawn in (registered by [`have_font`]).
+pub const FONT: &str = "sans-serif";
 
-/// Registers a font once; whether text can be drawn.
-fn have_font() -> bool {
+/// Registers a font once; whether text can be drawn (other crates' figures use it too).
+pub fn have_font() -> bool {
     static FOUND: OnceLock<bool> = OnceLock::new();
     *FOUND.get_or_init(|| {
         let mut candidates: Vec<String> = Vec::new();

@@ -57,6 +57,9 @@ pub struct Args {
     /// Hidden width of each block's MLP.
     #[arg(long, default_value_t = defaults().model.hidden)]
     pub hidden: usize,
+    /// Loss weight of the feet's velocity error where the capture's foot is planted.
+    #[arg(long, default_value_t = defaults().contact_weight)]
+    pub contact_weight: f32,
     /// Seed of the weights, the windows and the observations.
     #[arg(long, default_value_t = defaults().seed)]
     pub seed: u64,
@@ -84,6 +87,7 @@ impl Args {
         c.batch_size = self.batch;
         c.learning_rate = self.lr;
         c.seed = self.seed;
+        c.contact_weight = self.contact_weight;
         c.val_windows = self.val_windows;
         c.model.width = self.width;
         c.model.hidden = self.hidden;
