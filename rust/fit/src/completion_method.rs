@@ -33,7 +33,15 @@ pub struct CompletionMethod {
     /// 4) where the network moves the noisy input by more than this, metres
     /// ([`observed_displacement`]): the window is unlike anything it learned.
     pub fallback_displacement: Option<f32>,
+    /// The network's denoised output goes through the Butterworth filter
+    /// (order 4) at this cutoff, Hz: it removes the high-frequency residue the
+    /// network leaves (on val's first 60 jitter windows the acceleration error
+    /// falls from 20.7 to 2.5 and MPJPE from 15.6 to 14.0 mm at 3 Hz).
+    pub smooth_noisy_hz: Option<f32>,
 }
+
+/// The default of [`CompletionMethod::smooth_noisy_hz`], Hz.
+pub const SMOOTH_NOISY_HZ: f32 = 3.0;
 
 /// The default of [`CompletionMethod::fallback_displacement`], metres.
 pub const FALLBACK_DISPLACEMENT: f32 = 0.085;
@@ -46,6 +54,7 @@ impl CompletionMethod {
             positions: ObservedConfig::for_task(ObservedTask::Fill).stage1,
             keypoints: ObservedConfig::for_task(ObservedTask::Lift2d).stage1,
             fallback_displacement: Some(FALLBACK_DISPLACEMENT),
+            smooth_noisy_hz: Some(SMOOTH_NOISY_HZ),
         }
     }
 }
@@ -110,9 +119,6 @@ impl Method for CompletionMethod {
                 let observed = Observed::noisy(source);
                 let out = self.completer.complete(&observed).map_err(failed)?;
                 let moved = observed_displacement(&observed, &out);
-                if std::env::var_os("PHASEMP_DEBUG_DISPLACEMENT").is_some() {
-                    eprintln!("displacement {:?}", moved);
-                }
                 if let (Some(d), Some(limit)) = (moved, self.fallback_displacement) {
                     if d > limit {
                         return Ok(Prediction::from_motion(
@@ -120,7 +126,11 @@ impl Method for CompletionMethod {
                         ));
                     }
                 }
-                Ok(Prediction::from_motion(back(&out, motion)?))
+                let mut out = back(&out, motion)?;
+                if let Some(hz) = self.smooth_noisy_hz {
+                    out = butterworth_motion(&out, hz, 4).map_err(failed)?;
+                }
+                Ok(Prediction::from_motion(out))
             }
             Observation::Positions { .. } | Observation::Keypoints { .. } => {
                 let Some((obs, skeleton, fps)) = canonical_observations(observation)? else {

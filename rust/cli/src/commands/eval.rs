@@ -101,6 +101,14 @@ pub struct Args {
     /// A no-phase completion network folder for `completion-nophase`.
     #[arg(long, value_name = "DIR")]
     pub completion_nophase_model: Option<PathBuf>,
+    /// Denoising by the completion methods falls back to Butterworth where the
+    /// network moves the noisy input by more than this many metres (0: never).
+    #[arg(long, value_name = "METRES", default_value_t = phasemp_fit::completion_method::FALLBACK_DISPLACEMENT)]
+    pub completion_fallback: f32,
+    /// Cutoff (Hz) of the Butterworth pass over the completion methods' denoised
+    /// output (0: none).
+    #[arg(long, value_name = "HZ", default_value_t = phasemp_fit::completion_method::SMOOTH_NOISY_HZ)]
+    pub completion_smooth: f32,
 }
 
 /// How the learned methods' stage 3 is set up (tuning on val.txt).
@@ -121,6 +129,9 @@ struct FitTuning<'a> {
     /// Completion network folders for `completion` / `completion-nophase`.
     completion: Option<&'a Path>,
     completion_nophase: Option<&'a Path>,
+    /// The completion methods' denoising fall-back (metres) and smoothing (Hz); 0: off.
+    completion_fallback: f32,
+    completion_smooth: f32,
     /// The matching database's clips (`match`): the training split.
     data: &'a Path,
     train_list: &'a Path,
@@ -324,10 +335,11 @@ fn completion(name: &str, tuning: FitTuning<'_>) -> Result<Option<Box<dyn Method
             if want_phase { "does" } else { "does not" }
         );
     }
-    Ok(Some(Box::new(CompletionMethod::new(
-        name,
-        Arc::new(completer),
-    ))))
+    let mut method = CompletionMethod::new(name, Arc::new(completer));
+    method.fallback_displacement =
+        (tuning.completion_fallback > 0.0).then_some(tuning.completion_fallback);
+    method.smooth_noisy_hz = (tuning.completion_smooth > 0.0).then_some(tuning.completion_smooth);
+    Ok(Some(Box::new(method)))
 }
 
 /// Whether `all` can run this learned method (a network it needs is there).
@@ -494,6 +506,8 @@ pub fn run(a: Args) -> Result<()> {
             nophase_prior: a.nophase_prior.as_deref(),
             completion: a.completion_model.as_deref(),
             completion_nophase: a.completion_nophase_model.as_deref(),
+            completion_fallback: a.completion_fallback,
+            completion_smooth: a.completion_smooth,
             data: &a.data,
             train_list: &a.train_list,
             no_cache: a.no_cache,
