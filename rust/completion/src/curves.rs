@@ -5,25 +5,11 @@
 
 use std::path::Path;
 
-use phasemp_pae::plots::{have_font, FONT};
+use phasemp_pae::plots::{color, have_font, FONT};
 use plotters::prelude::*;
 
 use crate::error::{CompletionError, Result};
 use crate::training::EpochReport;
-
-fn color(i: usize) -> RGBColor {
-    // Tableau 10.
-    const C: [(u8, u8, u8); 6] = [
-        (31, 119, 180),
-        (255, 127, 14),
-        (44, 160, 44),
-        (214, 39, 40),
-        (148, 103, 189),
-        (140, 86, 75),
-    ];
-    let (r, g, b) = C[i % C.len()];
-    RGBColor(r, g, b)
-}
 
 /// Writes the curves of `history` to `path` (PNG, 1400 × 520 px).
 pub fn plot_val_curves(history: &[EpochReport], title: &str, path: &Path) -> Result<()> {

@@ -4,12 +4,16 @@
 //! network keeps these fast; the shipped network's quality is checked in
 //! `shipped.rs`.
 
-use glam::{Quat, Vec3};
+mod common;
+
+use glam::Quat;
 use phasemp_completion::stats::InputStats;
 use phasemp_completion::store::ModelMeta;
 use phasemp_completion::{Completer, CompletionConfig, CompletionError, Observed, JOINTS};
 use phasemp_motion::retarget::canonical;
 use phasemp_motion::Motion;
+
+use common::walk;
 
 fn completer() -> Completer {
     let config = CompletionConfig::no_phase().with_width(16).with_hidden(16);
@@ -20,18 +24,6 @@ fn completer() -> Completer {
         std: vec![1.0; config.input()],
     };
     Completer::new(net, ModelMeta::new(config, stats)).unwrap()
-}
-
-fn walk(frames: usize) -> Motion {
-    let mut m = Motion::rest(canonical::skeleton(), 30.0, frames);
-    for f in 0..frames {
-        let t = f as f32 / 30.0;
-        m.translations[f * JOINTS] = Vec3::new(0.1 * t, 0.95 + 0.02 * (6.0 * t).sin(), 1.2 * t);
-        for j in 0..JOINTS {
-            m.rotations[f * JOINTS + j] = Quat::from_rotation_x(0.3 * (4.0 * t + j as f32).sin());
-        }
-    }
-    m
 }
 
 fn observation_error(r: Result<Vec<Motion>, CompletionError>) -> String {

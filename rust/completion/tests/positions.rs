@@ -2,24 +2,14 @@
 //! by swing IK, a widened network that computes what it did before it
 //! learned to read positions, and typed errors for bad positions.
 
+mod common;
+
 use burn::prelude::*;
-use glam::{Quat, Vec3};
+use glam::Vec3;
 use phasemp_completion::features::window_arrays;
 use phasemp_completion::{CompletionConfig, CompletionError, Observed, JOINTS};
-use phasemp_motion::retarget::canonical;
-use phasemp_motion::Motion;
 
-fn walk(frames: usize) -> Motion {
-    let mut m = Motion::rest(canonical::skeleton(), 30.0, frames);
-    for f in 0..frames {
-        let t = f as f32 / 30.0;
-        m.translations[f * JOINTS] = Vec3::new(0.1 * t, 0.95 + 0.02 * (6.0 * t).sin(), 1.2 * t);
-        for j in 0..JOINTS {
-            m.rotations[f * JOINTS + j] = Quat::from_rotation_x(0.3 * (4.0 * t + j as f32).sin());
-        }
-    }
-    m
-}
+use common::walk;
 
 #[test]
 fn the_fill_of_seen_positions_puts_the_joints_where_they_were_seen() {

@@ -78,7 +78,8 @@ fn range(values: impl Iterator<Item = f32>) -> std::ops::Range<f32> {
     (lo - pad)..(hi + pad)
 }
 
-fn color(i: usize) -> RGBColor {
+/// The `i`-th colour of the Tableau 10 palette (other crates' figures use it too).
+pub fn color(i: usize) -> RGBColor {
     // Tableau 10.
     const C: [(u8, u8, u8); 10] = [
         (31, 119, 180),
