@@ -1,7 +1,8 @@
 //! The shipped network against the capture on a fixed handful of val
 //! windows (the two sample clips of `samples/bandai`, both of val's
 //! dataset-1 part, the unseen style): keys every 30 frames and a 30-frame
-//! transition against the classical curve, jitter noise against its input.
+//! transition against the classical curve, jitter noise against its input;
+//! the lower body and six trackers from 3D positions against their fill.
 
 use std::path::Path;
 
@@ -89,4 +90,37 @@ fn the_shipped_network_beats_the_classical_fill_on_val_windows() {
         "transition: {transition:?}"
     );
     assert!(noise[0] < 0.85 * noise[1], "jitter: {noise:?}");
+}
+
+#[test]
+fn the_shipped_network_reads_positions_better_than_their_fill() {
+    let net = embedded::default_model().unwrap();
+    assert!(
+        net.meta().config.observed_positions,
+        "the shipped network reads no observed positions"
+    );
+    let legs = phasemp_completion::masks::LEGS;
+    let trackers = phasemp_completion::masks::TRACKERS;
+    let (mut lower, mut sparse) = ([0.0; 2], [0.0; 2]);
+    for clip in samples() {
+        for start in (0..clip.frames().saturating_sub(121)).step_by(90).take(3) {
+            let w = clip.slice(start, start + 120).unwrap();
+            let p = w.global_positions();
+            let all: Vec<usize> = (0..120).collect();
+            for (seen_joint, sums) in [
+                (&(|j: usize| !legs.contains(&j)) as &dyn Fn(usize) -> bool, &mut lower),
+                (&|j: usize| trackers.contains(&j), &mut sparse),
+            ] {
+                let seen: Vec<bool> = (0..p.len()).map(|i| seen_joint(i % JOINTS)).collect();
+                let obs = Observed::positions(p.clone(), seen, 30.0, false);
+                let out = net.complete(&obs).unwrap();
+                let fill = phasemp_completion::fill::classical_fill(&obs);
+                sums[0] += mpjpe(&out, &w, &all);
+                sums[1] += mpjpe(&fill, &w, &all);
+            }
+        }
+    }
+    eprintln!("lower body {lower:?}, sparse {sparse:?} (network, fill read off the positions; mm summed over windows)");
+    assert!(lower[0] < 0.8 * lower[1], "lower body: {lower:?}");
+    assert!(sparse[0] < 0.8 * sparse[1], "sparse: {sparse:?}");
 }

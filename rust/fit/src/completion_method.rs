@@ -44,7 +44,7 @@ pub struct CompletionMethod {
 pub const SMOOTH_NOISY_HZ: f32 = 3.0;
 
 /// The default of [`CompletionMethod::fallback_displacement`], metres.
-pub const FALLBACK_DISPLACEMENT: f32 = 0.085;
+pub const FALLBACK_DISPLACEMENT: f32 = 0.065;
 
 impl CompletionMethod {
     pub fn new(name: &str, completer: Arc<Completer>) -> CompletionMethod {
