@@ -145,11 +145,8 @@ pub fn pose_from_positions(positions: &[Vec3], seen: &[bool], fps: f32) -> Posit
                         read = true;
                         // The Chest: also turn about the bone to put the shoulders across.
                         if j == 2 && s(5) && s(9) {
-                            let rest_up = gp * offsets[c];
                             let rest_across = gp * (offsets[5] - offsets[9]);
-                            if let Some(q) =
-                                two_vector_turn(rest_up, rest_across, want, p[5] - p[9])
-                            {
+                            if let Some(q) = two_vector_turn(now, rest_across, want, p[5] - p[9]) {
                                 g = q * gp;
                             }
                         }

@@ -106,7 +106,7 @@ impl Family {
 pub const TRACKERS: [usize; 6] = [0, 4, 8, 12, 15, 19];
 
 /// `clean`'s global positions with N(0, σ) noise per axis.
-fn noisy_positions(clean: &Motion, sigma: f32, rng: &mut impl Rng) -> Vec<Vec3> {
+pub fn noisy_positions(clean: &Motion, sigma: f32, rng: &mut impl Rng) -> Vec<Vec3> {
     let normal = Normal::new(0.0, sigma).expect("σ ≥ 0");
     clean
         .global_positions()

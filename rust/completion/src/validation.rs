@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::data::{host_batch, is_dataset1, ClipSet, Sample};
 use crate::error::Result;
 use crate::fk::Kinematics;
-use crate::masks::{add_noise, LEGS, TRACKERS};
+use crate::masks::{add_noise, noisy_positions, LEGS, TRACKERS};
 use crate::model::CompletionNet;
 use crate::observed::{Observed, JOINTS};
 use crate::predict::{batch_tensors, predicted_pose};
@@ -140,24 +140,12 @@ impl ValSet {
                             Observed::noisy(m)
                         }
                         "legs-positions" | "sparse" => {
-                            let normal = rand_distr::Normal::new(0.0f32, 0.01).expect("σ > 0");
                             let noise = task == "legs-positions";
-                            let p = clean
-                                .global_positions()
-                                .into_iter()
-                                .map(|p| {
-                                    use rand_distr::Distribution;
-                                    if noise {
-                                        p + glam::Vec3::new(
-                                            normal.sample(&mut rng),
-                                            normal.sample(&mut rng),
-                                            normal.sample(&mut rng),
-                                        )
-                                    } else {
-                                        p
-                                    }
-                                })
-                                .collect();
+                            let p = if noise {
+                                noisy_positions(&clean, 0.01, &mut rng)
+                            } else {
+                                clean.global_positions()
+                            };
                             let seen = (0..frames * JOINTS)
                                 .map(|i| {
                                     let j = i % JOINTS;

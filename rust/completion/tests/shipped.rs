@@ -108,7 +108,10 @@ fn the_shipped_network_reads_positions_better_than_their_fill() {
             let p = w.global_positions();
             let all: Vec<usize> = (0..120).collect();
             for (seen_joint, sums) in [
-                (&(|j: usize| !legs.contains(&j)) as &dyn Fn(usize) -> bool, &mut lower),
+                (
+                    &(|j: usize| !legs.contains(&j)) as &dyn Fn(usize) -> bool,
+                    &mut lower,
+                ),
                 (&|j: usize| trackers.contains(&j), &mut sparse),
             ] {
                 let seen: Vec<bool> = (0..p.len()).map(|i| seen_joint(i % JOINTS)).collect();

@@ -144,23 +144,33 @@ impl Method for CompletionMethod {
                 } else {
                     &self.positions
                 };
+                let complete_positions = |observed: Observed| -> Result<Prediction, EvalError> {
+                    let out = self.completer.complete(&observed).map_err(failed)?;
+                    Ok(Prediction::from_motion(onto(&out, skeleton.clone(), fps)?))
+                };
                 let reads_positions = self.completer.meta().config.observed_positions;
                 if reads_positions && obs.keypoints.is_none() {
                     let seen: Vec<bool> = obs.weights.iter().map(|&w| w > 0.0).collect();
                     // Occlusion's markers carry noise, sparse trackers do not (BENCHMARKS.md).
                     let noisy = task != TaskKind::Sparse;
-                    let observed = Observed::positions(obs.positions.clone(), seen, fps, noisy);
-                    let out = self.completer.complete(&observed).map_err(failed)?;
-                    return Ok(Prediction::from_motion(onto(&out, skeleton, fps)?));
+                    return complete_positions(Observed::positions(
+                        obs.positions.clone(),
+                        seen,
+                        fps,
+                        noisy,
+                    ));
                 }
                 let pose = stage1_only(&obs, fps, config, &mut Control::none()).map_err(failed)?;
                 let frames = pose.frames();
                 if reads_positions {
                     // Video: the lifted pose's joints as noisy positions, every joint seen.
                     let p = pose.global_positions();
-                    let observed = Observed::positions(p, vec![true; frames * JOINTS], fps, true);
-                    let out = self.completer.complete(&observed).map_err(failed)?;
-                    return Ok(Prediction::from_motion(onto(&out, skeleton, fps)?));
+                    return complete_positions(Observed::positions(
+                        p,
+                        vec![true; frames * JOINTS],
+                        fps,
+                        true,
+                    ));
                 }
                 let mut observed = Observed::noisy(pose);
                 if obs.keypoints.is_none() {
