@@ -347,6 +347,8 @@ fn available(name: &str, tuning: FitTuning<'_>) -> bool {
     match name {
         "completion" => tuning.completion.is_some() || phasemp_completion::embedded::is_embedded(),
         "completion-nophase" => tuning.completion_nophase.is_some(),
+        // Database matching needs the training split to match against.
+        "match" => resolve(tuning.data, tuning.train_list).is_file(),
         _ => true,
     }
 }
