@@ -17,10 +17,12 @@ use phasemp_eval::baselines::butterworth_motion;
 use phasemp_eval::task::{Method, Observation, Prediction, TaskKind};
 use phasemp_eval::EvalError;
 use phasemp_motion::retarget::{canonical, to_canonical};
+use phasemp_motion::Motion;
 
 use crate::control::Control;
+use crate::energy::Observations;
 use crate::method::{back, canonical_observations, failed, onto};
-use crate::stage1::Stage1Config;
+use crate::stage1::{self, Stage1Config};
 use crate::tasks::{stage1_only, ObservedConfig, ObservedTask};
 
 /// The completion network alone.
@@ -38,6 +40,16 @@ pub struct CompletionMethod {
     /// network leaves (on val's first 60 jitter windows the acceleration error
     /// falls from 20.7 to 2.5 and MPJPE from 15.6 to 14.0 mm at 3 Hz).
     pub smooth_noisy_hz: Option<f32>,
+    /// The network's answer to 3D positions and 2D keypoints is refined
+    /// towards them by stage 1's energy ([`stage1::refine`]) for this many
+    /// iterations, so what is observed is met on any skeleton (0: none).
+    pub refine_iterations: usize,
+    /// The position weight of that refinement where the positions carry
+    /// noise (occlusion's markers, a lifted video), relative to clean ones.
+    pub refine_noisy_weight: f32,
+    /// Adam's step of that refinement's rotations, radians (the root's
+    /// position moves by a tenth of it in metres).
+    pub refine_rate: f32,
 }
 
 /// The default of [`CompletionMethod::smooth_noisy_hz`], Hz.
@@ -45,6 +57,15 @@ pub const SMOOTH_NOISY_HZ: f32 = 3.0;
 
 /// The default of [`CompletionMethod::fallback_displacement`], metres.
 pub const FALLBACK_DISPLACEMENT: f32 = 0.065;
+
+/// The default of [`CompletionMethod::refine_iterations`].
+pub const REFINE_ITERATIONS: usize = 80;
+
+/// The default of [`CompletionMethod::refine_noisy_weight`].
+pub const REFINE_NOISY_WEIGHT: f32 = 0.1;
+
+/// The default of [`CompletionMethod::refine_rate`], radians.
+pub const REFINE_RATE: f32 = 0.01;
 
 impl CompletionMethod {
     pub fn new(name: &str, completer: Arc<Completer>) -> CompletionMethod {
@@ -55,6 +76,9 @@ impl CompletionMethod {
             keypoints: ObservedConfig::for_task(ObservedTask::Lift2d).stage1,
             fallback_displacement: Some(FALLBACK_DISPLACEMENT),
             smooth_noisy_hz: Some(SMOOTH_NOISY_HZ),
+            refine_iterations: REFINE_ITERATIONS,
+            refine_noisy_weight: REFINE_NOISY_WEIGHT,
+            refine_rate: REFINE_RATE,
         }
     }
 }
@@ -76,6 +100,26 @@ pub fn rotations_seen(visible: &[bool]) -> Vec<bool> {
         }
     }
     out
+}
+
+impl CompletionMethod {
+    /// `out` (canonical) refined towards `obs` ([`CompletionMethod::refine_iterations`]).
+    fn refined(&self, out: Motion, obs: &Observations, noisy: bool) -> Result<Motion, EvalError> {
+        if self.refine_iterations == 0 {
+            return Ok(out);
+        }
+        let weight = if noisy { self.refine_noisy_weight } else { 1.0 };
+        let config = Stage1Config {
+            body_iterations: self.refine_iterations,
+            position_weight: self.positions.position_weight * weight,
+            keypoint_weight: self.keypoints.keypoint_weight * weight,
+            rotation_rate: self.refine_rate,
+            translation_rate: self.refine_rate * 0.1,
+            ..self.positions
+        };
+        let (m, _) = stage1::refine(&out, obs, &config, &mut Control::none()).map_err(failed)?;
+        Ok(m)
+    }
 }
 
 impl Method for CompletionMethod {
@@ -145,7 +189,9 @@ impl Method for CompletionMethod {
                     &self.positions
                 };
                 let complete_positions = |observed: Observed| -> Result<Prediction, EvalError> {
+                    let noisy = observed.noisy.iter().any(|&n| n);
                     let out = self.completer.complete(&observed).map_err(failed)?;
+                    let out = self.refined(out, &obs, noisy)?;
                     Ok(Prediction::from_motion(onto(&out, skeleton.clone(), fps)?))
                 };
                 let reads_positions = self.completer.meta().config.observed_positions;

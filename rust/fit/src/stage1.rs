@@ -149,6 +149,42 @@ pub fn fit(
     Ok((motion, terms))
 }
 
+/// Refines `start` (canonical skeleton, `obs.frames()` frames), a motion that
+/// already fills what is unobserved (the completion network's), towards
+/// `obs`: every rotation and the root move from the first iteration, for
+/// `config.body_iterations`; unlike [`fit`] nothing is re-filled or set
+/// standing, and the rotations of limbs nothing observes at or below them
+/// ([`unseen_joints`]) stay as they are: they follow their parents, so the
+/// start's legs under a refined spine keep their steps.
+pub fn refine(
+    start: &Motion,
+    obs: &Observations,
+    config: &Stage1Config,
+    control: &mut Control,
+) -> Result<(Motion, Stage1Terms)> {
+    let frames = start.frames();
+    if obs.frames() != frames || start.joints() != JOINTS {
+        return Err(FitError::Input(format!(
+            "stage 1: {} observed frames for a motion of {frames} frames and {} joints",
+            obs.frames(),
+            start.joints()
+        )));
+    }
+    let mut motion = start.clone();
+    let mut solver = Solver::new(&motion, config);
+    for (j, unseen) in unseen_joints(obs, &start.skeleton).into_iter().enumerate() {
+        solver.frozen[j] = unseen;
+    }
+    let total = config.body_iterations;
+    for it in 0..total {
+        control.tick(it, total)?;
+        solver.step(&mut motion, obs, config, true);
+    }
+    let terms = solver.energy(&motion, obs, config);
+    control.tick(total, total)?;
+    Ok((motion, terms))
+}
+
 /// Per joint: nothing observes it or any joint below it in any frame (no
 /// position weight, no keypoint confidence).
 pub fn unseen_joints(obs: &Observations, skeleton: &Skeleton) -> Vec<bool> {
@@ -235,6 +271,8 @@ struct Solver {
     grad: Vec<f32>,
     step: Vec<f32>,
     free: Vec<bool>,
+    /// Per joint: its rotation stays as it is (joints nothing observes, when refining).
+    frozen: [bool; JOINTS],
     adam_translation: Adam,
     adam_rotation: Adam,
 }
@@ -252,6 +290,7 @@ impl Solver {
             grad: vec![0.0; n * 3],
             step: vec![0.0; n * 3],
             free: vec![true; n * 3],
+            frozen: [false; JOINTS],
             adam_translation: Adam::new(motion.frames() * 3, config.translation_rate),
             adam_rotation: Adam::new(n * 3, config.rotation_rate),
         }
@@ -375,7 +414,8 @@ impl Solver {
         }
         // Rotations: steps from zero on rotation vectors, applied on the right.
         for (i, f) in self.free.iter_mut().enumerate() {
-            *f = body || (i / 3) % JOINTS == 0;
+            let j = (i / 3) % JOINTS;
+            *f = (body || j == 0) && !self.frozen[j];
         }
         self.step.fill(0.0);
         self.adam_rotation

@@ -268,3 +268,43 @@ fn the_video_fit_keeps_the_root_where_stage1_put_it() {
         "anchored {anchored} m, free {free} m"
     );
 }
+
+#[test]
+fn refining_a_start_meets_the_observed_joints_and_keeps_the_unseen_legs() {
+    let truth = sample(40);
+    let legs = |j: usize| (13..21).contains(&j);
+    let obs = positions_seen(&truth, |_, j| !legs(j));
+    // A start off in its spine and arms (every non-leg joint tilted), with its own legs.
+    let mut start = truth.clone();
+    for f in 0..40 {
+        for j in 1..13 {
+            let k = f * JOINTS + j;
+            start.rotations[k] = (start.rotations[k] * Quat::from_rotation_x(0.15)).normalize();
+        }
+        for j in 13..21 {
+            let k = f * JOINTS + j;
+            start.rotations[k] = (start.rotations[k] * Quat::from_rotation_z(0.2)).normalize();
+        }
+    }
+    let config = Stage1Config {
+        body_iterations: 80,
+        rotation_rate: 0.01,
+        translation_rate: 0.001,
+        ..Stage1Config::default()
+    };
+    let (refined, _) =
+        phasemp_fit::stage1::refine(&start, &obs, &config, &mut Control::none()).unwrap();
+    let before = error_where(&start, &truth, |_, j| !legs(j));
+    let after = error_where(&refined, &truth, |_, j| !legs(j));
+    assert!(before > 0.05, "the start is off: {before} m");
+    assert!(after < 0.3 * before, "observed joints {before} → {after} m");
+    for f in 0..40 {
+        for j in 13..21 {
+            let k = f * JOINTS + j;
+            assert_eq!(
+                refined.rotations[k], start.rotations[k],
+                "frame {f} joint {j}: an unseen leg's rotation moved"
+            );
+        }
+    }
+}

@@ -109,6 +109,17 @@ pub struct Args {
     /// output (0: none).
     #[arg(long, value_name = "HZ", default_value_t = phasemp_fit::completion_method::SMOOTH_NOISY_HZ)]
     pub completion_smooth: f32,
+    /// Iterations of stage 1's energy refining the completion methods' answer
+    /// to 3D positions and 2D keypoints towards them (0: none).
+    #[arg(long, value_name = "N", default_value_t = phasemp_fit::completion_method::REFINE_ITERATIONS)]
+    pub completion_refine: usize,
+    /// That refinement's position weight where the positions are noisy,
+    /// relative to clean ones.
+    #[arg(long, value_name = "W", default_value_t = phasemp_fit::completion_method::REFINE_NOISY_WEIGHT)]
+    pub completion_refine_noisy: f32,
+    /// That refinement's Adam step on rotations, radians.
+    #[arg(long, value_name = "RADIANS", default_value_t = phasemp_fit::completion_method::REFINE_RATE)]
+    pub completion_refine_rate: f32,
 }
 
 /// How the learned methods' stage 3 is set up (tuning on val.txt).
@@ -132,6 +143,10 @@ struct FitTuning<'a> {
     /// The completion methods' denoising fall-back (metres) and smoothing (Hz); 0: off.
     completion_fallback: f32,
     completion_smooth: f32,
+    /// The completion methods' refinement towards positions and keypoints.
+    completion_refine: usize,
+    completion_refine_noisy: f32,
+    completion_refine_rate: f32,
     /// The matching database's clips (`match`): the training split.
     data: &'a Path,
     train_list: &'a Path,
@@ -339,6 +354,9 @@ fn completion(name: &str, tuning: FitTuning<'_>) -> Result<Option<Box<dyn Method
     method.fallback_displacement =
         (tuning.completion_fallback > 0.0).then_some(tuning.completion_fallback);
     method.smooth_noisy_hz = (tuning.completion_smooth > 0.0).then_some(tuning.completion_smooth);
+    method.refine_iterations = tuning.completion_refine;
+    method.refine_noisy_weight = tuning.completion_refine_noisy;
+    method.refine_rate = tuning.completion_refine_rate;
     Ok(Some(Box::new(method)))
 }
 
@@ -510,6 +528,9 @@ pub fn run(a: Args) -> Result<()> {
             completion_nophase: a.completion_nophase_model.as_deref(),
             completion_fallback: a.completion_fallback,
             completion_smooth: a.completion_smooth,
+            completion_refine: a.completion_refine,
+            completion_refine_noisy: a.completion_refine_noisy,
+            completion_refine_rate: a.completion_refine_rate,
             data: &a.data,
             train_list: &a.train_list,
             no_cache: a.no_cache,
