@@ -11,6 +11,7 @@
 //! * [`model`] — the network: residual dilated temporal blocks.
 //! * [`fk`] — forward kinematics and 6D rotations on tensors.
 //! * [`masks`] — observations drawn from every task family, noise.
+//! * [`contact`] — planted feet held still (two-bone IK), keys untouched.
 //! * [`matching`] — database matching: the nearest library window, warped to the keys.
 //! * [`data`] — clips, random windows (time warp, mirroring), batches.
 //! * [`stats`] — input normalisation.
@@ -26,6 +27,7 @@
 
 pub mod confidence;
 pub mod config;
+pub mod contact;
 pub mod curves;
 pub mod data;
 pub mod driver;

@@ -11,6 +11,7 @@
 use std::sync::Arc;
 
 use phasemp_completion::confidence::observed_displacement;
+use phasemp_completion::contact::{plant_feet, PlantConfig};
 use phasemp_completion::matching::MotionDatabase;
 use phasemp_completion::{Completer, Observed, JOINTS};
 use phasemp_eval::baselines::butterworth_motion;
@@ -50,6 +51,9 @@ pub struct CompletionMethod {
     /// Adam's step of that refinement's rotations, radians (the root's
     /// position moves by a tenth of it in metres).
     pub refine_rate: f32,
+    /// In-betweens (keys, transitions): planted feet held still
+    /// ([`plant_feet`]); `None`: the network's feet as they are.
+    pub plant: Option<PlantConfig>,
 }
 
 /// The default of [`CompletionMethod::smooth_noisy_hz`], Hz.
@@ -79,6 +83,7 @@ impl CompletionMethod {
             refine_iterations: REFINE_ITERATIONS,
             refine_noisy_weight: REFINE_NOISY_WEIGHT,
             refine_rate: REFINE_RATE,
+            plant: Some(PlantConfig::default()),
         }
     }
 }
@@ -147,6 +152,10 @@ impl Method for CompletionMethod {
                     .completer
                     .complete(&Observed::keys(source, known))
                     .map_err(failed)?;
+                let mut out = out;
+                if let Some(plant) = &self.plant {
+                    plant_feet(&mut out, known, plant);
+                }
                 let mut m = back(&out, motion)?;
                 // Known frames come back bit for bit on the window's own skeleton too.
                 let n = m.joints();

@@ -120,6 +120,10 @@ pub struct Args {
     /// That refinement's Adam step on rotations, radians.
     #[arg(long, value_name = "RADIANS", default_value_t = phasemp_fit::completion_method::REFINE_RATE)]
     pub completion_refine_rate: f32,
+    /// The completion methods' in-betweens hold a toe still where it is near
+    /// the window's floor and slower than this, metres per frame (0: never).
+    #[arg(long, value_name = "M_PER_FRAME", default_value_t = phasemp_completion::contact::PlantConfig::default().speed)]
+    pub completion_plant_speed: f32,
 }
 
 /// How the learned methods' stage 3 is set up (tuning on val.txt).
@@ -147,6 +151,7 @@ struct FitTuning<'a> {
     completion_refine: usize,
     completion_refine_noisy: f32,
     completion_refine_rate: f32,
+    completion_plant_speed: f32,
     /// The matching database's clips (`match`): the training split.
     data: &'a Path,
     train_list: &'a Path,
@@ -357,6 +362,11 @@ fn completion(name: &str, tuning: FitTuning<'_>) -> Result<Option<Box<dyn Method
     method.refine_iterations = tuning.completion_refine;
     method.refine_noisy_weight = tuning.completion_refine_noisy;
     method.refine_rate = tuning.completion_refine_rate;
+    method.plant =
+        (tuning.completion_plant_speed > 0.0).then(|| phasemp_completion::contact::PlantConfig {
+            speed: tuning.completion_plant_speed,
+            ..Default::default()
+        });
     Ok(Some(Box::new(method)))
 }
 
@@ -531,6 +541,7 @@ pub fn run(a: Args) -> Result<()> {
             completion_refine: a.completion_refine,
             completion_refine_noisy: a.completion_refine_noisy,
             completion_refine_rate: a.completion_refine_rate,
+            completion_plant_speed: a.completion_plant_speed,
             data: &a.data,
             train_list: &a.train_list,
             no_cache: a.no_cache,
