@@ -31,7 +31,8 @@ fn main() {
     let pae = phasemp_pae::embedded::default_model().unwrap();
     for phase in [false, true] {
         let t = Instant::now();
-        let s = random_samples(&set, batch, 121, 1.25, phase.then_some(&pae), false, 1).unwrap();
+        let s =
+            random_samples(&set, batch, 121, 1.25, 0.0, phase.then_some(&pae), false, 1).unwrap();
         println!(
             "phase {phase}: {batch} samples of 121 frames in {:.3}s",
             t.elapsed().as_secs_f64()
@@ -47,7 +48,7 @@ fn main() {
     let mut net = model.init_seeded(&device, 0);
     let mut optim = AdamWConfig::new().init();
     let fk = Kinematics::canonical();
-    let samples = random_samples(&set, batch, 121, 1.25, None, false, 2).unwrap();
+    let samples = random_samples(&set, batch, 121, 1.25, 0.0, None, false, 2).unwrap();
     let stats = InputStats::from_rows(
         samples
             .iter()

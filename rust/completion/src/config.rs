@@ -133,6 +133,11 @@ pub struct TrainingConfig {
     /// [`crate::training::CONTACT_SPEED`]): in-betweens that step, not glide.
     #[serde(default)]
     pub contact_weight: f32,
+    /// Posture augmentation: half the windows get, per joint of the spine,
+    /// neck, head and arms, one turn of N(0, σ) radians held over the whole
+    /// window (a new way of carrying the body: styles the data lacks). 0: none.
+    #[serde(default)]
+    pub posture_sigma: f32,
     /// Val windows per part (dataset-1, dataset-2) and task family.
     pub val_windows: usize,
     pub seed: u64,
@@ -156,6 +161,7 @@ impl TrainingConfig {
             velocity_weight: 1.0,
             rotation_weight: 10.0,
             contact_weight: 0.0,
+            posture_sigma: 0.0,
             val_windows: 24,
             seed: 0,
         }
@@ -177,6 +183,9 @@ impl TrainingConfig {
                 "window lengths {:?} must lie in 64..={}",
                 self.window_frames, self.model.max_frames
             ));
+        }
+        if !(self.posture_sigma >= 0.0 && self.posture_sigma < 1.0) {
+            return bad("the posture augmentation's σ must lie in [0, 1) radians".into());
         }
         if !(self.max_speed_factor >= 1.0) {
             return bad("the speed factor must be at least 1".into());

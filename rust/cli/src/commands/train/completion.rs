@@ -60,6 +60,10 @@ pub struct Args {
     /// Loss weight of the feet's velocity error where the capture's foot is planted.
     #[arg(long, default_value_t = defaults().contact_weight)]
     pub contact_weight: f32,
+    /// Posture augmentation: σ (radians) of a turn held over half the windows
+    /// at each joint of the spine, neck, head and arms (0: none).
+    #[arg(long, default_value_t = defaults().posture_sigma)]
+    pub posture: f32,
     /// Seed of the weights, the windows and the observations.
     #[arg(long, default_value_t = defaults().seed)]
     pub seed: u64,
@@ -88,6 +92,7 @@ impl Args {
         c.learning_rate = self.lr;
         c.seed = self.seed;
         c.contact_weight = self.contact_weight;
+        c.posture_sigma = self.posture;
         c.val_windows = self.val_windows;
         c.model.width = self.width;
         c.model.hidden = self.hidden;
