@@ -105,6 +105,19 @@ pub fn observed_frames(obs: &Observations) -> Vec<bool> {
         .collect()
 }
 
+/// `motion` has `obs.frames()` frames on a skeleton of [`JOINTS`] joints.
+fn check_shapes(motion: &Motion, obs: &Observations) -> Result<()> {
+    if obs.frames() != motion.frames() || motion.joints() != JOINTS {
+        return Err(FitError::Input(format!(
+            "stage 1: {} observed frames for a motion of {} frames and {} joints",
+            obs.frames(),
+            motion.frames(),
+            motion.joints()
+        )));
+    }
+    Ok(())
+}
+
 /// Fits `init` (canonical skeleton, `obs.frames()` frames) to `obs`. The
 /// result keeps `init`'s skeleton, frame rate and bone offsets.
 pub fn fit(
@@ -113,14 +126,7 @@ pub fn fit(
     config: &Stage1Config,
     control: &mut Control,
 ) -> Result<(Motion, Stage1Terms)> {
-    let frames = init.frames();
-    if obs.frames() != frames || init.joints() != JOINTS {
-        return Err(FitError::Input(format!(
-            "stage 1: {} observed frames for a motion of {frames} frames and {} joints",
-            obs.frames(),
-            init.joints()
-        )));
-    }
+    check_shapes(init, obs)?;
     let observed = observed_frames(obs);
     if !observed.iter().any(|o| *o) {
         return Err(FitError::Input(
@@ -162,14 +168,7 @@ pub fn refine(
     config: &Stage1Config,
     control: &mut Control,
 ) -> Result<(Motion, Stage1Terms)> {
-    let frames = start.frames();
-    if obs.frames() != frames || start.joints() != JOINTS {
-        return Err(FitError::Input(format!(
-            "stage 1: {} observed frames for a motion of {frames} frames and {} joints",
-            obs.frames(),
-            start.joints()
-        )));
-    }
+    check_shapes(start, obs)?;
     let mut motion = start.clone();
     let mut solver = Solver::new(&motion, config);
     for (j, unseen) in unseen_joints(obs, &start.skeleton).into_iter().enumerate() {
