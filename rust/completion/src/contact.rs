@@ -106,15 +106,11 @@ fn toe_shifts(toe: &[Vec3], fixed: &[bool], config: &PlantConfig) -> Vec<Vec3> {
             } else {
                 1.0
             };
-            // The run's own frames hold it; in the fades, the nearer run wins.
+            // The run's own frames hold it (w = 1); in the fades, the shift
+            // its nearer edge frame needs, faded, and the nearer run wins.
             if w > weight[t] {
                 weight[t] = w;
-                // Outside the run, the shift the run's edge frame needs, faded.
-                let edge = t.clamp(s, e - 1);
-                shift[t] = (spot - horizontal(toe[edge])) * w;
-                if (s..e).contains(&t) {
-                    shift[t] = spot - horizontal(toe[t]);
-                }
+                shift[t] = (spot - horizontal(toe[t.clamp(s, e - 1)])) * w;
             }
         }
     }
@@ -171,6 +167,7 @@ pub fn plant_feet(motion: &mut Motion, fixed: &[bool], config: &PlantConfig) -> 
     let mut changed = 0;
     for leg in LEGS {
         let [thigh, shin, foot, toe] = leg;
+        let hips = canonical::PARENTS[thigh].expect("the thigh hangs from the Hips");
         let toe_path: Vec<Vec3> = (0..frames).map(|t| positions[t * JOINTS + toe]).collect();
         let shifts = toe_shifts(&toe_path, fixed, config);
         for (t, shift) in shifts.into_iter().enumerate() {
@@ -179,7 +176,6 @@ pub fn plant_feet(motion: &mut Motion, fixed: &[bool], config: &PlantConfig) -> 
             }
             let p = |j: usize| positions[t * JOINTS + j];
             let g = |j: usize| globals[t * JOINTS + j];
-            let hip_parent = canonical::PARENTS[thigh].expect("the thigh hangs from the Hips");
             let Some((upper, lower)) = reach(
                 p(thigh),
                 p(shin),
@@ -191,7 +187,7 @@ pub fn plant_feet(motion: &mut Motion, fixed: &[bool], config: &PlantConfig) -> 
                 continue;
             };
             let k = t * JOINTS;
-            motion.rotations[k + thigh] = (g(hip_parent).inverse() * upper).normalize();
+            motion.rotations[k + thigh] = (g(hips).inverse() * upper).normalize();
             motion.rotations[k + shin] = (upper.inverse() * lower).normalize();
             motion.rotations[k + foot] = (lower.inverse() * g(foot)).normalize();
             changed += 1;

@@ -86,6 +86,24 @@ impl CompletionMethod {
             plant: Some(PlantConfig::default()),
         }
     }
+
+    /// `out` (canonical) refined towards `obs` ([`CompletionMethod::refine_iterations`]).
+    fn refined(&self, out: Motion, obs: &Observations, noisy: bool) -> Result<Motion, EvalError> {
+        if self.refine_iterations == 0 {
+            return Ok(out);
+        }
+        let weight = if noisy { self.refine_noisy_weight } else { 1.0 };
+        let config = Stage1Config {
+            body_iterations: self.refine_iterations,
+            position_weight: self.positions.position_weight * weight,
+            keypoint_weight: self.keypoints.keypoint_weight * weight,
+            rotation_rate: self.refine_rate,
+            translation_rate: self.refine_rate * 0.1,
+            ..self.positions
+        };
+        let (m, _) = stage1::refine(&out, obs, &config, &mut Control::none()).map_err(failed)?;
+        Ok(m)
+    }
 }
 
 /// Which local rotations stage 1 could read off visible positions: a joint's
@@ -105,26 +123,6 @@ pub fn rotations_seen(visible: &[bool]) -> Vec<bool> {
         }
     }
     out
-}
-
-impl CompletionMethod {
-    /// `out` (canonical) refined towards `obs` ([`CompletionMethod::refine_iterations`]).
-    fn refined(&self, out: Motion, obs: &Observations, noisy: bool) -> Result<Motion, EvalError> {
-        if self.refine_iterations == 0 {
-            return Ok(out);
-        }
-        let weight = if noisy { self.refine_noisy_weight } else { 1.0 };
-        let config = Stage1Config {
-            body_iterations: self.refine_iterations,
-            position_weight: self.positions.position_weight * weight,
-            keypoint_weight: self.keypoints.keypoint_weight * weight,
-            rotation_rate: self.refine_rate,
-            translation_rate: self.refine_rate * 0.1,
-            ..self.positions
-        };
-        let (m, _) = stage1::refine(&out, obs, &config, &mut Control::none()).map_err(failed)?;
-        Ok(m)
-    }
 }
 
 impl Method for CompletionMethod {
@@ -148,11 +146,10 @@ impl Method for CompletionMethod {
         match observation {
             Observation::Poses { motion, known } => {
                 let source = to_canonical(motion).map_err(failed)?;
-                let out = self
+                let mut out = self
                     .completer
                     .complete(&Observed::keys(source, known))
                     .map_err(failed)?;
-                let mut out = out;
                 if let Some(plant) = &self.plant {
                     plant_feet(&mut out, known, plant);
                 }
