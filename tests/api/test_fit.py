@@ -1,6 +1,7 @@
-"""The learned tasks through the motion prior: keys kept, noise lowered,
-observations followed, diagnostics shaped as documented, typed errors,
-progress and cancel."""
+"""The learned tasks in both modes (the completion network alone, and with
+the motion prior's stage 3): keys kept, closer to the capture than the
+classical curve, noise lowered, observations followed, diagnostics shaped as
+documented, typed errors, progress and cancel."""
 
 from __future__ import annotations
 
@@ -48,10 +49,41 @@ def test_model_embedded_and_errors(model: phasemp.Model) -> None:
         phasemp.Model.load("/nonexistent/prior")
 
 
-def test_inbetween_keeps_keys_and_reports(walk: phasemp.Motion, model: phasemp.Model) -> None:
+def test_fast_inbetween_beats_interp_against_the_capture(walk: phasemp.Motion, model: phasemp.Model) -> None:
     known = _keys(walk.frames, 20)
     seen: list[float] = []
     fit = phasemp.inbetween(walk, known, model=model, progress=seen.append)
+    assert fit.start == "network" and fit.candidates == [] and fit.clips == []
+    np.testing.assert_array_equal(fit.motion.rotations[known], walk.rotations[known])
+    np.testing.assert_array_equal(fit.motion.translations[known], walk.translations[known])
+    curve = phasemp.interp(walk, known)
+    assert _positions_error(fit.motion, walk) < 0.8 * _positions_error(curve, walk)
+    assert fit.contacts.shape == (walk.frames, 2) and set(np.unique(fit.contacts)) <= {0.0, 1.0}
+    assert seen[0] == 0.0 and seen[-1] == 1.0
+    with pytest.raises(phasemp.InputError, match="mode"):
+        phasemp.inbetween(walk, known, model=model, mode="best")
+
+
+def test_a_network_of_one_s_own_is_loaded_by_folder(walk: phasemp.Motion) -> None:
+    from conftest import ROOT
+
+    folder = ROOT / "rust" / "completion" / "model"
+    own = phasemp.Model(network=folder)
+    assert own.network == str(folder) and own.uses_phase
+    assert phasemp.Model.load(folder).network == str(folder)
+    assert phasemp.Model().network == "embedded"
+    known = _keys(walk.frames, 20)
+    a = phasemp.inbetween(walk, known, model=own).motion
+    b = phasemp.inbetween(walk, known).motion
+    np.testing.assert_allclose(a.global_positions(), b.global_positions(), atol=1e-5)
+    with pytest.raises(phasemp.ModelError):
+        phasemp.Model(network=folder / "missing")
+
+
+def test_inbetween_keeps_keys_and_reports(walk: phasemp.Motion, model: phasemp.Model) -> None:
+    known = _keys(walk.frames, 20)
+    seen: list[float] = []
+    fit = phasemp.inbetween(walk, known, mode="quality", model=model, progress=seen.append)
     out = fit.motion
     assert out.frames == walk.frames and out.names == walk.names
     np.testing.assert_allclose(out.rotations[known], walk.rotations[known], atol=1e-6)
@@ -67,6 +99,8 @@ def test_inbetween_keeps_keys_and_reports(walk: phasemp.Motion, model: phasemp.M
     assert fit.clips[0]["final"]["total"] <= fit.clips[0]["initial"]["total"]
     assert not fit.diverged
     assert seen[0] == 0.0 and seen[-1] == 1.0 and seen == sorted(seen) and len(seen) > 10
+    assert {c["start"] for c in fit.candidates} == {"network", "classical"}
+    assert fit.start == min(fit.candidates, key=lambda c: c["energy"])["start"]
 
 
 def test_inbetween_rejects_bad_input(walk: phasemp.Motion, model: phasemp.Model) -> None:
@@ -91,11 +125,11 @@ def test_iterations_set_how_long_stage3_runs(walk: phasemp.Motion, model: phasem
     reports: dict[int | None, int] = {}
     for n in (None, 10):
         seen: list[float] = []
-        fit = phasemp.inbetween(walk, known, model=model, iterations=n, progress=seen.append)
+        fit = phasemp.inbetween(walk, known, mode="quality", model=model, iterations=n, progress=seen.append)
         np.testing.assert_allclose(fit.motion.rotations[known], walk.rotations[known], atol=1e-6)
         assert _positions_error(fit.motion, walk) < 0.15
         reports[n] = len(seen)
-    # One report per iteration: 10 per clip run in fewer than the seed's 70.
+    # One report per iteration of each candidate: 10 per clip run in fewer than the seed's 70.
     assert reports[10] < reports[None] / 3
     with pytest.raises(phasemp.InputError, match="iterations"):
         phasemp.denoise(walk, model=model, iterations=0)
@@ -172,7 +206,9 @@ def test_cancel_and_callback_errors(walk: phasemp.Motion, model: phasemp.Model) 
             later.cancel()
 
     with pytest.raises(phasemp.Cancelled):
-        phasemp.inbetween(walk, _keys(walk.frames, 20), model=model, progress=cancel_midway, cancel=later)
+        phasemp.inbetween(
+            walk, _keys(walk.frames, 20), mode="quality", model=model, progress=cancel_midway, cancel=later
+        )
 
     def boom(f: float) -> None:
         if f > 0.05:

@@ -7,15 +7,18 @@ and scaled 0.01 as Mixamo's FBX files import), bones renamed to Mixamo's.
 Errors are the mean distance of the 21 body bones' evaluated heads from the
 clean clip's, in centimetres:
 
-* keys kept every 30 frames: the learned in-between must beat Blender's own
-  Bézier curves through the same keys (on the frames between the keys);
+* keys kept every 30 frames: the learned in-between must come within 0.6 ×
+  Blender's own Bézier curves through the same keys (on the frames between
+  the keys), and its toes must stand where the capture's stand (the walk and
+  the run);
 * 2° of jitter on every rotation and 1 cm on the hips: the learned smooth
-  must be no worse than the add-on's Butterworth.
+  must come within 0.7 × the add-on's Butterworth.
 
 Then the same on rigs with what real ones bring (extra bones, a root bone
 carrying the motion, Euler rotations, other frame rates and start frames,
 NLA tracks), and rigs the prior cannot fit, refused with the reason.
-The fits run with 35 iterations per clip (the panel's fast setting).
+The learned methods run in the panel's default mode (fast: the completion
+network); the iterations given only matter in quality mode.
 """
 
 from __future__ import annotations
@@ -52,15 +55,27 @@ def _errors(folder: Path, name: str) -> truth.Errors:
 @pytest.mark.parametrize("setup", [s.name for s in truth.SETUPS])
 def test_learned_inbetween_beats_blenders_bezier(folder: Path, extension: Any, setup: str) -> None:
     e = _errors(folder, setup)
-    assert e.learned_inbetween < e.blender_bezier, e
+    assert e.learned_inbetween <= 0.6 * e.blender_bezier, e
     assert e.blender_bezier < 30.0, e  # the set-up itself is sound (keys every 1.25 s of a walk)
 
 
 @pytest.mark.parametrize("setup", [s.name for s in truth.SETUPS])
-def test_learned_smooth_no_worse_than_butterworth(folder: Path, extension: Any, setup: str) -> None:
+def test_learned_smooth_beats_butterworth(folder: Path, extension: Any, setup: str) -> None:
     e = _errors(folder, setup)
-    assert e.learned_smooth <= e.butterworth, e
+    assert e.learned_smooth <= 0.7 * e.butterworth, e
     assert e.butterworth < 10.0, e
+
+
+@pytest.mark.parametrize("source", [truth.WALK, truth.RUN], ids=["walk", "run"])
+def test_learned_inbetween_feet_stand_where_the_capture_s_do(folder: Path, extension: Any, source: Path) -> None:
+    """Blender's default import, keys every 30 frames at 24 fps: on the frames
+    between the keys where the capture's toe is planted, the learned toe
+    barely moves, and far less than Blender's own Bézier keys make it."""
+    f = truth.feet(folder, source, truth.SETUP["blender_cm"])
+    print(f)
+    assert f.planted >= 10, f  # the clip has planted frames between its keys
+    assert f.learned_inbetween <= 1.5, f
+    assert f.learned_inbetween <= 0.5 * f.blender_bezier, f
 
 
 def _inbetween_error(obj: Any, setup: truth.Setup, span: np.ndarray, keys: np.ndarray) -> tuple[float, float, Any]:

@@ -36,6 +36,7 @@ import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 WALK = ROOT / "samples" / "bandai" / "dataset-1_walk_proud_001.bvh.gz"
+RUN = ROOT / "samples" / "bandai" / "dataset-1_run_proud_001.bvh.gz"
 
 MIXAMO = {
     "joint_Root": "Root",
@@ -82,14 +83,15 @@ SETUPS = (
 SETUP = {s.name: s for s in SETUPS}
 
 
-def clip_bvh(folder: Path, fps: float, frames: int) -> Path:
-    """The sample walk as a BVH at ``fps`` (resampled by phasemp), ``frames`` long."""
+def clip_bvh(folder: Path, fps: float, frames: int, source: Path = WALK) -> Path:
+    """A sample clip (default the walk) as a BVH at ``fps`` (resampled by phasemp), ``frames`` long."""
     import phasemp
 
-    path = folder / f"walk_{fps:g}fps_{frames}.bvh"
+    name = source.name.split(".")[0]
+    path = folder / f"{name}_{fps:g}fps_{frames}.bvh"
     if not path.exists():
-        raw = folder / "walk.bvh"
-        raw.write_bytes(gzip.decompress(WALK.read_bytes()))
+        raw = folder / f"{name}.bvh"
+        raw.write_bytes(gzip.decompress(source.read_bytes()))
         m = phasemp.load_bvh(raw)
         if abs(m.fps - fps) > 1e-3:
             m = phasemp.resample(m, fps)
@@ -272,6 +274,45 @@ def measure(
     run_op(bpy.ops.phasemp.smooth, smooth_method="PHASEMP_DENOISE", iterations=iterations)
     smooth = error_cm(positions(obj, span, setup.cm_per_world_unit), truth)
     return Errors(blender, addon, learned, butter, smooth)
+
+
+TOES = ["mixamorig:LeftToeBase", "mixamorig:RightToeBase"]
+PLANTED_CM = 0.5  # a capture's toe slower than this (cm per frame, horizontally) is planted
+
+
+@dataclass
+class Feet:
+    """Toe speeds (cm per frame, horizontal) on the in-between frames where
+    the capture's own toe is planted."""
+
+    planted: int  # (frame, toe) pairs planted in the capture, between the keys
+    blender_bezier: float
+    learned_inbetween: float
+
+
+def toe_speeds(p: np.ndarray) -> np.ndarray:
+    """``(F, 2)`` horizontal speeds (Blender's world is Z up) of ``(F, 2, 3)`` toe positions; frame 0 copies frame 1."""
+    v = np.linalg.norm(np.diff(p[:, :, :2], axis=0), axis=-1)
+    return np.concatenate([v[:1], v])
+
+
+def feet(folder: Path, source: Path, setup: Setup, fps: float = 24.0, frames: int = 121, every: int = 30) -> Feet:
+    """Keys every ``every`` frames of ``source`` imported in ``setup``: how fast the
+    toes of Blender's Bézier keys and of the learned in-between slide where the
+    capture's stand."""
+    bvh = clip_bvh(folder, fps, frames, source)
+    span = np.arange(1, frames + 1)
+    key_frames = np.unique(np.append(span[::every], span[-1]))
+    between = ~np.isin(span, key_frames)
+    obj = import_rig(bvh, setup)
+    truth = toe_speeds(positions(obj, span, setup.cm_per_world_unit, TOES))
+    planted = (truth < PLANTED_CM) & between[:, None]
+    bpy.context.scene.phasemp.range_mode = "ACTION"
+    keep_only_keys(obj.animation_data.action, key_frames)
+    blender = toe_speeds(positions(obj, span, setup.cm_per_world_unit, TOES))
+    run_op(bpy.ops.phasemp.inbetween, inbetween_method="PHASEMP_INBETWEEN")
+    learned = toe_speeds(positions(obj, span, setup.cm_per_world_unit, TOES))
+    return Feet(int(planted.sum()), float(blender[planted].mean()), float(learned[planted].mean()))
 
 
 # ---------------------------------------------------------------------------

@@ -31,6 +31,8 @@ from .properties import (
     order_prop,
     polyorder_prop,
     tracker_task_prop,
+    mode_prop,
+    network_dir,
     use_phase_prop,
     window_prop,
 )
@@ -287,6 +289,8 @@ class _ActionTask(_Runner):
         obj, action, slot, lo, hi, take = read_armature_take(context, "to work on")
         method = tasks.method(self._method_id(context))
         settings = {n: self._setting(context, n) for n in method.settings}
+        if "mode" in settings:
+            settings["network"] = network_dir(context)
         body = None if method.per_bone else read_body(context, obj, take)
         obj_name, action_name = obj.name, action.name
         slot_id = slot.identifier if slot is not None else None
@@ -323,6 +327,7 @@ class PHASEMP_OT_smooth(_ActionTask, bpy.types.Operator):
     order: order_prop()  # type: ignore[valid-type]
     window: window_prop()  # type: ignore[valid-type]
     polyorder: polyorder_prop()  # type: ignore[valid-type]
+    mode: mode_prop()  # type: ignore[valid-type]
     use_phase: use_phase_prop()  # type: ignore[valid-type]
     iterations: iterations_prop()  # type: ignore[valid-type]
 
@@ -338,6 +343,7 @@ class PHASEMP_OT_inbetween(_ActionTask, bpy.types.Operator):
     task = "INBETWEEN"
 
     inbetween_method: EnumProperty(name="Method", items=INBETWEEN_METHODS)  # type: ignore[valid-type]
+    mode: mode_prop()  # type: ignore[valid-type]
     use_phase: use_phase_prop()  # type: ignore[valid-type]
     iterations: iterations_prop()  # type: ignore[valid-type]
 
@@ -474,6 +480,7 @@ class PHASEMP_OT_track(_BodyFit, bpy.types.Operator):
     bl_idname = "phasemp.track"
     bl_label = "Track Trackers"
 
+    mode: mode_prop()  # type: ignore[valid-type]
     use_phase: use_phase_prop()  # type: ignore[valid-type]
     iterations: iterations_prop()  # type: ignore[valid-type]
     tracker_task: tracker_task_prop()  # type: ignore[valid-type]
@@ -501,14 +508,14 @@ class PHASEMP_OT_track(_BodyFit, bpy.types.Operator):
         finally:
             scene.frame_set(here)
         fps = scene_fps(scene)
-        use_phase = bool(self._setting(context, "use_phase"))
-        iterations = int(self._setting(context, "iterations"))
+        how = learned.How(
+            str(self._setting(context, "mode")).lower(), bool(self._setting(context, "use_phase")),
+            int(self._setting(context, "iterations")), network_dir(context),
+        )
         tracker_task = str(self._setting(context, "tracker_task")).lower()
 
         def work(progress: Callable[[float], None], cancel: phasemp.CancelToken) -> Any:
-            return target.pose(
-                learned.track(positions, fps, use_phase, tracker_task, progress, cancel, iterations=iterations)
-            )
+            return target.pose(learned.track(positions, fps, how, tracker_task, progress, cancel))
 
         def finish(context: Any, pose: Any) -> str:
             new, old = target.write(frames, pose, "phasemp_track")
@@ -543,6 +550,7 @@ class PHASEMP_OT_lift2d(_BodyFit, bpy.types.Operator):
     bl_label = "Lift 2D Keypoints"
 
     filepath: StringProperty(name="Keypoints", subtype="FILE_PATH")  # type: ignore[valid-type]
+    mode: mode_prop()  # type: ignore[valid-type]
     use_phase: use_phase_prop()  # type: ignore[valid-type]
     iterations: iterations_prop()  # type: ignore[valid-type]
 
@@ -558,15 +566,15 @@ class PHASEMP_OT_lift2d(_BodyFit, bpy.types.Operator):
         placement[:3, 3] = np.array(bpy.data.objects[target.name].matrix_world)[:3, 3] * target.units.world_unit_m
         fps = scene_fps(context.scene)
         start = s.frame_start if s.range_mode == "CUSTOM" else context.scene.frame_start
-        use_phase = bool(self._setting(context, "use_phase"))
-        iterations = int(self._setting(context, "iterations"))
+        how = learned.How(
+            str(self._setting(context, "mode")).lower(), bool(self._setting(context, "use_phase")),
+            int(self._setting(context, "iterations")), network_dir(context),
+        )
         frames_out: list[Any] = []
 
         def work(progress: Callable[[float], None], cancel: phasemp.CancelToken) -> Any:
             points, confidence, file_camera, file_fps = phasemp.load_keypoints(path)
-            body = learned.lift(
-                points, confidence, cam or file_camera, file_fps, fps, use_phase, progress, cancel, iterations=iterations
-            )
+            body = learned.lift(points, confidence, cam or file_camera, file_fps, fps, how, progress, cancel)
             frames_out.append(np.arange(start, start + body.frames))
             return target.pose(camera_mod.world_to_object(body, placement))
 

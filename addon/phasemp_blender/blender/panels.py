@@ -85,6 +85,15 @@ class PHASEMP_PT_bone_map(_Panel, bpy.types.Panel):
                 layout.label(text=text[:1].upper() + text[1:], icon=icon)
 
 
+def settings(col: Any, s: Any, names: tuple[str, ...]) -> None:
+    """A method's settings; those only quality mode reads greyed out in fast mode."""
+    for name in names:
+        row = col.row()
+        if name in ("use_phase", "iterations"):
+            row.enabled = getattr(s, "mode", "QUALITY") == "QUALITY"
+        row.prop(s, name)
+
+
 class PHASEMP_PT_task(_Panel, bpy.types.Panel):
     bl_label = "Task"
     bl_parent_id = "PHASEMP_PT_main"
@@ -101,13 +110,11 @@ class PHASEMP_PT_task(_Panel, bpy.types.Panel):
         col.enabled = not context.window_manager.phasemp_running
         if s.task == "SMOOTH":
             col.prop(s, "smooth_method")
-            for name in tasks.method(s.smooth_method).settings:
-                col.prop(s, name)
+            settings(col, s, tasks.method(s.smooth_method).settings)
             col.operator("phasemp.smooth", icon="MOD_SMOOTH")
         else:
             col.prop(s, "inbetween_method")
-            for name in tasks.method(s.inbetween_method).settings:
-                col.prop(s, name)
+            settings(col, s, tasks.method(s.inbetween_method).settings)
             col.operator("phasemp.inbetween", icon="IPO_BEZIER")
         layout.separator()
         layout.operator("phasemp.extract_phase", icon="GRAPH")
@@ -137,8 +144,11 @@ class PHASEMP_PT_trackers(_Panel, bpy.types.Panel):
         col = layout.column()
         col.enabled = bool(empties) and not context.window_manager.phasemp_running
         col.prop(context.scene.phasemp, "tracker_task")
-        col.prop(context.scene.phasemp, "use_phase")
-        col.prop(context.scene.phasemp, "iterations")
+        col.prop(context.scene.phasemp, "mode")
+        quality = col.column()
+        quality.enabled = context.scene.phasemp.mode == "QUALITY"
+        quality.prop(context.scene.phasemp, "use_phase")
+        quality.prop(context.scene.phasemp, "iterations")
         col.operator("phasemp.track", icon="CON_TRACKTO")
 
 
@@ -162,8 +172,11 @@ class PHASEMP_PT_video(_Panel, bpy.types.Panel):
             layout.label(text="The scene has no camera", icon="ERROR")
         col = layout.column()
         col.enabled = bool(s.keypoints_file) and not context.window_manager.phasemp_running
-        col.prop(s, "use_phase")
-        col.prop(s, "iterations")
+        col.prop(s, "mode")
+        quality = col.column()
+        quality.enabled = s.mode == "QUALITY"
+        quality.prop(s, "use_phase")
+        quality.prop(s, "iterations")
         col.operator("phasemp.lift2d", icon="CAMERA_DATA")
 
 

@@ -60,16 +60,27 @@ def iterations_prop() -> Any:
     return IntProperty(
         name="Iterations", default=70, min=1, soft_max=200,
         description=(
-            "Optimisation steps per 3-second clip of the learned fit: fewer is faster "
+            "Quality mode: optimisation steps per 3-second clip: fewer is faster "
             "(70 is the paper's schedule; 35 fits as well on the benchmarks)"
         ),
+    )
+
+
+def mode_prop() -> Any:
+    return EnumProperty(
+        name="Mode", default="FAST",
+        items=[
+            ("FAST", "Fast", "The completion network alone: interactive (keys exact, planted feet)"),
+            ("QUALITY", "Quality", "PhaseMP's optimisation from the network's answer and from the classical start; the lower energy is kept (slower)"),
+        ],
+        description="How much work the learned method does",
     )
 
 
 def use_phase_prop() -> Any:
     return BoolProperty(
         name="Phase", default=True,
-        description="Condition the learned prior on the motion's phase (off: the ablation trained without phase)",
+        description="Quality mode: condition the motion prior on the motion's phase (off: the ablation trained without phase)",
     )
 
 
@@ -128,6 +139,7 @@ class PHASEMP_PG_settings(bpy.types.PropertyGroup):
     order: order_prop()  # type: ignore[valid-type]
     window: window_prop()  # type: ignore[valid-type]
     polyorder: polyorder_prop()  # type: ignore[valid-type]
+    mode: mode_prop()  # type: ignore[valid-type]
     use_phase: use_phase_prop()  # type: ignore[valid-type]
     iterations: iterations_prop()  # type: ignore[valid-type]
     tracker_task: tracker_task_prop()  # type: ignore[valid-type]
@@ -144,7 +156,37 @@ class PHASEMP_PG_settings(bpy.types.PropertyGroup):
     )
 
 
-classes = (PHASEMP_PG_bone_map_item, PHASEMP_PG_settings)
+# The add-on's root package (``bl_ext.<repository>.phasemp_blender`` as an
+# extension, ``phasemp_blender`` as a legacy add-on): its preferences' id.
+ADDON_ID = __package__.rpartition(".")[0] if __package__ else "phasemp_blender"
+
+
+class PHASEMP_AP_preferences(bpy.types.AddonPreferences):
+    """The add-on's preferences: a completion network of one's own."""
+
+    bl_idname = ADDON_ID
+
+    network_dir: StringProperty(  # type: ignore[valid-type]
+        name="Completion network", subtype="DIR_PATH",
+        description=(
+            "A folder from `phasemp train completion` (its OUT/best, e.g. fine-tuned on your library) "
+            "for the learned methods; empty: the network shipped with the add-on"
+        ),
+    )
+
+    def draw(self, context: Any) -> None:
+        self.layout.prop(self, "network_dir")
+
+
+def network_dir(context: Any) -> str:
+    """The completion network folder of the add-on's preferences ('' for the shipped one)."""
+    addon = context.preferences.addons.get(ADDON_ID)
+    if addon is None or addon.preferences is None:
+        return ""
+    return bpy.path.abspath(addon.preferences.network_dir) if addon.preferences.network_dir else ""
+
+
+classes = (PHASEMP_AP_preferences, PHASEMP_PG_bone_map_item, PHASEMP_PG_settings)
 
 
 def register_props() -> None:

@@ -1,16 +1,20 @@
-"""The learned methods (PhaseMP's motion prior) as the add-on runs them (no bpy).
+"""The learned methods (PhaseMP's completion network and motion prior) as the
+add-on runs them (no bpy).
 
-The prior works on the canonical skeleton at 30 fps; :func:`at_prior_rate`
+The networks work on the canonical skeleton at 30 fps; :func:`at_prior_rate`
 resamples a scene at another frame rate there and back (the keys of an
 in-betweening land on the nearest 30 fps frame; the operators then put the
-user's exact keys back). The embedded models load once per Blender session
-(:func:`model`), in the worker thread of the first run.
+user's exact keys back). :class:`How` says how a learned method runs (the
+mode, the prior, stage 3's iterations, a network of one's own); the models
+load once per Blender session (:func:`model`), in the worker thread of the
+first run.
 """
 
 from __future__ import annotations
 
 import threading
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -24,13 +28,39 @@ _models: dict[str, phasemp.Model] = {}
 _lock = threading.Lock()
 
 
-def model(use_phase: bool = True) -> phasemp.Model:
-    """The embedded prior (``use_phase=False``: the ablation without phase), cached."""
+@dataclass(frozen=True)
+class How:
+    """How a learned method runs."""
+
+    #: ``"fast"`` (the completion network alone) or ``"quality"`` (stage 3 from
+    #: its answer and from the classical start, the lower energy kept).
+    mode: str = "fast"
+    #: Quality's prior reads phase (False: the ablation without phase).
+    use_phase: bool = True
+    #: Quality's stage-3 iterations per 3-second clip.
+    iterations: int | None = None
+    #: A completion network folder of one's own ('': the shipped one).
+    network: str = ""
+
+    @staticmethod
+    def of(settings: dict[str, object]) -> How:
+        """From an operator's settings (``mode``, ``use_phase``, ``iterations``, ``network``)."""
+        return How(
+            str(settings.get("mode", "FAST")).lower(), bool(settings.get("use_phase", True)),
+            int(settings["iterations"]) if settings.get("iterations") is not None else None,  # type: ignore[call-overload]
+            str(settings.get("network", "") or ""),
+        )
+
+
+def model(use_phase: bool = True, network: str = "") -> phasemp.Model:
+    """The embedded prior (``use_phase=False``: the ablation without phase) with
+    the embedded completion network, or the one in the folder ``network``; cached."""
     name = "phase" if use_phase else "nophase"
     with _lock:
-        if name not in _models:
-            _models[name] = phasemp.Model(name)
-        return _models[name]
+        key = f"{name}|{network}"
+        if key not in _models:
+            _models[key] = phasemp.Model(name, network=network) if network else phasemp.Model(name)
+        return _models[key]
 
 
 def fitted(fit: phasemp.Fit, progress: Callable[[float], None] | None) -> phasemp.Motion:
@@ -79,15 +109,17 @@ def at_prior_rate(
 
 def denoise(
     motion: phasemp.Motion,
-    use_phase: bool,
+    how: How,
     progress: Callable[[float], None] | None,
     cancel: phasemp.CancelToken | None,
-    iterations: int | None = None,
 ) -> phasemp.Motion:
     return at_prior_rate(
         motion, np.ones(motion.frames, dtype=bool),
         lambda m, k: fitted(
-            phasemp.denoise(m, model=model(use_phase), iterations=iterations, progress=progress, cancel=cancel),
+            phasemp.denoise(
+                m, mode=how.mode, model=model(how.use_phase, how.network), iterations=how.iterations,
+                progress=progress, cancel=cancel,
+            ),
             progress,
         ),
     )
@@ -96,15 +128,17 @@ def denoise(
 def inbetween(
     motion: phasemp.Motion,
     known: npt.NDArray[np.bool_],
-    use_phase: bool,
+    how: How,
     progress: Callable[[float], None] | None,
     cancel: phasemp.CancelToken | None,
-    iterations: int | None = None,
 ) -> phasemp.Motion:
     return at_prior_rate(
         motion, known,
         lambda m, k: fitted(
-            phasemp.inbetween(m, k, model=model(use_phase), iterations=iterations, progress=progress, cancel=cancel),
+            phasemp.inbetween(
+                m, k, mode=how.mode, model=model(how.use_phase, how.network), iterations=how.iterations,
+                progress=progress, cancel=cancel,
+            ),
             progress,
         ),
     )
@@ -163,11 +197,10 @@ def resample_positions(positions: npt.NDArray[np.float32], fps: float) -> npt.ND
 def track(
     positions: npt.NDArray[np.float32],
     fps: float,
-    use_phase: bool,
+    how: How,
     task: str,
     progress: Callable[[float], None] | None,
     cancel: phasemp.CancelToken | None,
-    iterations: int | None = None,
 ) -> phasemp.Motion:
     """A canonical body fitted to tracker positions (``(F, 21, 3)`` metres, Y
     up, NaN where a joint has no tracker or its tracker is not seen) at
@@ -177,7 +210,8 @@ def track(
     p30 = resample_positions(positions, fps)
     out = fitted(
         phasemp.fit_positions(
-            p30, task=task, model=model(use_phase), iterations=iterations, progress=progress, cancel=cancel
+            p30, task=task, mode=how.mode, model=model(how.use_phase, how.network), iterations=how.iterations,
+            progress=progress, cancel=cancel,
         ),
         progress,
     )
@@ -192,10 +226,9 @@ def lift(
     camera: phasemp.Camera,
     fps: float,
     out_fps: float,
-    use_phase: bool,
+    how: How,
     progress: Callable[[float], None] | None,
     cancel: phasemp.CancelToken | None,
-    iterations: int | None = None,
 ) -> phasemp.Motion:
     """A canonical body (PhaseMP world) lifted from ``(F, 21, 2)`` keypoints
     and ``(F, 21)`` confidences at ``fps`` seen by ``camera``, returned at
@@ -204,7 +237,8 @@ def lift(
     c30 = np.nan_to_num(resample_positions(confidence.astype(np.float32), fps), nan=0.0)
     out = fitted(
         phasemp.lift2d(
-            k30, c30, camera=camera, model=model(use_phase), iterations=iterations, progress=progress, cancel=cancel
+            k30, c30, camera=camera, mode=how.mode, model=model(how.use_phase, how.network),
+            iterations=how.iterations, progress=progress, cancel=cancel,
         ),
         progress,
     )

@@ -62,9 +62,10 @@ METHODS: tuple[Method, ...] = (
     ),
     Method(
         "PHASEMP_DENOISE", "PhaseMP (learned)",
-        "Denoise the whole body through PhaseMP's learned motion prior (needs the bone map)", "SMOOTH",
-        lambda m, k, s, p, c: learned.denoise(m, s["use_phase"], p, c, iterations=s["iterations"]),
-        ("use_phase", "iterations"), per_bone=False,
+        "Denoise the whole body with PhaseMP's completion network (Quality: and its motion prior; needs the bone map)",
+        "SMOOTH",
+        lambda m, k, s, p, c: learned.denoise(m, learned.How.of(s), p, c),
+        ("mode", "use_phase", "iterations"), per_bone=False,
     ),
     Method(
         "INTERP", "Linear / Slerp", "Location linear, rotation spherical interpolation between keys", "INBETWEEN",
@@ -76,9 +77,10 @@ METHODS: tuple[Method, ...] = (
     ),
     Method(
         "PHASEMP_INBETWEEN", "PhaseMP (learned)",
-        "Fill between the keys through PhaseMP's learned motion prior, keys kept exactly (needs the bone map)", "INBETWEEN",
-        lambda m, k, s, p, c: learned.inbetween(m, k, s["use_phase"], p, c, iterations=s["iterations"]),
-        ("use_phase", "iterations"), per_bone=False, min_keys=2,
+        "Fill between the keys with PhaseMP's completion network (Quality: and its motion prior), keys kept exactly "
+        "(needs the bone map)", "INBETWEEN",
+        lambda m, k, s, p, c: learned.inbetween(m, k, learned.How.of(s), p, c),
+        ("mode", "use_phase", "iterations"), per_bone=False, min_keys=2,
     ),
 )
 

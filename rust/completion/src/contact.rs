@@ -71,12 +71,12 @@ fn runs(flags: &[bool]) -> Vec<(usize, usize)> {
     out
 }
 
-/// Per frame, the horizontal shift that holds one toe on its spots
-/// (`toe`: its positions `[frames]`).
-fn toe_shifts(toe: &[Vec3], fixed: &[bool], config: &PlantConfig) -> Vec<Vec3> {
+/// Per frame, whether one toe (`toe`: its positions `[frames]`) is planted:
+/// near the window's floor and horizontally slow.
+fn planted(toe: &[Vec3], config: &PlantConfig) -> Vec<bool> {
     let frames = toe.len();
     let floor = toe.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
-    let planted: Vec<bool> = (0..frames)
+    (0..frames)
         .map(|t| {
             let (a, b) = if t == 0 {
                 (1.min(frames - 1), 0)
@@ -85,7 +85,36 @@ fn toe_shifts(toe: &[Vec3], fixed: &[bool], config: &PlantConfig) -> Vec<Vec3> {
             };
             toe[t].y < floor + config.height && horizontal(toe[a] - toe[b]).length() < config.speed
         })
-        .collect();
+        .collect()
+}
+
+/// `[frames * 2]` the toe contacts of `motion` (canonical skeleton) by the
+/// rule of [`plant_feet`]: 1 where a toe is planted, else 0 (left, right).
+pub fn contacts(motion: &Motion, config: &PlantConfig) -> Vec<f32> {
+    let frames = motion.frames();
+    let mut out = vec![0.0; frames * 2];
+    if frames < 2 || motion.joints() != JOINTS {
+        return out;
+    }
+    let positions = motion.global_positions();
+    for (side, leg) in LEGS.iter().enumerate() {
+        let toe: Vec<Vec3> = (0..frames)
+            .map(|t| positions[t * JOINTS + leg[3]])
+            .collect();
+        for (t, p) in planted(&toe, config).into_iter().enumerate() {
+            if p {
+                out[t * 2 + side] = 1.0;
+            }
+        }
+    }
+    out
+}
+
+/// Per frame, the horizontal shift that holds one toe on its spots
+/// (`toe`: its positions `[frames]`).
+fn toe_shifts(toe: &[Vec3], fixed: &[bool], config: &PlantConfig) -> Vec<Vec3> {
+    let frames = toe.len();
+    let planted = planted(toe, config);
     let mut shift = vec![Vec3::ZERO; frames];
     let mut weight = vec![0.0f32; frames];
     for (s, e) in runs(&planted) {

@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use burn::prelude::*;
+use glam::Vec3;
 use phasemp_motion::keyed::warp_to_keys;
 use phasemp_motion::rotation::{lerp, slerp};
 use phasemp_motion::Motion;
@@ -86,10 +87,9 @@ impl Completer {
                 obs.motion.fps
             )));
         }
-        let min = 64;
-        if obs.frames() < min && self.uses_phase() {
+        if obs.frames() < MIN_PHASE_FRAMES && self.uses_phase() {
             return Err(CompletionError::Observation(format!(
-                "the window has {} frames; the phase network needs at least {min}",
+                "the window has {} frames; the phase network needs at least {MIN_PHASE_FRAMES}",
                 obs.frames()
             )));
         }
@@ -154,7 +154,14 @@ impl Completer {
     /// Completes a motion of any length: one window when it fits, else
     /// overlapping windows of [`Completer::max_frames`] frames blended over
     /// [`OVERLAP`] frames.
+    /// A motion shorter than the phase network's [`MIN_PHASE_FRAMES`] is
+    /// completed with frames that observe nothing after its end, cut off again.
     pub fn complete(&self, obs: &Observed) -> Result<Motion> {
+        if self.uses_phase() && obs.frames() > 0 && obs.frames() < MIN_PHASE_FRAMES {
+            let frames = obs.frames();
+            let out = self.complete(&padded(obs, MIN_PHASE_FRAMES - frames))?;
+            return Ok(out.slice(0, frames)?);
+        }
         self.check(obs, usize::MAX)?;
         let frames = obs.frames();
         let max = self.max_frames();
@@ -243,6 +250,31 @@ impl Completer {
         }
         Ok(out)
     }
+}
+
+/// The fewest frames the phase network completes in one window (its PAE's).
+pub const MIN_PHASE_FRAMES: usize = 64;
+
+/// `obs` followed by `extra` frames that observe nothing (their poses, unread,
+/// repeat the last frame's).
+fn padded(obs: &Observed, extra: usize) -> Observed {
+    let mut out = obs.clone();
+    let last = obs.frames() - 1;
+    let n = JOINTS;
+    for _ in 0..extra {
+        out.motion
+            .translations
+            .extend_from_within(last * n..(last + 1) * n);
+        out.motion
+            .rotations
+            .extend_from_within(last * n..(last + 1) * n);
+        out.rotation_seen.extend(std::iter::repeat_n(false, n));
+        out.root_seen.push(false);
+        out.noisy.push(false);
+        out.positions.extend(std::iter::repeat_n(Vec3::ZERO, n));
+        out.position_seen.extend(std::iter::repeat_n(false, n));
+    }
+    out
 }
 
 /// Frames `start..end` of an observation.

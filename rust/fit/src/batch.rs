@@ -19,17 +19,18 @@ use phasemp_motion::Motion;
 
 use crate::control::Control;
 use crate::error::{FitError, Result};
+use crate::learned::{self, Mode};
 use crate::models::Models;
 use crate::stage3::Schedule;
-use crate::tasks::{denoise, inbetween, DenoiseConfig, InbetweenConfig};
+use crate::tasks::{DenoiseConfig, InbetweenConfig};
 
 /// What to do to each take.
 #[derive(Clone, Debug, PartialEq)]
 pub enum TakeTask {
-    /// Remove jitter and spikes ([`crate::denoise`]); takes at other rates are
+    /// Remove jitter and spikes ([`learned::denoise`]); takes at other rates are
     /// fitted at 30 fps and written back at their own rate.
     Denoise,
-    /// Keep key frames and fill the rest ([`crate::inbetween`]); the take must
+    /// Keep key frames and fill the rest ([`learned::inbetween`]); the take must
     /// run at 30 fps. The keys are the take's own when a key file sits beside
     /// it ([`keys_file_of`]: `walk.bvh` → `walk.keys`), else `0, every,
     /// 2·every, …` and the last; a take with neither fails.
@@ -68,8 +69,10 @@ pub struct TakeOptions {
     pub preset: Option<Preset>,
     /// Metres per file unit; `None`: the preset's unit (centimetres without one).
     pub scale: Option<f32>,
-    /// Stage-3 iterations per clip (`None`: the seed's 70).
+    /// Stage-3 iterations per clip (`None`: the seed's 70; quality mode).
     pub iterations: Option<usize>,
+    /// The learned fit's mode: the network alone, or with stage 3.
+    pub mode: Mode,
 }
 
 impl TakeOptions {
@@ -272,7 +275,14 @@ pub fn process_take(
                 TakeTask::Denoise => {
                     let mut config = DenoiseConfig::default();
                     config.stage3.schedule = schedule(config.stage3.schedule);
-                    denoise(models, &at_model_rate, &config, control)?
+                    learned::denoise(
+                        models,
+                        &models.network,
+                        &at_model_rate,
+                        opts.mode,
+                        &config,
+                        control,
+                    )?
                 }
                 TakeTask::Inbetween { every } => {
                     if (on_canonical.fps - MODEL_FPS).abs() > 1e-3 {
@@ -284,7 +294,15 @@ pub fn process_take(
                     let keys = take_keys(input, *every, at_model_rate.frames())?;
                     let mut config = InbetweenConfig::default();
                     config.stage3.schedule = schedule(config.stage3.schedule);
-                    inbetween(models, &at_model_rate, &keys, &config, control)?
+                    learned::inbetween(
+                        models,
+                        &models.network,
+                        &at_model_rate,
+                        &keys,
+                        opts.mode,
+                        &config,
+                        control,
+                    )?
                 }
                 TakeTask::Convert { .. } => unreachable!(),
             };

@@ -16,6 +16,9 @@ pub enum FitError {
     Pae(#[from] phasemp_pae::PaeError),
     #[error(transparent)]
     Motion(#[from] phasemp_motion::MotionError),
+    /// The completion network failed (its input, or its weights).
+    #[error(transparent)]
+    Completion(#[from] phasemp_completion::CompletionError),
 }
 
 pub type Result<T> = std::result::Result<T, FitError>;

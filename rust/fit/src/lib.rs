@@ -11,6 +11,8 @@
 //! * [`stage3`] — the clip-by-clip optimisation with the seed's schedule, in
 //!   two formulations: shooting (the seed's) and collocation (every state
 //!   free, the default).
+//! * [`learned`] — the learned fit: the completion network alone (fast) or
+//!   as the start of stages 2 and 3, the lowest energy kept (quality).
 //! * [`tasks`] — one function per task (in-betweening with exact keys, denoising, fitting to 3D positions or 2D keypoints).
 //! * [`method`] — the fit as `phasemp` / `nophase` methods of the benchmark harness.
 //! * [`formats`] — the JSON files of 3D positions and 2D keypoints (COCO-17 too).
@@ -26,6 +28,7 @@ pub mod energy;
 pub mod error;
 pub mod formats;
 pub mod kernels;
+pub mod learned;
 pub mod method;
 pub mod models;
 pub mod optim;

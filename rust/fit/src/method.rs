@@ -1,5 +1,6 @@
 //! The fit as methods of the benchmark harness (`phasemp eval … --method
-//! phasemp|nophase|stage1`): windows on the Bandai skeleton are retargeted
+//! phasemp|nophase|quality|stage1`; `quality` is the learned fit's quality
+//! mode, PhaseMP from the completion network's start): windows on the Bandai skeleton are retargeted
 //! onto the canonical skeleton (poses) or matched to its joints by name
 //! (positions, keypoints), fitted, and retargeted back.
 
@@ -11,8 +12,10 @@ use phasemp_motion::retarget::{canonical, from_canonical, to_canonical};
 use phasemp_motion::{Motion, Skeleton};
 use phasemp_prior::state::JOINTS;
 
+use crate::completion_method::with_known_frames;
 use crate::control::Control;
 use crate::energy::{Keypoints, Observations};
+use crate::learned::{self, Mode, Network};
 use crate::models::Models;
 use crate::stage1::Stage1Config;
 use crate::tasks::{
@@ -20,10 +23,13 @@ use crate::tasks::{
     ObservedTask,
 };
 
-/// PhaseMP with a given prior: `phasemp` (phase) or `nophase` (the ablation).
+/// PhaseMP with a given prior: `phasemp` (phase) or `nophase` (the ablation)
+/// from the classical start; with a network, from its start too (quality).
 pub struct FitMethod {
     name: String,
     models: Models,
+    /// Quality mode's network; `None`: the seed's fit from the classical start.
+    pub network: Option<Network>,
     pub inbetween: InbetweenConfig,
     pub denoise: DenoiseConfig,
     pub positions: ObservedConfig,
@@ -35,6 +41,7 @@ impl FitMethod {
         FitMethod {
             name: name.to_string(),
             models,
+            network: None,
             inbetween: InbetweenConfig::default(),
             denoise: DenoiseConfig::default(),
             positions: ObservedConfig::for_task(ObservedTask::Fill),
@@ -147,7 +154,9 @@ impl Method for FitMethod {
         )
     }
 
-    fn predict(&self, _task: TaskKind, observation: &Observation) -> Result<Prediction, EvalError> {
+    fn predict(&self, task: TaskKind, observation: &Observation) -> Result<Prediction, EvalError> {
+        let m = &self.models;
+        let control = &mut Control::none();
         match observation {
             Observation::Poses { motion, known } => {
                 let keys: Vec<usize> = known
@@ -157,41 +166,45 @@ impl Method for FitMethod {
                     .map(|(i, _)| i)
                     .collect();
                 let source = to_canonical(motion).map_err(failed)?;
-                let out = inbetween(
-                    &self.models,
-                    &source,
-                    &keys,
-                    &self.inbetween,
-                    &mut Control::none(),
-                )
-                .map_err(failed)?;
-                let mut m = back(&out.motion, motion)?;
-                // Known frames come back bit for bit on the window's own skeleton too.
-                let n = m.joints();
-                for &k in &keys {
-                    m.translations[k * n..(k + 1) * n]
-                        .copy_from_slice(&motion.translations[k * n..(k + 1) * n]);
-                    m.rotations[k * n..(k + 1) * n]
-                        .copy_from_slice(&motion.rotations[k * n..(k + 1) * n]);
+                let c = &self.inbetween;
+                let out = match &self.network {
+                    Some(n) => learned::inbetween(m, n, &source, &keys, Mode::Quality, c, control),
+                    None => inbetween(m, &source, &keys, c, control),
                 }
-                Ok(Prediction::from_motion(m))
+                .map_err(failed)?;
+                // Known frames come back bit for bit on the window's own skeleton too.
+                let fitted = back(&out.motion, motion)?;
+                Ok(Prediction::from_motion(with_known_frames(
+                    fitted, motion, known,
+                )))
             }
             Observation::Noisy { motion } => {
                 let source = to_canonical(motion).map_err(failed)?;
-                let out = denoise(&self.models, &source, &self.denoise, &mut Control::none())
-                    .map_err(failed)?;
+                let c = &self.denoise;
+                let out = match &self.network {
+                    Some(n) => learned::denoise(m, n, &source, Mode::Quality, c, control),
+                    None => denoise(m, &source, c, control),
+                }
+                .map_err(failed)?;
                 Ok(Prediction::from_motion(back(&out.motion, motion)?))
             }
             Observation::Positions { .. } | Observation::Keypoints { .. } => {
                 let (obs, skeleton, fps) =
                     canonical_observations(observation)?.expect("positions or keypoints");
-                let config = if obs.keypoints.is_some() {
+                let c = if obs.keypoints.is_some() {
                     &self.keypoints
                 } else {
                     &self.positions
                 };
-                let out = fit_observed(&self.models, &obs, fps, config, &mut Control::none())
-                    .map_err(failed)?;
+                // Occlusion's markers carry noise, sparse trackers do not (BENCHMARKS.md).
+                let noisy = task != TaskKind::Sparse;
+                let out = match &self.network {
+                    Some(n) => {
+                        learned::fit_observed(m, n, &obs, fps, noisy, Mode::Quality, c, control)
+                    }
+                    None => fit_observed(m, &obs, fps, c, control),
+                }
+                .map_err(failed)?;
                 Ok(Prediction::from_motion(onto(&out.motion, skeleton, fps)?))
             }
         }

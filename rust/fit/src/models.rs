@@ -1,6 +1,6 @@
 //! The networks a fit needs: the prior (for stage 2's encoder and its
-//! statistics), its frozen copy for the kernels, and the PAE when the prior
-//! reads phase.
+//! statistics), its frozen copy for the kernels, the PAE when the prior
+//! reads phase, and the completion network of the learned fit.
 
 use std::path::Path;
 
@@ -10,12 +10,16 @@ use phasemp_prior::rollout::PriorModel;
 
 use crate::error::Result;
 use crate::kernels::FrozenPrior;
+use crate::learned::Network;
 
 pub struct Models {
     pub prior: PriorModel,
     pub net: FrozenPrior,
     /// `None` for the no-phase prior.
     pub pae: Option<PhaseModel>,
+    /// The completion network ([`crate::learned`]): the embedded one unless
+    /// [`Models::with_network`] gave another.
+    pub network: Network,
 }
 
 impl Models {
@@ -32,7 +36,14 @@ impl Models {
             net: FrozenPrior::new(&prior),
             prior,
             pae,
+            network: Network::embedded()?,
         })
+    }
+
+    /// These models with `network` as the learned fit's completion network.
+    pub fn with_network(mut self, network: Network) -> Models {
+        self.network = network;
+        self
     }
 
     /// A shipped prior (`phase` or `nophase`) with the embedded PAE.

@@ -52,7 +52,11 @@ fn take_options(
     bone_map: Option<&Bound<'_, PyAny>>,
     scale: Option<f32>,
     iterations: Option<i64>,
+    mode: &str,
 ) -> PyResult<TakeOptions> {
+    let mode = mode
+        .parse()
+        .map_err(|e: phasemp_fit::FitError| input(e.to_string()))?;
     let iterations = match iterations {
         Some(n) if n < 0 => {
             return Err(input(format!("iterations must be at least 1, got {n}")).into())
@@ -62,6 +66,7 @@ fn take_options(
     let mut o = TakeOptions {
         scale,
         iterations,
+        mode,
         ..TakeOptions::default()
     };
     if let Some(m) = bone_map {
@@ -83,7 +88,7 @@ fn take_options(
 /// Checks `process_take`'s options without processing a take (raises
 /// `InputError`): a cluster run refuses bad options once, before any task.
 #[pyfunction]
-#[pyo3(signature = (task, *, every = None, fps = None, bone_map = None, scale = None, iterations = None))]
+#[pyo3(signature = (task, *, every = None, fps = None, bone_map = None, scale = None, iterations = None, mode = "fast"))]
 pub fn _check_take_options(
     task: &str,
     every: Option<usize>,
@@ -91,9 +96,10 @@ pub fn _check_take_options(
     bone_map: Option<&Bound<'_, PyAny>>,
     scale: Option<f32>,
     iterations: Option<i64>,
+    mode: &str,
 ) -> PyResult<()> {
     take_task(task, every, fps).map_err(PyErr::from)?;
-    take_options(bone_map, scale, iterations)?;
+    take_options(bone_map, scale, iterations, mode)?;
     Ok(())
 }
 
@@ -126,7 +132,7 @@ fn line_dict<'py>(py: Python<'py>, l: &TakeLine) -> PyResult<Bound<'py, PyDict>>
 /// ``fps``, ``seconds``, ``error``); a take that cannot be processed is a
 /// ``"failed"`` line, not an exception. Bad arguments raise ``InputError``.
 #[pyfunction]
-#[pyo3(signature = (task, input_dir, take, output_dir, *, every = None, fps = None, bone_map = None, scale = None, model = None, iterations = None, overwrite = false))]
+#[pyo3(signature = (task, input_dir, take, output_dir, *, every = None, fps = None, bone_map = None, scale = None, model = None, iterations = None, mode = "fast", overwrite = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn process_take<'py>(
     py: Python<'py>,
@@ -140,10 +146,11 @@ pub fn process_take<'py>(
     scale: Option<f32>,
     model: Option<PyRef<'py, PyModel>>,
     iterations: Option<i64>,
+    mode: &str,
     overwrite: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let task = take_task(task, every, fps).map_err(PyErr::from)?;
-    let opts = take_options(bone_map, scale, iterations)?;
+    let opts = take_options(bone_map, scale, iterations, mode)?;
     let models = if task.needs_models() {
         Some(PyModel::models_or_default(py, model.as_deref())?)
     } else {

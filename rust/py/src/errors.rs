@@ -14,6 +14,7 @@
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
+use phasemp_completion::CompletionError;
 use phasemp_eval::EvalError;
 use phasemp_fit::FitError;
 use phasemp_motion::MotionError;
@@ -101,6 +102,22 @@ impl From<FitError> for Error {
             FitError::Motion(m) => Error::Motion(m),
             FitError::Prior(p) => p.into(),
             FitError::Pae(p) => p.into(),
+            FitError::Completion(c) => c.into(),
+        }
+    }
+}
+
+impl From<CompletionError> for Error {
+    /// The network's problems with its input are the caller's; the rest
+    /// (files, records, configs) the model's.
+    fn from(e: CompletionError) -> Self {
+        match e {
+            CompletionError::Observation(_)
+            | CompletionError::Invalid(_)
+            | CompletionError::Data(_) => Error::Input(e.to_string()),
+            CompletionError::Motion(m) => Error::Motion(m),
+            CompletionError::Pae(p) => p.into(),
+            other => Error::Model(other.to_string()),
         }
     }
 }

@@ -1,6 +1,8 @@
-//! The learned tasks (PhaseMP's test-time optimisation through the motion
-//! prior): in-betweening, denoising, fitting 3D positions (gaps, occlusions,
-//! sparse trackers) and lifting 2D keypoints. Each returns a [`PyFit`].
+//! The learned tasks: in-betweening, denoising, fitting 3D positions (gaps,
+//! occlusions, sparse trackers) and lifting 2D keypoints, each in either mode
+//! of `phasemp_fit::learned` (``mode="fast"``: the completion network alone;
+//! ``"quality"``: PhaseMP's stage 3 from its answer and from the classical
+//! start, the lower energy kept). Each returns a [`PyFit`].
 //!
 //! Motions in and out are on the canonical skeleton (`canonical_skeleton()`;
 //! `to_canonical` / `retarget` get there) at the model's frame rate (30 fps;
@@ -9,6 +11,7 @@
 use glam::{Vec2, Vec3};
 use phasemp_fit::energy::{Keypoints, Observations};
 use phasemp_fit::formats::{coco17_to_canonical, COCO17};
+use phasemp_fit::learned::{self, Mode};
 use phasemp_fit::stage3::{ClipReport, Schedule};
 use phasemp_fit::tasks::{
     self, DenoiseConfig, InbetweenConfig, KeyCurve, ObservedConfig, ObservedTask,
@@ -28,12 +31,19 @@ use crate::progress::{CancelToken, Progress};
 /// The result of a learned task: the motion and per-frame diagnostics.
 ///
 /// * ``motion``: the fitted :class:`Motion` (canonical skeleton, 30 fps);
-/// * ``contacts``: ``(F, 2)`` float32 predicted toe-contact probabilities
-///   (left, right; ``(F, 0)`` after ``stage1_only``);
+/// * ``contacts``: ``(F, 2)`` float32 toe contacts (left, right): the
+///   prior's probabilities (quality), 1 where a toe is planted (fast);
+///   ``(F, 0)`` after ``stage1_only``;
 /// * ``phase``: ``(F, P)`` float32 phase features the prior read
-///   (normalised; ``P = 0`` for the no-phase model and after ``stage1_only``);
-/// * ``clips``: per 90-frame clip, a dict of its first frame, frame count, the
-///   energy terms at the start and at the result, and whether it diverged;
+///   (normalised; ``P = 0`` in fast mode, for the no-phase model and after
+///   ``stage1_only``);
+/// * ``clips``: per 90-frame clip of stage 3, a dict of its first frame, frame
+///   count, the energy terms at the start and at the result, and whether it
+///   diverged (empty in fast mode);
+/// * ``start``: where the result came from: ``"network"`` or ``"classical"``
+///   (quality: whichever start stage 3 took to the lower energy);
+/// * ``candidates``: quality mode's starts, a dict each of ``start``,
+///   ``energy`` (after stage 3) and ``diverged``;
 /// * ``diverged``: True when any clip diverged (its best iterate was kept;
 ///   the task also raised a ``RuntimeWarning``).
 #[pyclass(module = "phasemp._native", name = "Fit", frozen)]
@@ -100,11 +110,32 @@ impl PyFit {
         self.out.diverged()
     }
 
+    #[getter]
+    fn start(&self) -> &'static str {
+        self.out.start.name()
+    }
+
+    #[getter]
+    fn candidates<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.out
+            .candidates
+            .iter()
+            .map(|c| {
+                let d = PyDict::new(py);
+                d.set_item("start", c.start.name())?;
+                d.set_item("energy", c.energy)?;
+                d.set_item("diverged", c.diverged)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
     fn __repr__(&self) -> String {
         format!(
-            "Fit({} frames, {} clip(s){})",
+            "Fit({} frames, {} clip(s), start {}{})",
             self.out.motion.frames(),
             self.out.clips.len(),
+            self.out.start.name(),
             if self.out.diverged() {
                 ", diverged: best iterate kept"
             } else {
@@ -150,6 +181,11 @@ fn scheduled(schedule: Schedule, iterations: Option<i64>) -> Result<Schedule> {
     }
 }
 
+fn mode(name: &str) -> Result<Mode> {
+    name.parse()
+        .map_err(|e: phasemp_fit::FitError| input(e.to_string()))
+}
+
 fn curve(name: &str) -> Result<KeyCurve> {
     match name {
         "interp" => Ok(KeyCurve::Interp),
@@ -161,18 +197,21 @@ fn curve(name: &str) -> Result<KeyCurve> {
 }
 
 /// Fills the frames between the keys of ``motion`` (canonical skeleton,
-/// 30 fps; only the frames where ``known`` is true are read) through the
-/// motion prior; the keys come back exactly, and frames before the first key
-/// or after the last hold it. ``curve``: the stage-1 curve through the keys
-/// (``"interp"`` or ``"bezier"``). ``iterations``: stage-3 iterations per
-/// 90-frame clip (default the seed's 70; fewer is faster).
+/// 30 fps; only the frames where ``known`` is true are read); the keys come
+/// back exactly. ``mode``: ``"fast"`` (the completion network, planted feet;
+/// frames before the first key or after the last predicted too) or
+/// ``"quality"`` (stage 3 from the network's answer and from ``curve``, the
+/// classical curve through the keys, ``"interp"`` or ``"bezier"``; frames
+/// outside the keys hold them). ``iterations``: quality's stage-3 iterations
+/// per 90-frame clip (default the seed's 70; fewer is faster).
 #[pyfunction]
-#[pyo3(signature = (motion, known, *, model = None, curve = "interp", iterations = None, progress = None, cancel = None))]
+#[pyo3(signature = (motion, known, *, mode = "fast", model = None, curve = "interp", iterations = None, progress = None, cancel = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn inbetween(
     py: Python<'_>,
     motion: &Bound<'_, PyMotion>,
     known: &Bound<'_, PyAny>,
+    mode: &str,
     model: Option<PyRef<'_, PyModel>>,
     curve: &str,
     iterations: Option<i64>,
@@ -187,6 +226,7 @@ pub fn inbetween(
         .filter(|(_, k)| **k)
         .map(|(t, _)| t)
         .collect();
+    let mode = self::mode(mode)?;
     let mut config = InbetweenConfig {
         stage1: self::curve(curve)?,
         ..InbetweenConfig::default()
@@ -195,20 +235,24 @@ pub fn inbetween(
     let models = PyModel::models_or_default(py, model.as_deref())?;
     let p = Progress::new(progress, cancel.as_deref());
     let out = run(py, || {
-        p.fit(|c| tasks::inbetween(&models, m, &keys, &config, c))
+        p.fit(|c| learned::inbetween(&models, &models.network, m, &keys, mode, &config, c))
     })?;
     finished(py, out)
 }
 
-/// Denoises ``motion`` (canonical skeleton, 30 fps, at least 2 frames)
-/// through the motion prior; ``cutoff_hz``: the low-pass cut-off of the
-/// stage-1 guess; ``iterations``: stage-3 iterations per 90-frame clip
-/// (default the seed's 70).
+/// Denoises ``motion`` (canonical skeleton, 30 fps, at least 2 frames).
+/// ``mode``: ``"fast"`` (the completion network, low-passed; Butterworth
+/// where the motion is unlike what it learned, ``Fit.start`` then
+/// ``"classical"``) or ``"quality"`` (stage 3 from the network's answer and
+/// from the input low-passed at ``cutoff_hz``); ``iterations``: quality's
+/// stage-3 iterations per 90-frame clip (default the seed's 70).
 #[pyfunction]
-#[pyo3(signature = (motion, *, model = None, cutoff_hz = 3.0, iterations = None, progress = None, cancel = None))]
+#[pyo3(signature = (motion, *, mode = "fast", model = None, cutoff_hz = 3.0, iterations = None, progress = None, cancel = None))]
+#[allow(clippy::too_many_arguments)]
 pub fn denoise(
     py: Python<'_>,
     motion: &Bound<'_, PyMotion>,
+    mode: &str,
     model: Option<PyRef<'_, PyModel>>,
     cutoff_hz: f32,
     iterations: Option<i64>,
@@ -224,6 +268,7 @@ pub fn denoise(
         ))
         .into());
     }
+    let mode = self::mode(mode)?;
     let mut config = DenoiseConfig {
         cutoff_hz,
         ..DenoiseConfig::default()
@@ -231,7 +276,9 @@ pub fn denoise(
     config.stage3.schedule = scheduled(config.stage3.schedule, iterations)?;
     let models = PyModel::models_or_default(py, model.as_deref())?;
     let p = Progress::new(progress, cancel.as_deref());
-    let out = run(py, || p.fit(|c| tasks::denoise(&models, m, &config, c)))?;
+    let out = run(py, || {
+        p.fit(|c| learned::denoise(&models, &models.network, m, mode, &config, c))
+    })?;
     finished(py, out)
 }
 
@@ -287,11 +334,14 @@ fn check_fps(fps: f32) -> Result<()> {
 /// order; NaN marks a joint not seen. ``weights``: optional ``(F, 21)``
 /// (default 1 where seen; 0 means not seen). ``task``: ``"fill"`` (gaps and
 /// occlusions of an otherwise full capture) or ``"track"`` (a few trackers);
-/// it picks the default weights. ``stage1_only``: alignment and smoothness
-/// without the prior (the ``stage1`` baseline; ``model`` is then unused).
-/// ``iterations``: stage-3 iterations per 90-frame clip (default 70).
+/// it picks the default weights, and fill's positions are read as carrying
+/// noise (markers), track's as exact. ``mode``: ``"fast"`` (the completion
+/// network, refined towards the positions) or ``"quality"`` (stage 3 from its
+/// answer and from stage 1's). ``stage1_only``: alignment and smoothness
+/// without the networks (the ``stage1`` baseline; ``model`` is then unused).
+/// ``iterations``: quality's stage-3 iterations per 90-frame clip (default 70).
 #[pyfunction]
-#[pyo3(signature = (positions, weights = None, *, task = "fill", fps = 30.0, model = None, stage1_only = false, iterations = None, progress = None, cancel = None))]
+#[pyo3(signature = (positions, weights = None, *, task = "fill", fps = 30.0, mode = "fast", model = None, stage1_only = false, iterations = None, progress = None, cancel = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn fit_positions(
     py: Python<'_>,
@@ -299,6 +349,7 @@ pub fn fit_positions(
     weights: Option<&Bound<'_, PyAny>>,
     task: &str,
     fps: f32,
+    mode: &str,
     model: Option<PyRef<'_, PyModel>>,
     stage1_only: bool,
     iterations: Option<i64>,
@@ -316,9 +367,15 @@ pub fn fit_positions(
     let mut obs = Observations::empty(f);
     obs.positions = points;
     obs.weights = weights;
-    let mut config = ObservedConfig::for_task(observed_task(task)?);
+    let task = observed_task(task)?;
+    let mut config = ObservedConfig::for_task(task);
     config.stage3.schedule = scheduled(config.stage3.schedule, iterations)?;
-    fit_observations(py, obs, fps, config, model, stage1_only, progress, cancel)
+    let how = How {
+        mode: self::mode(mode)?,
+        noisy: task == ObservedTask::Fill,
+        stage1_only,
+    };
+    fit_observations(py, obs, fps, config, model, how, progress, cancel)
 }
 
 /// Lifts 2D keypoints seen by ``camera`` to a 3D body (canonical skeleton).
@@ -328,10 +385,13 @@ pub fn fit_positions(
 /// ``"coco17"`` (J = 17, COCO's order, as 2D detectors write it; mapped onto
 /// the canonical joints). ``confidence``: optional ``(F, J)`` in ``[0, 1]``
 /// (default 1 where seen). ``camera``: default the benchmark's
-/// (:class:`Camera`). ``stage1_only``: no prior (the ``stage1`` baseline).
-/// ``iterations``: stage-3 iterations per 90-frame clip (default 70).
+/// (:class:`Camera`). ``mode``: ``"fast"`` (the completion network reads
+/// stage 1's lift, refined towards the keypoints) or ``"quality"`` (stage 3
+/// from its answer and from stage 1's). ``stage1_only``: no networks (the
+/// ``stage1`` baseline). ``iterations``: quality's stage-3 iterations per
+/// 90-frame clip (default 70).
 #[pyfunction]
-#[pyo3(signature = (keypoints, confidence = None, *, camera = None, layout = "canonical", fps = 30.0, model = None, stage1_only = false, iterations = None, progress = None, cancel = None))]
+#[pyo3(signature = (keypoints, confidence = None, *, camera = None, layout = "canonical", fps = 30.0, mode = "fast", model = None, stage1_only = false, iterations = None, progress = None, cancel = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn lift2d(
     py: Python<'_>,
@@ -340,6 +400,7 @@ pub fn lift2d(
     camera: Option<PyRef<'_, PyCamera>>,
     layout: &str,
     fps: f32,
+    mode: &str,
     model: Option<PyRef<'_, PyModel>>,
     stage1_only: bool,
     iterations: Option<i64>,
@@ -409,7 +470,20 @@ pub fn lift2d(
     obs.keypoints = Some(kp);
     let mut config = ObservedConfig::for_task(ObservedTask::Lift2d);
     config.stage3.schedule = scheduled(config.stage3.schedule, iterations)?;
-    fit_observations(py, obs, fps, config, model, stage1_only, progress, cancel)
+    let how = How {
+        mode: self::mode(mode)?,
+        noisy: true,
+        stage1_only,
+    };
+    fit_observations(py, obs, fps, config, model, how, progress, cancel)
+}
+
+/// How [`fit_observations`] fits.
+struct How {
+    mode: Mode,
+    /// The positions carry noise (markers, a lift).
+    noisy: bool,
+    stage1_only: bool,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -419,12 +493,12 @@ fn fit_observations(
     fps: f32,
     config: ObservedConfig,
     model: Option<PyRef<'_, PyModel>>,
-    stage1_only: bool,
+    how: How,
     progress: Option<Py<PyAny>>,
     cancel: Option<PyRef<'_, CancelToken>>,
 ) -> PyResult<PyFit> {
     let p = Progress::new(progress, cancel.as_deref());
-    if stage1_only {
+    if how.stage1_only {
         return run(py, || {
             p.fit(|c| {
                 let motion = tasks::stage1_only(&obs, fps, &config.stage1, c)?;
@@ -433,6 +507,8 @@ fn fit_observations(
                     phase: vec![],
                     clips: vec![],
                     motion,
+                    start: phasemp_fit::learned::Start::Classical,
+                    candidates: vec![],
                 })
             })
             .map(|out| PyFit { out })
@@ -440,7 +516,18 @@ fn fit_observations(
     }
     let models = PyModel::models_or_default(py, model.as_deref())?;
     let out = run(py, || {
-        p.fit(|c| tasks::fit_observed(&models, &obs, fps, &config, c))
+        p.fit(|c| {
+            learned::fit_observed(
+                &models,
+                &models.network,
+                &obs,
+                fps,
+                how.noisy,
+                how.mode,
+                &config,
+                c,
+            )
+        })
     })?;
     finished(py, out)
 }

@@ -30,6 +30,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<motion::PyMotion>()?;
     m.add_class::<progress::CancelToken>()?;
     m.add_class::<model::PyModel>()?;
+    m.add_function(wrap_pyfunction!(model::_model_with_network, m)?)?;
     m.add_class::<camera::PyCamera>()?;
     m.add_class::<fit::PyFit>()?;
     m.add_class::<phase::PyPhaseTrack>()?;

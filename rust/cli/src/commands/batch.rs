@@ -81,6 +81,7 @@ fn take_options(a: &Args) -> Result<TakeOptions> {
     let mut o = TakeOptions {
         scale: a.scale,
         iterations: a.prior.iterations,
+        mode: a.prior.mode,
         ..TakeOptions::default()
     };
     if let Some(name) = a.map.as_deref() {

@@ -1,10 +1,12 @@
 //! `phasemp denoise IN.bvh -o OUT.bvh`: removes jitter and spikes from
-//! mocap by fitting the phase-conditioned prior to every frame.
+//! mocap with the completion network (`--mode fast`; Butterworth where the
+//! motion is unlike what it learned) or with PhaseMP's stage 3 from its
+//! answer and from the low-passed input (`--mode quality`).
 
 use std::time::Instant;
 
 use anyhow::Result;
-use phasemp_fit::{denoise, CancelToken, Control, DenoiseConfig};
+use phasemp_fit::{learned, CancelToken, Control, DenoiseConfig};
 
 use super::fit_io::{self, FitArgs};
 
@@ -22,9 +24,11 @@ pub fn run(a: Args) -> Result<()> {
     let cancel = CancelToken::new();
     let mut bar = fit_io::bar("denoising");
     let started = Instant::now();
-    let out = denoise(
+    let out = learned::denoise(
         &models,
+        &models.network,
         &input.canonical,
+        a.fit.prior.mode,
         &config,
         &mut Control {
             cancel: Some(&cancel),
@@ -32,13 +36,9 @@ pub fn run(a: Args) -> Result<()> {
         },
     )?;
     println!(
-        "{} frames ({} prior)",
+        "{} frames ({})",
         input.canonical.frames(),
-        if models.uses_phase() {
-            "phase"
-        } else {
-            "no-phase"
-        }
+        a.fit.prior.describe(&models)
     );
     fit_io::report(&out, a.fit.json.as_deref(), started.elapsed().as_secs_f64())?;
     fit_io::write(&out.motion, &input, &a.fit.out)

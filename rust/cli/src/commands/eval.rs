@@ -13,6 +13,7 @@ use std::sync::Arc;
 use phasemp_completion::matching::MotionDatabase;
 use phasemp_completion::Completer;
 use phasemp_fit::completion_method::{CompletionMethod, MatchMethod};
+use phasemp_fit::learned::Network;
 use phasemp_fit::method::{FitMethod, Stage1Method};
 use phasemp_fit::Models;
 use phasemp_motion::dataset::{self, default_cache_dir, Clip, LoadOptions};
@@ -103,27 +104,31 @@ pub struct Args {
     pub completion_nophase_model: Option<PathBuf>,
     /// Denoising by the completion methods falls back to Butterworth where the
     /// network moves the noisy input by more than this many metres (0: never).
-    #[arg(long, value_name = "METRES", default_value_t = phasemp_fit::completion_method::FALLBACK_DISPLACEMENT)]
+    #[arg(long, value_name = "METRES", default_value_t = phasemp_fit::learned::network::FALLBACK_DISPLACEMENT)]
     pub completion_fallback: f32,
     /// Cutoff (Hz) of the Butterworth pass over the completion methods' denoised
     /// output (0: none).
-    #[arg(long, value_name = "HZ", default_value_t = phasemp_fit::completion_method::SMOOTH_NOISY_HZ)]
+    #[arg(long, value_name = "HZ", default_value_t = phasemp_fit::learned::network::SMOOTH_NOISY_HZ)]
     pub completion_smooth: f32,
     /// Iterations of stage 1's energy refining the completion methods' answer
     /// to 3D positions and 2D keypoints towards them (0: none).
-    #[arg(long, value_name = "N", default_value_t = phasemp_fit::completion_method::REFINE_ITERATIONS)]
+    #[arg(long, value_name = "N", default_value_t = phasemp_fit::learned::network::REFINE_ITERATIONS)]
     pub completion_refine: usize,
     /// That refinement's position weight where the positions are noisy,
     /// relative to clean ones.
-    #[arg(long, value_name = "W", default_value_t = phasemp_fit::completion_method::REFINE_NOISY_WEIGHT)]
+    #[arg(long, value_name = "W", default_value_t = phasemp_fit::learned::network::REFINE_NOISY_WEIGHT)]
     pub completion_refine_noisy: f32,
     /// That refinement's Adam step on rotations, radians.
-    #[arg(long, value_name = "RADIANS", default_value_t = phasemp_fit::completion_method::REFINE_RATE)]
+    #[arg(long, value_name = "RADIANS", default_value_t = phasemp_fit::learned::network::REFINE_RATE)]
     pub completion_refine_rate: f32,
     /// The completion methods' in-betweens hold a toe still where it is near
     /// the window's floor and slower than this, metres per frame (0: never).
     #[arg(long, value_name = "M_PER_FRAME", default_value_t = phasemp_completion::contact::PlantConfig::default().speed)]
     pub completion_plant_speed: f32,
+    /// `quality`: the weight with which stage 3 also observes the network's
+    /// answer, relative to an observation's 1 (0: not at all).
+    #[arg(long, value_name = "W", default_value_t = phasemp_fit::learned::network::ANCHOR_WEIGHT)]
+    pub quality_anchor: f32,
 }
 
 /// How the learned methods' stage 3 is set up (tuning on val.txt).
@@ -152,6 +157,7 @@ struct FitTuning<'a> {
     completion_refine_noisy: f32,
     completion_refine_rate: f32,
     completion_plant_speed: f32,
+    quality_anchor: f32,
     /// The matching database's clips (`match`): the training split.
     data: &'a Path,
     train_list: &'a Path,
@@ -304,12 +310,15 @@ fn l2p_stats(data: &Path, train: &Path, no_cache: bool) -> Result<Option<Positio
     Ok(Some(stats))
 }
 
-/// The project's fit: stage 1 alone, and the whole fit with the shipped
-/// phase prior and with the no-phase ablation.
-const LEARNED: [&str; 6] = [
+/// The project's fit: stage 1 alone, the whole fit with the shipped phase
+/// prior and with the no-phase ablation, the learned fit's quality mode (the
+/// fit from the completion network's start too), the network alone, and
+/// database matching.
+const LEARNED: [&str; 7] = [
     "stage1",
     "phasemp",
     "nophase",
+    "quality",
     "completion",
     "completion-nophase",
     "match",
@@ -328,9 +337,10 @@ fn matching(tuning: FitTuning<'_>) -> Result<Option<Box<dyn Method>>> {
     Ok(Some(Box::new(MatchMethod::new(Arc::new(db)))))
 }
 
-/// The completion network alone (`completion`, `completion-nophase`).
-fn completion(name: &str, tuning: FitTuning<'_>) -> Result<Option<Box<dyn Method>>> {
-    let want_phase = name == "completion";
+/// The completion network `name` needs (`completion`, `quality`: the phase
+/// network; `completion-nophase`), with the tuning's passes around it.
+fn network(name: &str, tuning: FitTuning<'_>) -> Result<Network> {
+    let want_phase = name != "completion-nophase";
     let dir = if want_phase {
         tuning.completion
     } else {
@@ -355,25 +365,29 @@ fn completion(name: &str, tuning: FitTuning<'_>) -> Result<Option<Box<dyn Method
             if want_phase { "does" } else { "does not" }
         );
     }
-    let mut method = CompletionMethod::new(name, Arc::new(completer));
-    method.fallback_displacement =
+    let mut network = Network::new(Arc::new(completer));
+    let c = &mut network.config;
+    c.fallback_displacement =
         (tuning.completion_fallback > 0.0).then_some(tuning.completion_fallback);
-    method.smooth_noisy_hz = (tuning.completion_smooth > 0.0).then_some(tuning.completion_smooth);
-    method.refine_iterations = tuning.completion_refine;
-    method.refine_noisy_weight = tuning.completion_refine_noisy;
-    method.refine_rate = tuning.completion_refine_rate;
-    method.plant =
+    c.smooth_noisy_hz = (tuning.completion_smooth > 0.0).then_some(tuning.completion_smooth);
+    c.refine_iterations = tuning.completion_refine;
+    c.refine_noisy_weight = tuning.completion_refine_noisy;
+    c.refine_rate = tuning.completion_refine_rate;
+    c.plant =
         (tuning.completion_plant_speed > 0.0).then(|| phasemp_completion::contact::PlantConfig {
             speed: tuning.completion_plant_speed,
             ..Default::default()
         });
-    Ok(Some(Box::new(method)))
+    c.anchor_weight = tuning.quality_anchor;
+    Ok(network)
 }
 
 /// Whether `all` can run this learned method (a network it needs is there).
 fn available(name: &str, tuning: FitTuning<'_>) -> bool {
     match name {
-        "completion" => tuning.completion.is_some() || phasemp_completion::embedded::is_embedded(),
+        "completion" | "quality" => {
+            tuning.completion.is_some() || phasemp_completion::embedded::is_embedded()
+        }
         "completion-nophase" => tuning.completion_nophase.is_some(),
         // Database matching needs the training split to match against.
         "match" => resolve(tuning.data, tuning.train_list).is_file(),
@@ -383,10 +397,15 @@ fn available(name: &str, tuning: FitTuning<'_>) -> bool {
 
 fn learned(name: &str, tuning: FitTuning<'_>) -> Result<Option<Box<dyn Method>>> {
     let which = match name {
-        "completion" | "completion-nophase" => return completion(name, tuning),
+        "completion" | "completion-nophase" => {
+            return Ok(Some(Box::new(CompletionMethod::new(
+                name,
+                network(name, tuning)?,
+            ))))
+        }
         "match" => return matching(tuning),
         "stage1" => return Ok(Some(Box::new(Stage1Method::new()))),
-        "phasemp" => Shipped::Phase,
+        "phasemp" | "quality" => Shipped::Phase,
         "nophase" => Shipped::NoPhase,
         _ => return Ok(None),
     };
@@ -416,6 +435,9 @@ fn learned(name: &str, tuning: FitTuning<'_>) -> Result<Option<Box<dyn Method>>>
             .with_context(|| format!("loading the {} prior", which.name()))?,
     };
     let mut method = FitMethod::new(name, models);
+    if name == "quality" {
+        method.network = Some(network(name, tuning)?);
+    }
     tuning.apply(&mut method);
     Ok(Some(Box::new(method)))
 }
@@ -542,6 +564,7 @@ pub fn run(a: Args) -> Result<()> {
             completion_refine_noisy: a.completion_refine_noisy,
             completion_refine_rate: a.completion_refine_rate,
             completion_plant_speed: a.completion_plant_speed,
+            quality_anchor: a.quality_anchor,
             data: &a.data,
             train_list: &a.train_list,
             no_cache: a.no_cache,

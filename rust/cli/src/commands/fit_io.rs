@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
+use phasemp_fit::learned::{Mode, Network};
 use phasemp_fit::stage3::Schedule;
 use phasemp_fit::tasks::FitOutput;
 use phasemp_fit::Models;
@@ -98,19 +99,33 @@ pub fn writable(path: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Which prior a fitting subcommand uses, and how long stage 3 runs.
+/// How a fitting subcommand fits: the mode, the networks, how long stage 3 runs.
 #[derive(clap::Args, Debug)]
 pub struct PriorArgs {
-    /// Use the prior trained without phase (the ablation).
+    /// fast: the completion network alone (keys exact, planted feet);
+    /// quality: PhaseMP's stage 3 from the network's answer and from the
+    /// classical start, the lower-energy result kept (slower).
+    #[arg(long, default_value = "fast", value_parser = parse_mode)]
+    pub mode: Mode,
+    /// A completion network folder from `phasemp train completion` (OUT/best,
+    /// e.g. fine-tuned on your library) instead of the embedded one.
+    #[arg(long, value_name = "DIR")]
+    pub model: Option<PathBuf>,
+    /// Quality mode: a prior folder from `phasemp train prior` (OUT/best)
+    /// instead of the embedded one.
+    #[arg(long, value_name = "DIR")]
+    pub prior: Option<PathBuf>,
+    /// Quality mode: the prior trained without phase (the ablation).
     #[arg(long)]
     pub nophase: bool,
-    /// A prior folder from `phasemp train prior` (OUT/best) instead of the embedded one.
-    #[arg(long)]
-    pub model: Option<PathBuf>,
-    /// Stage-3 iterations per 90-frame clip (default: the seed's 70). Fewer is
-    /// faster: on val 35 fits as well as 70 (docs/fit.md).
+    /// Quality mode: stage-3 iterations per 90-frame clip (default: the
+    /// seed's 70). Fewer is faster: on val 35 fits as well as 70 (docs/fit.md).
     #[arg(long)]
     pub iterations: Option<usize>,
+}
+
+fn parse_mode(s: &str) -> std::result::Result<Mode, String> {
+    s.parse().map_err(|e: phasemp_fit::FitError| e.to_string())
 }
 
 /// `schedule` with an `--iterations` option applied (every command that takes one).
@@ -128,8 +143,9 @@ impl PriorArgs {
         with_iterations(schedule, self.iterations)
     }
 
+    /// The prior (`--prior`, `--nophase`) and the completion network (`--model`).
     pub fn models(&self) -> Result<Models> {
-        Ok(match &self.model {
+        let models = match &self.prior {
             Some(dir) => Models::load(dir, None)
                 .with_context(|| format!("loading the prior from {}", dir.display()))?,
             None => Models::embedded(if self.nophase {
@@ -137,7 +153,32 @@ impl PriorArgs {
             } else {
                 Shipped::Phase
             })?,
+        };
+        Ok(match &self.model {
+            Some(dir) => models.with_network(Network::load(dir).with_context(|| {
+                format!("loading the completion network from {}", dir.display())
+            })?),
+            None => models,
         })
+    }
+
+    /// What the fit ran with, for its report line.
+    pub fn describe(&self, models: &Models) -> String {
+        let network = match &self.model {
+            Some(dir) => format!("network {}", dir.display()),
+            None => "embedded network".into(),
+        };
+        match self.mode {
+            Mode::Fast => format!("fast: {network}"),
+            Mode::Quality => format!(
+                "quality: {network}, {} prior",
+                if models.uses_phase() {
+                    "phase"
+                } else {
+                    "no-phase"
+                }
+            ),
+        }
     }
 }
 
@@ -175,7 +216,8 @@ pub fn write(fitted: &Motion, input: &Input, path: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Prints the per-clip energies and writes the diagnostics JSON.
+/// Prints the per-clip energies and which start won, and writes the
+/// diagnostics JSON.
 pub fn report(out: &FitOutput, json: Option<&Path>, seconds: f64) -> Result<()> {
     for c in &out.clips {
         println!(
@@ -189,6 +231,18 @@ pub fn report(out: &FitOutput, json: Option<&Path>, seconds: f64) -> Result<()> 
             c.best.smooth,
             c.best.dynamics,
             if c.diverged { " — diverged, best iterate kept" } else { "" }
+        );
+    }
+    if !out.candidates.is_empty() {
+        let energies: Vec<String> = out
+            .candidates
+            .iter()
+            .map(|c| format!("{} {:.1}", c.start.name(), c.energy))
+            .collect();
+        println!(
+            "  start: {} (energy after stage 3: {})",
+            out.start.name(),
+            energies.join(", ")
         );
     }
     if out.diverged() {
@@ -206,8 +260,20 @@ pub fn report(out: &FitOutput, json: Option<&Path>, seconds: f64) -> Result<()> 
                 })
             })
             .collect();
+        let candidates: Vec<serde_json::Value> = out
+            .candidates
+            .iter()
+            .map(|c| {
+                serde_json::json!({
+                    "start": c.start.name(), "energy": c.energy, "diverged": c.diverged,
+                })
+            })
+            .collect();
         let v = serde_json::json!({
             "frames": out.motion.frames(),
+            "start": out.start.name(),
+            "candidates": candidates,
+            "seconds": seconds,
             "contacts": out.contacts.chunks(2).collect::<Vec<_>>(),
             "clips": clips,
         });

@@ -1,11 +1,12 @@
 //! `phasemp inbetween IN.bvh --keys 0,30,60 -o OUT.bvh`: fills the frames
-//! between key poses with the phase-conditioned prior; the keys come back
+//! between key poses with the completion network (`--mode fast`) or with
+//! PhaseMP's stage 3 from its answer (`--mode quality`); the keys come back
 //! exactly. Frames of the input between the keys are not read.
 
 use std::time::Instant;
 
 use anyhow::{bail, Result};
-use phasemp_fit::{inbetween, CancelToken, Control, InbetweenConfig};
+use phasemp_fit::{learned, CancelToken, Control, InbetweenConfig};
 
 use super::fit_io::{self, FitArgs};
 
@@ -46,10 +47,12 @@ pub fn run(a: Args) -> Result<()> {
     let cancel = CancelToken::new();
     let mut bar = fit_io::bar("in-betweening");
     let started = Instant::now();
-    let out = inbetween(
+    let out = learned::inbetween(
         &models,
+        &models.network,
         &input.canonical,
         &keys,
+        a.fit.prior.mode,
         &config,
         &mut Control {
             cancel: Some(&cancel),
@@ -57,14 +60,10 @@ pub fn run(a: Args) -> Result<()> {
         },
     )?;
     println!(
-        "{} keys over {} frames ({} prior)",
+        "{} keys over {} frames ({})",
         keys.len(),
         input.canonical.frames(),
-        if models.uses_phase() {
-            "phase"
-        } else {
-            "no-phase"
-        }
+        a.fit.prior.describe(&models)
     );
     fit_io::report(&out, a.fit.json.as_deref(), started.elapsed().as_secs_f64())?;
     fit_io::write(&out.motion, &input, &a.fit.out)

@@ -8,8 +8,8 @@ use std::time::Instant;
 
 use anyhow::{bail, Result};
 use phasemp_fit::formats::{read_keypoints, read_positions};
-use phasemp_fit::tasks::{fit_observed, stage1_only, ObservedConfig, ObservedTask};
-use phasemp_fit::{CancelToken, Control};
+use phasemp_fit::tasks::{stage1_only, ObservedConfig, ObservedTask};
+use phasemp_fit::{learned, CancelToken, Control};
 use phasemp_motion::bvh::{self, WriteOptions};
 use phasemp_motion::retarget;
 
@@ -27,7 +27,7 @@ pub struct Args {
     /// Write the result on this BVH file's skeleton (any rig a bone-map preset knows).
     #[arg(long)]
     pub skeleton: Option<PathBuf>,
-    /// Stop after stage 1 (alignment and smoothness, no prior).
+    /// Stop after stage 1 (alignment and smoothness, no network, no prior).
     #[arg(long)]
     pub stage1: bool,
     #[command(flatten)]
@@ -82,15 +82,22 @@ pub fn run(a: Args, task: ObservedTask) -> Result<()> {
         m
     } else {
         let models = a.prior.models()?;
-        let out = fit_observed(&models, &obs, fps, &config, &mut control)?;
+        // Markers (fill) carry noise; trackers do not; keypoints read their confidences.
+        let noisy = task == ObservedTask::Fill;
+        let out = learned::fit_observed(
+            &models,
+            &models.network,
+            &obs,
+            fps,
+            noisy,
+            a.prior.mode,
+            &config,
+            &mut control,
+        )?;
         println!(
-            "{} frames ({} prior)",
+            "{} frames ({})",
             out.motion.frames(),
-            if models.uses_phase() {
-                "phase"
-            } else {
-                "no-phase"
-            }
+            a.prior.describe(&models)
         );
         fit_io::report(&out, a.json.as_deref(), started.elapsed().as_secs_f64())?;
         out.motion

@@ -9,7 +9,7 @@
 use phasemp_eval::baselines::butterworth_motion;
 use phasemp_motion::Motion;
 
-use super::observe::full_poses;
+use super::observe::{anchored, full_poses, Anchor};
 use super::FitOutput;
 use crate::control::Control;
 use crate::energy::Weights;
@@ -58,6 +58,14 @@ pub fn denoise(
     config: &DenoiseConfig,
     control: &mut Control,
 ) -> Result<FitOutput> {
+    check_denoise(models, motion)?;
+    let start = butterworth_motion(motion, config.cutoff_hz, 4)
+        .map_err(|e| FitError::Input(e.to_string()))?;
+    denoise_from(models, motion, &start, None, config, control)
+}
+
+/// Checks a denoising request.
+pub fn check_denoise(models: &Models, motion: &Motion) -> Result<()> {
     phasemp_prior::state::check_skeleton(&motion.skeleton)?;
     let fps = models.prior.config().fps;
     if (motion.fps - fps).abs() > 1e-3 {
@@ -72,10 +80,33 @@ pub fn denoise(
             motion.frames()
         )));
     }
-    let obs = full_poses(motion, &vec![1.0; motion.frames()])?;
-    let stage1 = butterworth_motion(motion, config.cutoff_hz, 4)
-        .map_err(|e| FitError::Input(e.to_string()))?;
-    let init = initialise(&models.prior, models.pae.as_ref(), &stage1)?;
+    Ok(())
+}
+
+/// [`denoise`] with stage 1's motion given: `start` (the frames of `motion`,
+/// canonical skeleton) is where stage 2 reads phase and latents and stage 3
+/// starts. With an `anchor` (the frames of `motion`), its poses are observed too.
+pub fn denoise_from(
+    models: &Models,
+    motion: &Motion,
+    start: &Motion,
+    anchor: Option<Anchor>,
+    config: &DenoiseConfig,
+    control: &mut Control,
+) -> Result<FitOutput> {
+    check_denoise(models, motion)?;
+    if start.frames() != motion.frames() {
+        return Err(FitError::Input(format!(
+            "the start has {} frames, the motion {}",
+            start.frames(),
+            motion.frames()
+        )));
+    }
+    let mut obs = full_poses(motion, &vec![1.0; motion.frames()])?;
+    if let Some(a) = anchor {
+        obs = anchored(&obs, &a)?;
+    }
+    let init = initialise(&models.prior, models.pae.as_ref(), start)?;
     let result = stage3::run(
         &models.net,
         models.prior.stats(),
@@ -92,5 +123,7 @@ pub fn denoise(
         contacts: result.contacts,
         phase: result.phase,
         clips: result.clips,
+        start: crate::learned::Start::Classical,
+        candidates: vec![],
     })
 }

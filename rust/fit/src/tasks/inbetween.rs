@@ -13,7 +13,7 @@ use phasemp_eval::baselines::{bezier_motion, interp_motion};
 use phasemp_motion::Motion;
 
 use super::keys::{check_keys, enforce_keys};
-use super::observe::full_poses;
+use super::observe::{anchored, full_poses, Anchor};
 use super::FitOutput;
 use crate::control::Control;
 use crate::energy::Weights;
@@ -62,7 +62,7 @@ impl Default for InbetweenConfig {
 
 /// Fills the frames between `keys` of `motion` (canonical skeleton at the
 /// prior's frame rate; only the key frames are read). The keys come back
-/// exactly.
+/// exactly. Stage 1 is the curve of `config.stage1` through the keys.
 pub fn inbetween(
     models: &Models,
     motion: &Motion,
@@ -70,6 +70,22 @@ pub fn inbetween(
     config: &InbetweenConfig,
     control: &mut Control,
 ) -> Result<FitOutput> {
+    let known = check_inbetween(models, motion, keys)?;
+    let start = key_curve(motion, &known, config.stage1)?;
+    inbetween_from(models, motion, keys, &start, None, config, control)
+}
+
+/// The curve `which` through the frames of `motion` where `known` is set.
+pub fn key_curve(motion: &Motion, known: &[bool], which: KeyCurve) -> Result<Motion> {
+    match which {
+        KeyCurve::Interp => interp_motion(motion, known),
+        KeyCurve::Bezier => bezier_motion(motion, known),
+    }
+    .map_err(|e| FitError::Input(e.to_string()))
+}
+
+/// Checks an in-betweening request; the key mask of `motion`'s frames.
+pub fn check_inbetween(models: &Models, motion: &Motion, keys: &[usize]) -> Result<Vec<bool>> {
     phasemp_prior::state::check_skeleton(&motion.skeleton)?;
     check_keys(keys, motion.frames())?;
     let fps = models.prior.config().fps;
@@ -83,21 +99,51 @@ pub fn inbetween(
     for &k in keys {
         known[k] = true;
     }
+    Ok(known)
+}
+
+/// [`inbetween`] with stage 1's motion given: `start` (the frames of
+/// `motion`, canonical skeleton) is where stage 2 reads phase and latents and
+/// stage 3 starts; only its frames from the first key to the last are read.
+/// With an `anchor` (the frames of `motion`), its poses are observed too.
+pub fn inbetween_from(
+    models: &Models,
+    motion: &Motion,
+    keys: &[usize],
+    start: &Motion,
+    anchor: Option<Anchor>,
+    config: &InbetweenConfig,
+    control: &mut Control,
+) -> Result<FitOutput> {
+    let known = check_inbetween(models, motion, keys)?;
+    if start.frames() != motion.frames() {
+        return Err(FitError::Input(format!(
+            "the start has {} frames, the motion {}",
+            start.frames(),
+            motion.frames()
+        )));
+    }
     // Frames before the first key and after the last are not in-between: fit the keyed span.
     let (first, last) = (keys[0], *keys.last().expect("≥ 2 keys"));
     let span = motion.slice(first, last + 1)?;
     let span_keys: Vec<usize> = keys.iter().map(|k| k - first).collect();
-    let span_known: Vec<bool> = known[first..=last].to_vec();
-    let weight: Vec<f32> = span_known
+    let weight: Vec<f32> = known[first..=last]
         .iter()
         .map(|k| if *k { 1.0 } else { 0.0 })
         .collect();
-    let obs = full_poses(&span, &weight)?;
-    let stage1 = match config.stage1 {
-        KeyCurve::Interp => interp_motion(&span, &span_known),
-        KeyCurve::Bezier => bezier_motion(&span, &span_known),
+    let mut obs = full_poses(&span, &weight)?;
+    if let Some(a) = anchor {
+        if a.motion.frames() != motion.frames() {
+            return Err(FitError::Input(format!(
+                "the anchor has {} frames, the motion {}",
+                a.motion.frames(),
+                motion.frames()
+            )));
+        }
+        let m = a.motion.slice(first, last + 1)?;
+        obs = anchored(&obs, &Anchor { motion: &m, ..a })?;
     }
-    .map_err(|e| FitError::Input(e.to_string()))?;
+    let stage1 = start.slice(first, last + 1)?;
     let init = initialise(&models.prior, models.pae.as_ref(), &stage1)?;
     let result = stage3::run(
         &models.net,
@@ -133,5 +179,7 @@ pub fn inbetween(
             .flat_map(|t| result.phase[frame_of(t) * p..(frame_of(t) + 1) * p].to_vec())
             .collect(),
         clips: result.clips,
+        start: crate::learned::Start::Classical,
+        candidates: vec![],
     })
 }

@@ -9,16 +9,17 @@
 pub mod denoise;
 pub mod inbetween;
 pub mod keys;
-mod observe;
+pub mod observe;
 pub mod observed;
 
 use phasemp_motion::Motion;
 
+use crate::learned::{Candidate, Start};
 use crate::stage3::ClipReport;
 
 pub use denoise::{denoise, DenoiseConfig};
 pub use inbetween::{inbetween, InbetweenConfig, KeyCurve};
-pub use observe::full_poses;
+pub use observe::{anchored, full_poses, Anchor};
 pub use observed::{check_observations, fit_observed, stage1_only, ObservedConfig, ObservedTask};
 
 /// A task's result: the motion (canonical skeleton) and per-frame diagnostics.
@@ -30,8 +31,15 @@ pub struct FitOutput {
     /// `[frames * phase_features]` the phase features the prior read
     /// (normalised; empty for the no-phase prior).
     pub phase: Vec<f32>,
-    /// Energy terms per 90-frame clip, at its start and at the result.
+    /// Energy terms per 90-frame clip, at its start and at the result
+    /// (empty where stage 3 did not run).
     pub clips: Vec<ClipReport>,
+    /// Where the result started: the seed's fit from the classical start,
+    /// the learned fit from the network's (or, quality, whichever won).
+    pub start: Start,
+    /// A quality fit's candidate starts and the energy stage 3 reached from
+    /// each (empty otherwise).
+    pub candidates: Vec<Candidate>,
 }
 
 impl FitOutput {

@@ -11,6 +11,7 @@ use phasemp_motion::retarget::canonical;
 use phasemp_motion::Motion;
 use phasemp_prior::state::JOINTS;
 
+use super::observe::{anchored, Anchor};
 use super::FitOutput;
 use crate::control::Control;
 use crate::energy::{Observations, Weights};
@@ -176,7 +177,7 @@ pub fn check_observations(obs: &Observations) -> Result<()> {
 }
 
 /// Fits a motion to `obs` (canonical joints, `fps` frames per second, which
-/// must be the prior's).
+/// must be the prior's). Stage 1 fits the skeleton to what is observed.
 pub fn fit_observed(
     models: &Models,
     obs: &Observations,
@@ -184,19 +185,57 @@ pub fn fit_observed(
     config: &ObservedConfig,
     control: &mut Control,
 ) -> Result<FitOutput> {
+    check_fit_observed(models, obs, fps)?;
+    let guess = stage1::initial_guess(obs, fps)?;
+    let (fitted1, _) = stage1::fit(&guess, obs, &config.stage1, control)?;
+    fit_observed_from(models, obs, fps, &fitted1, None, config, control)
+}
+
+/// Checks a request of [`fit_observed`].
+pub fn check_fit_observed(models: &Models, obs: &Observations, fps: f32) -> Result<()> {
     check_observations(obs)?;
     let prior_fps = models.prior.config().fps;
     if (fps - prior_fps).abs() > 1e-3 {
         return Err(FitError::Input(format!("the observations run at {fps} fps; the prior works at {prior_fps} fps (resample first)")));
     }
-    let guess = stage1::initial_guess(obs, fps)?;
-    let (fitted1, _) = stage1::fit(&guess, obs, &config.stage1, control)?;
-    let init = initialise(&models.prior, models.pae.as_ref(), &fitted1)?;
-    let anchored = (config.root_anchor > 0.0).then(|| anchor_root(obs, &fitted1, config));
-    let (obs3, config3) = match &anchored {
+    Ok(())
+}
+
+/// [`fit_observed`] with stage 1's motion given: `start` (canonical
+/// skeleton, the frames of `obs`) is where stage 2 reads phase and latents,
+/// stage 3 starts and (video) the root is anchored. With an `anchor` (the
+/// frames of `obs`), its joint positions and poses are observed too.
+pub fn fit_observed_from(
+    models: &Models,
+    obs: &Observations,
+    fps: f32,
+    start: &Motion,
+    anchor: Option<Anchor>,
+    config: &ObservedConfig,
+    control: &mut Control,
+) -> Result<FitOutput> {
+    check_fit_observed(models, obs, fps)?;
+    if start.frames() != obs.frames() {
+        return Err(FitError::Input(format!(
+            "the start has {} frames, the observations {}",
+            start.frames(),
+            obs.frames()
+        )));
+    }
+    let init = initialise(&models.prior, models.pae.as_ref(), start)?;
+    let rooted = (config.root_anchor > 0.0).then(|| anchor_root(obs, start, config));
+    let (mut obs3, mut config3) = match rooted {
         Some((o, c)) => (o, c),
-        None => (obs, &config.stage3),
+        None => (obs.clone(), config.stage3),
     };
+    if let Some(a) = anchor {
+        if config3.weights.obs <= 0.0 {
+            // Video observes no 3D position: the anchor's count at weight 1.
+            config3.weights.obs = 1.0;
+        }
+        obs3 = anchored(&obs3, &a)?;
+    }
+    let (obs3, config3) = (&obs3, &config3);
     let result = stage3::run(
         &models.net,
         models.prior.stats(),
@@ -213,6 +252,8 @@ pub fn fit_observed(
         contacts: result.contacts,
         phase: result.phase,
         clips: result.clips,
+        start: crate::learned::Start::Classical,
+        candidates: vec![],
     })
 }
 

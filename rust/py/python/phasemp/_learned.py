@@ -22,6 +22,7 @@ def inbetween(
     motion: Motion,
     known: npt.ArrayLike,
     *,
+    mode: str = "fast",
     model: Model | None = None,
     curve: str = "interp",
     iterations: int | None = None,
@@ -29,29 +30,35 @@ def inbetween(
     cancel: CancelToken | None = None,
 ) -> Fit:
     """Fills the frames between the keys of ``motion`` (canonical skeleton in
-    metres, 30 fps; only the frames where ``known`` is true are read) through
-    the motion prior; the keys come back exactly. A motion clearly not in
-    metres raises :class:`InputError`."""
+    metres, 30 fps; only the frames where ``known`` is true are read); the
+    keys come back exactly. ``mode``: ``"fast"`` (the completion network) or
+    ``"quality"`` (stage 3 from its answer and from ``curve``, the lower
+    energy kept). A motion clearly not in metres raises :class:`InputError`."""
     check_motion(motion)
     return _native.inbetween(
-        motion, known, model=model, curve=curve, iterations=iterations, progress=progress, cancel=cancel
+        motion, known, mode=mode, model=model, curve=curve, iterations=iterations,
+        progress=progress, cancel=cancel,
     )
 
 
 def denoise(
     motion: Motion,
     *,
+    mode: str = "fast",
     model: Model | None = None,
     cutoff_hz: float = 3.0,
     iterations: int | None = None,
     progress: _Progress | None = None,
     cancel: CancelToken | None = None,
 ) -> Fit:
-    """Denoises ``motion`` (canonical skeleton in metres, 30 fps) through the
-    motion prior. A motion clearly not in metres raises :class:`InputError`."""
+    """Denoises ``motion`` (canonical skeleton in metres, 30 fps): ``mode``
+    ``"fast"`` (the completion network) or ``"quality"`` (stage 3 from its
+    answer and from the low-passed input). A motion clearly not in metres
+    raises :class:`InputError`."""
     check_motion(motion)
     return _native.denoise(
-        motion, model=model, cutoff_hz=cutoff_hz, iterations=iterations, progress=progress, cancel=cancel
+        motion, mode=mode, model=model, cutoff_hz=cutoff_hz, iterations=iterations,
+        progress=progress, cancel=cancel,
     )
 
 
@@ -61,6 +68,7 @@ def fit_positions(
     *,
     task: str = "fill",
     fps: float = 30.0,
+    mode: str = "fast",
     model: Model | None = None,
     stage1_only: bool = False,
     iterations: int | None = None,
@@ -72,7 +80,7 @@ def fit_positions(
     clearly not in metres raise :class:`InputError`."""
     check_positions(positions)
     return _native.fit_positions(
-        positions, weights, task=task, fps=fps, model=model, stage1_only=stage1_only,
+        positions, weights, task=task, fps=fps, mode=mode, model=model, stage1_only=stage1_only,
         iterations=iterations, progress=progress, cancel=cancel,
     )
 
@@ -84,6 +92,7 @@ def lift2d(
     camera: Camera | None = None,
     layout: str = "canonical",
     fps: float = 30.0,
+    mode: str = "fast",
     model: Model | None = None,
     stage1_only: bool = False,
     iterations: int | None = None,
@@ -93,7 +102,7 @@ def lift2d(
     """Lifts 2D keypoints (pixels) seen by ``camera`` (its position in
     metres) to a 3D body in metres (canonical skeleton)."""
     return _native.lift2d(
-        keypoints, confidence, camera=camera, layout=layout, fps=fps, model=model, stage1_only=stage1_only,
+        keypoints, confidence, camera=camera, layout=layout, fps=fps, mode=mode, model=model, stage1_only=stage1_only,
         iterations=iterations, progress=progress, cancel=cancel,
     )
 

@@ -24,6 +24,7 @@ __all__ = [
     "Skeleton",
     "__version__",
     "_check_take_options",
+    "_model_with_network",
     "_panic_for_tests",
     "bezier",
     "butterworth",
@@ -178,12 +179,16 @@ def savgol(
 
 @final
 class Model:
-    """A motion prior with its phase model: ``Model()`` / ``Model("phase")`` the
-    embedded default, ``Model("nophase")`` the ablation, ``Model.load(dir)`` a
-    prior trained by ``phasemp train prior``."""
-    def __new__(cls, name: str = "phase") -> Model: ...
+    """The completion network, the motion prior and its phase model:
+    ``Model()`` / ``Model("phase")`` the embedded default, ``Model("nophase")``
+    the no-phase prior, ``Model.load(dir)`` a network trained by ``phasemp
+    train completion`` or a prior trained by ``phasemp train prior``."""
+    def __new__(cls, name: str = "phase", *, network: str | os.PathLike[str] | None = None) -> Model: ...
     @staticmethod
     def load(directory: str | os.PathLike[str]) -> Model: ...
+    @property
+    def network(self) -> str:
+        """``"embedded"`` or the completion network's folder."""
     @property
     def uses_phase(self) -> bool: ...
     @property
@@ -220,7 +225,7 @@ class Fit:
     def motion(self) -> Motion: ...
     @property
     def contacts(self) -> npt.NDArray[np.float32]:
-        """``(F, 2)`` toe-contact probabilities (left, right)."""
+        """``(F, 2)`` toe contacts (left, right): probabilities (quality), 0/1 (fast)."""
     @property
     def phase(self) -> npt.NDArray[np.float32]:
         """``(F, P)`` phase features the prior read."""
@@ -228,6 +233,12 @@ class Fit:
     def clips(self) -> list[dict[str, Any]]: ...
     @property
     def diverged(self) -> bool: ...
+    @property
+    def start(self) -> str:
+        """``"network"`` or ``"classical"``: where the result came from."""
+    @property
+    def candidates(self) -> list[dict[str, Any]]:
+        """Quality mode's starts: ``start``, ``energy``, ``diverged`` each."""
 
 @final
 class PhaseTrack:
@@ -251,6 +262,7 @@ def inbetween(
     motion: Motion,
     known: _ArrayLike,
     *,
+    mode: str = "fast",
     model: Model | None = None,
     curve: str = "interp",
     iterations: int | None = None,
@@ -260,6 +272,7 @@ def inbetween(
 def denoise(
     motion: Motion,
     *,
+    mode: str = "fast",
     model: Model | None = None,
     cutoff_hz: float = 3.0,
     iterations: int | None = None,
@@ -272,6 +285,7 @@ def fit_positions(
     *,
     task: str = "fill",
     fps: float = 30.0,
+    mode: str = "fast",
     model: Model | None = None,
     stage1_only: bool = False,
     iterations: int | None = None,
@@ -285,6 +299,7 @@ def lift2d(
     camera: Camera | None = None,
     layout: str = "canonical",
     fps: float = 30.0,
+    mode: str = "fast",
     model: Model | None = None,
     stage1_only: bool = False,
     iterations: int | None = None,
@@ -311,6 +326,7 @@ def process_take(
     scale: float | None = None,
     model: Model | None = None,
     iterations: int | None = None,
+    mode: str = "fast",
     overwrite: bool = False,
 ) -> dict[str, Any]: ...
 def _check_take_options(
@@ -321,4 +337,6 @@ def _check_take_options(
     bone_map: str | dict[str, str] | None = None,
     scale: float | None = None,
     iterations: int | None = None,
+    mode: str = "fast",
 ) -> None: ...
+def _model_with_network(name: str, network: str | os.PathLike[str]) -> Model: ...

@@ -58,6 +58,7 @@ def ray_batch(
     scale: float | None = None,
     model: Model | None = None,
     iterations: int | None = None,
+    mode: str = "fast",
     overwrite: bool = False,
     report: str | os.PathLike[str] | None = None,
     progress: Callable[[float], None] | None = None,
@@ -81,7 +82,8 @@ def ray_batch(
 
     # Bad options are refused here, once, rather than in every task.
     _check_take_options(
-        task, every=every, fps=fps, bone_map=bone_map, scale=scale, iterations=iterations
+        task, every=every, fps=fps, bone_map=bone_map, scale=scale, iterations=iterations,
+        mode=mode,
     )
     src, dst = Path(input_dir).absolute(), Path(output_dir).absolute()
     takes = find_takes(src)
@@ -94,7 +96,7 @@ def ray_batch(
     dst.mkdir(parents=True, exist_ok=True)
     options: dict[str, Any] = dict(
         every=every, fps=fps, bone_map=bone_map, scale=scale, model=model,
-        iterations=iterations, overwrite=overwrite,
+        iterations=iterations, mode=mode, overwrite=overwrite,
     )
     if not ray.is_initialized():
         ray.init()

@@ -1,0 +1,293 @@
+//! The completion network as a fit of its own ([`super::Mode::Fast`]), and
+//! the start of [`super::quality`]: what the network is told per task, and
+//! the passes around it (planted feet for in-betweens; a classical fall-back
+//! and a low-pass for denoising; stage 1's energy towards observed positions
+//! and keypoints).
+//!
+//! Every motion is on the canonical skeleton at the network's frame rate.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use phasemp_completion::confidence::observed_displacement;
+use phasemp_completion::contact::{plant_feet, PlantConfig};
+use phasemp_completion::{Completer, Observed, JOINTS};
+use phasemp_eval::baselines::butterworth_motion;
+use phasemp_motion::retarget::canonical;
+use phasemp_motion::Motion;
+
+use crate::control::Control;
+use crate::energy::Observations;
+use crate::error::{FitError, Result};
+use crate::stage1::{self, Stage1Config};
+use crate::tasks::{stage1_only, Anchor, ObservedConfig, ObservedTask};
+
+/// The passes around the network, and their settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NetworkConfig {
+    /// Stage 1's settings for 3D positions (refinement, the lift of an older network's input).
+    pub positions: Stage1Config,
+    /// Stage 1's settings for 2D keypoints (the lift the network reads, refinement).
+    pub keypoints: Stage1Config,
+    /// Denoising falls back to the classical filter (Butterworth, 3 Hz, order
+    /// 4) where the network moves the noisy input by more than this, metres
+    /// ([`observed_displacement`]): the motion is unlike anything it learned.
+    pub fallback_displacement: Option<f32>,
+    /// The network's denoised output goes through the Butterworth filter
+    /// (order 4) at this cutoff, Hz: it removes the high-frequency residue the
+    /// network leaves (on val's first 60 jitter windows the acceleration error
+    /// falls from 20.7 to 2.5 and MPJPE from 15.6 to 14.0 mm at 3 Hz).
+    pub smooth_noisy_hz: Option<f32>,
+    /// The network's answer to 3D positions and 2D keypoints is refined
+    /// towards them by stage 1's energy ([`stage1::refine`]) for this many
+    /// iterations, so what is observed is met on any skeleton (0: none).
+    pub refine_iterations: usize,
+    /// The position weight of that refinement where the positions carry
+    /// noise (occlusion's markers, a lifted video), relative to clean ones.
+    pub refine_noisy_weight: f32,
+    /// Adam's step of that refinement's rotations, radians (the root's
+    /// position moves by a tenth of it in metres).
+    pub refine_rate: f32,
+    /// In-betweens: planted feet held still ([`plant_feet`]); `None`: the
+    /// network's feet as they are.
+    pub plant: Option<PlantConfig>,
+    /// Quality mode: stage 3 also observes the network's answer (positions
+    /// and poses of every frame) with this weight, relative to an
+    /// observation's 1 (0: not at all).
+    pub anchor_weight: f32,
+}
+
+/// The default of [`NetworkConfig::smooth_noisy_hz`], Hz.
+pub const SMOOTH_NOISY_HZ: f32 = 3.0;
+
+/// The default of [`NetworkConfig::fallback_displacement`], metres.
+pub const FALLBACK_DISPLACEMENT: f32 = 0.065;
+
+/// The default of [`NetworkConfig::refine_iterations`].
+pub const REFINE_ITERATIONS: usize = 80;
+
+/// The default of [`NetworkConfig::refine_noisy_weight`].
+pub const REFINE_NOISY_WEIGHT: f32 = 0.1;
+
+/// The default of [`NetworkConfig::refine_rate`], radians.
+pub const REFINE_RATE: f32 = 0.01;
+
+/// The default of [`NetworkConfig::anchor_weight`] (keys K = 30, val's first
+/// 20 windows, 35 iterations: MPJPE 45.40 / 44.56 / 44.55 / 45.49 / 46.40 /
+/// 46.18 mm at 0.01 / 0.02 / 0.03 / 0.1 / 0.3 / 1, the network alone 46.58).
+pub const ANCHOR_WEIGHT: f32 = 0.03;
+
+impl Default for NetworkConfig {
+    fn default() -> NetworkConfig {
+        NetworkConfig {
+            positions: ObservedConfig::for_task(ObservedTask::Fill).stage1,
+            keypoints: ObservedConfig::for_task(ObservedTask::Lift2d).stage1,
+            fallback_displacement: Some(FALLBACK_DISPLACEMENT),
+            smooth_noisy_hz: Some(SMOOTH_NOISY_HZ),
+            refine_iterations: REFINE_ITERATIONS,
+            refine_noisy_weight: REFINE_NOISY_WEIGHT,
+            refine_rate: REFINE_RATE,
+            plant: Some(PlantConfig::default()),
+            anchor_weight: ANCHOR_WEIGHT,
+        }
+    }
+}
+
+/// A denoised motion and whether it is the classical filter's.
+#[derive(Clone, Debug)]
+pub struct Denoised {
+    pub motion: Motion,
+    /// The network moved the input by more than
+    /// [`NetworkConfig::fallback_displacement`]: this is Butterworth's answer.
+    pub fell_back: bool,
+}
+
+/// A completion network with the passes around it.
+#[derive(Clone)]
+pub struct Network {
+    pub completer: Arc<Completer>,
+    pub config: NetworkConfig,
+}
+
+impl Network {
+    pub fn new(completer: Arc<Completer>) -> Network {
+        Network {
+            completer,
+            config: NetworkConfig::default(),
+        }
+    }
+
+    /// The shipped network (embedded in the binary).
+    pub fn embedded() -> Result<Network> {
+        Ok(Network::new(Arc::new(
+            phasemp_completion::embedded::default_model()?,
+        )))
+    }
+
+    /// A network saved by `phasemp train completion` (`DIR/completion.bpk`,
+    /// `DIR/completion.json`; the training run's `OUT/best`).
+    pub fn load(dir: &Path) -> Result<Network> {
+        Ok(Network::new(Arc::new(Completer::load(dir)?)))
+    }
+
+    /// Quality mode's anchor on `answer`, the network's (`None` at weight 0).
+    pub fn anchor<'a>(&self, answer: &'a Motion) -> Option<Anchor<'a>> {
+        (self.config.anchor_weight > 0.0).then_some(Anchor {
+            motion: answer,
+            weight: self.config.anchor_weight,
+        })
+    }
+
+    fn check_fps(&self, fps: f32) -> Result<()> {
+        let want = self.completer.meta().config.fps;
+        if (fps - want).abs() > 1e-3 * want {
+            return Err(FitError::Input(format!(
+                "the motion runs at {fps} fps; the completion network works at {want} fps (resample first)"
+            )));
+        }
+        Ok(())
+    }
+
+    /// The frames of `motion` between and around the frames where `known` is
+    /// set, which come back bit for bit; planted feet held still.
+    pub fn inbetween(&self, motion: &Motion, known: &[bool]) -> Result<Motion> {
+        self.check_fps(motion.fps)?;
+        if known.len() != motion.frames() {
+            return Err(FitError::Input(format!(
+                "{} key flags for {} frames",
+                known.len(),
+                motion.frames()
+            )));
+        }
+        let mut out = self
+            .completer
+            .complete(&Observed::keys(motion.clone(), known))?;
+        if let Some(plant) = &self.config.plant {
+            plant_feet(&mut out, known, plant);
+        }
+        let n = out.joints();
+        for (k, _) in known.iter().enumerate().filter(|(_, k)| **k) {
+            out.translations[k * n..(k + 1) * n]
+                .copy_from_slice(&motion.translations[k * n..(k + 1) * n]);
+            out.rotations[k * n..(k + 1) * n]
+                .copy_from_slice(&motion.rotations[k * n..(k + 1) * n]);
+        }
+        Ok(out)
+    }
+
+    /// `motion` denoised: the network's answer low-passed, or Butterworth's
+    /// where the network is unsure.
+    pub fn denoise(&self, motion: &Motion) -> Result<Denoised> {
+        self.check_fps(motion.fps)?;
+        let observed = Observed::noisy(motion.clone());
+        let out = self.completer.complete(&observed)?;
+        let butterworth = |m: &Motion, hz: f32| {
+            butterworth_motion(m, hz, 4).map_err(|e| FitError::Input(e.to_string()))
+        };
+        let moved = observed_displacement(&observed, &out);
+        if let (Some(d), Some(limit)) = (moved, self.config.fallback_displacement) {
+            if d > limit {
+                return Ok(Denoised {
+                    motion: butterworth(motion, 3.0)?,
+                    fell_back: true,
+                });
+            }
+        }
+        let motion = match self.config.smooth_noisy_hz {
+            Some(hz) => butterworth(&out, hz)?,
+            None => out,
+        };
+        Ok(Denoised {
+            motion,
+            fell_back: false,
+        })
+    }
+
+    /// A motion fitted to `obs` (canonical joints, `fps`): 3D positions
+    /// (`noisy`: they carry noise, as markers do; trackers do not) or 2D
+    /// keypoints (the network reads stage 1's lift as noisy positions).
+    pub fn observed(&self, obs: &Observations, fps: f32, noisy: bool) -> Result<Motion> {
+        crate::tasks::check_observations(obs)?;
+        self.check_fps(fps)?;
+        let config = if obs.keypoints.is_some() {
+            &self.config.keypoints
+        } else {
+            &self.config.positions
+        };
+        let reads_positions = self.completer.meta().config.observed_positions;
+        let complete_positions = |observed: Observed| -> Result<Motion> {
+            let noisy = observed.noisy.iter().any(|&n| n);
+            let out = self.completer.complete(&observed)?;
+            self.refined(out, obs, noisy)
+        };
+        if reads_positions && obs.keypoints.is_none() {
+            let seen: Vec<bool> = obs.weights.iter().map(|&w| w > 0.0).collect();
+            return complete_positions(Observed::positions(
+                obs.positions.clone(),
+                seen,
+                fps,
+                noisy,
+            ));
+        }
+        let pose = stage1_only(obs, fps, config, &mut Control::none())?;
+        let frames = pose.frames();
+        if reads_positions {
+            // Video: the lifted pose's joints as noisy positions, every joint seen.
+            return complete_positions(Observed::positions(
+                pose.global_positions(),
+                vec![true; frames * JOINTS],
+                fps,
+                true,
+            ));
+        }
+        // A network that reads no positions: stage 1's pose as noisy rotations.
+        let mut observed = Observed::noisy(pose);
+        if obs.keypoints.is_none() {
+            let visible: Vec<bool> = obs.weights.iter().map(|&w| w > 0.0).collect();
+            observed.rotation_seen = rotations_seen(&visible);
+            observed.root_seen = (0..frames).map(|f| visible[f * JOINTS]).collect();
+            if !observed.root_seen.iter().any(|&s| s) {
+                // Hips never seen: stage 1 still placed them.
+                observed.root_seen = vec![true; frames];
+            }
+        }
+        Ok(self.completer.complete(&observed)?)
+    }
+
+    /// `out` refined towards `obs` ([`NetworkConfig::refine_iterations`]).
+    fn refined(&self, out: Motion, obs: &Observations, noisy: bool) -> Result<Motion> {
+        let c = &self.config;
+        if c.refine_iterations == 0 {
+            return Ok(out);
+        }
+        let weight = if noisy { c.refine_noisy_weight } else { 1.0 };
+        let config = Stage1Config {
+            body_iterations: c.refine_iterations,
+            position_weight: c.positions.position_weight * weight,
+            keypoint_weight: c.keypoints.keypoint_weight * weight,
+            rotation_rate: c.refine_rate,
+            translation_rate: c.refine_rate * 0.1,
+            ..c.positions
+        };
+        Ok(stage1::refine(&out, obs, &config, &mut Control::none())?.0)
+    }
+}
+
+/// Which local rotations stage 1 could read off visible positions: a joint's
+/// rotation when it and at least one child are seen (a leaf's when it is seen).
+/// `visible`: `[frames * JOINTS]` canonical → `[frames * JOINTS]`.
+pub fn rotations_seen(visible: &[bool]) -> Vec<bool> {
+    let frames = visible.len() / JOINTS;
+    let mut out = vec![false; visible.len()];
+    for f in 0..frames {
+        let v = &visible[f * JOINTS..(f + 1) * JOINTS];
+        for j in 0..JOINTS {
+            let mut children = (0..JOINTS)
+                .filter(|&c| canonical::PARENTS[c] == Some(j))
+                .peekable();
+            let leaf = children.peek().is_none();
+            out[f * JOINTS + j] = v[j] && (leaf || children.any(|c| v[c]));
+        }
+    }
+    out
+}

@@ -1,0 +1,198 @@
+//! The learned fit per task, in either [`Mode`]: the network alone (fast),
+//! or PhaseMP from the network's start (quality) — stages 2 and 3 run from
+//! each candidate start (the network's answer, and the classical start the
+//! seed's fit uses) and the result whose energy (Eq. 1, summed over the
+//! clips, the same observations for every candidate) is lowest is kept.
+//! Quality's energy also observes the network's answer at every frame with
+//! a small weight ([`super::NetworkConfig::anchor_weight`]): without it the
+//! prior's MAP pulls both candidates towards its typical motion and the
+//! energy picks the curve's (keys K = 30, val's first 20 windows: 69.2 mm
+//! against the network's 46.6; with the anchor at 0.03, 44.6).
+//!
+//! Every motion is on the canonical skeleton at the prior's frame rate.
+
+use phasemp_completion::contact::{contacts, plant_feet, PlantConfig};
+use phasemp_eval::baselines::butterworth_motion;
+use phasemp_motion::Motion;
+
+use super::network::Network;
+use super::{Mode, Start};
+use crate::control::Control;
+use crate::energy::Observations;
+use crate::error::{FitError, Result};
+use crate::models::Models;
+use crate::stage1;
+use crate::tasks::denoise::{check_denoise, denoise_from};
+use crate::tasks::inbetween::{check_inbetween, inbetween_from, key_curve};
+use crate::tasks::observed::{check_fit_observed, fit_observed_from};
+use crate::tasks::{DenoiseConfig, FitOutput, InbetweenConfig, ObservedConfig};
+
+/// One start of a quality fit and where stage 3 took it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Candidate {
+    pub start: Start,
+    /// The energy of stage 3's result from it, summed over the clips.
+    pub energy: f64,
+    /// Stage 3 diverged in some clip from this start.
+    pub diverged: bool,
+}
+
+/// The network's answer as a fit's output (no stage 3: no clips, no phase),
+/// its progress reported done.
+fn fast_output(motion: Motion, control: &mut Control) -> Result<FitOutput> {
+    control.tick(1, 1)?;
+    Ok(FitOutput {
+        contacts: contacts(&motion, &PlantConfig::default()),
+        motion,
+        phase: vec![],
+        clips: vec![],
+        start: Start::Network,
+        candidates: vec![],
+    })
+}
+
+/// Runs `fit` from each start, `control` reporting over all of them, and
+/// keeps the lowest-energy result (its `start` and every candidate's energy
+/// set). A start that diverged loses to one that did not.
+pub fn pick(
+    starts: Vec<(Start, Motion)>,
+    control: &mut Control,
+    mut fit: impl FnMut(&Motion, &mut Control) -> Result<FitOutput>,
+) -> Result<FitOutput> {
+    let n = starts.len();
+    let mut results: Vec<(Start, FitOutput)> = Vec::with_capacity(n);
+    for (i, (start, motion)) in starts.into_iter().enumerate() {
+        let cancel = control.cancel;
+        let outer = &mut control.progress;
+        let mut report = |done: usize, total: usize| {
+            if let Some(p) = outer.as_mut() {
+                p(i * total + done, n * total);
+            }
+        };
+        let mut part = Control {
+            cancel,
+            progress: Some(&mut report),
+        };
+        results.push((start, fit(&motion, &mut part)?));
+    }
+    let candidates: Vec<Candidate> = results
+        .iter()
+        .map(|(start, out)| Candidate {
+            start: *start,
+            energy: out.clips.iter().map(|c| c.best.total()).sum(),
+            diverged: out.diverged(),
+        })
+        .collect();
+    let best = (0..n)
+        .min_by(|&a, &b| {
+            let key = |c: &Candidate| (c.diverged || !c.energy.is_finite(), c.energy);
+            let (ka, kb) = (key(&candidates[a]), key(&candidates[b]));
+            ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+        })
+        .ok_or_else(|| FitError::Input("no start to fit from".into()))?;
+    let (start, mut out) = results.swap_remove(best);
+    out.start = start;
+    out.candidates = candidates;
+    Ok(out)
+}
+
+/// Fills the frames between `keys` of `motion` (only the key frames are
+/// read); the keys come back exactly. Fast: the network's in-between (frames
+/// outside the keys predicted too); quality: the frames outside hold the end keys.
+pub fn inbetween(
+    models: &Models,
+    network: &Network,
+    motion: &Motion,
+    keys: &[usize],
+    mode: Mode,
+    config: &InbetweenConfig,
+    control: &mut Control,
+) -> Result<FitOutput> {
+    let known = check_inbetween(models, motion, keys)?;
+    control.tick(0, 1)?;
+    let learned = network.inbetween(motion, &known)?;
+    if mode == Mode::Fast {
+        return fast_output(learned, control);
+    }
+    let curve = key_curve(motion, &known, config.stage1)?;
+    let anchor = network.anchor(&learned);
+    let mut out = pick(
+        vec![(Start::Network, learned.clone()), (Start::Classical, curve)],
+        control,
+        |start, c| inbetween_from(models, motion, keys, start, anchor, config, c),
+    )?;
+    if let Some(plant) = &network.config.plant {
+        // Stage 3 lets planted feet drift again; the keys stay as they are.
+        plant_feet(&mut out.motion, &known, plant);
+    }
+    Ok(out)
+}
+
+/// Denoises `motion` (≥ 2 frames). Where the network is unsure it falls
+/// back to the classical filter, and quality mode has one start.
+pub fn denoise(
+    models: &Models,
+    network: &Network,
+    motion: &Motion,
+    mode: Mode,
+    config: &DenoiseConfig,
+    control: &mut Control,
+) -> Result<FitOutput> {
+    check_denoise(models, motion)?;
+    control.tick(0, 1)?;
+    let learned = network.denoise(motion)?;
+    if mode == Mode::Fast {
+        let mut out = fast_output(learned.motion, control)?;
+        if learned.fell_back {
+            out.start = Start::Classical;
+        }
+        return Ok(out);
+    }
+    let filtered = butterworth_motion(motion, config.cutoff_hz, 4)
+        .map_err(|e| FitError::Input(e.to_string()))?;
+    if learned.fell_back {
+        return pick(vec![(Start::Classical, filtered)], control, |start, c| {
+            denoise_from(models, motion, start, None, config, c)
+        });
+    }
+    let anchor = network.anchor(&learned.motion);
+    pick(
+        vec![
+            (Start::Network, learned.motion.clone()),
+            (Start::Classical, filtered),
+        ],
+        control,
+        |start, c| denoise_from(models, motion, start, anchor, config, c),
+    )
+}
+
+/// A motion fitted to `obs` (canonical joints at `fps`): 3D positions
+/// (`noisy`: they carry noise, as markers do; trackers do not) or 2D keypoints.
+pub fn fit_observed(
+    models: &Models,
+    network: &Network,
+    obs: &Observations,
+    fps: f32,
+    noisy: bool,
+    mode: Mode,
+    config: &ObservedConfig,
+    control: &mut Control,
+) -> Result<FitOutput> {
+    check_fit_observed(models, obs, fps)?;
+    control.tick(0, 1)?;
+    let learned = network.observed(obs, fps, noisy)?;
+    if mode == Mode::Fast {
+        return fast_output(learned, control);
+    }
+    let guess = stage1::initial_guess(obs, fps)?;
+    let (fitted1, _) = stage1::fit(&guess, obs, &config.stage1, &mut Control::none())?;
+    let anchor = network.anchor(&learned);
+    pick(
+        vec![
+            (Start::Network, learned.clone()),
+            (Start::Classical, fitted1),
+        ],
+        control,
+        |start, c| fit_observed_from(models, obs, fps, start, anchor, config, c),
+    )
+}

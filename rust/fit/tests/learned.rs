@@ -1,0 +1,191 @@
+//! The learned fit end to end with the shipped networks, on the bundled
+//! Bandai sample clip (an unseen style): fast mode beats the classical curve
+//! against the capture with the keys exact, short motions complete, quality
+//! mode's energy keeps a good start over a bad one, and the modes parse.
+
+use std::path::Path;
+
+use phasemp_eval::baselines::interp_motion;
+use phasemp_fit::learned::{self, quality, Mode, Start};
+use phasemp_fit::tasks::inbetween::inbetween_from;
+use phasemp_fit::{Control, FitError, InbetweenConfig, Models};
+use phasemp_motion::bvh::{self, ReadOptions};
+use phasemp_motion::retarget::to_canonical;
+use phasemp_motion::Motion;
+use phasemp_prior::embedded::Shipped;
+
+fn sample(first: usize, frames: usize) -> Motion {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../samples/bandai/dataset-1_walk_proud_001.bvh.gz");
+    let raw = bvh::read_file(&path, &ReadOptions { scale: 0.01 }).unwrap();
+    to_canonical(&raw)
+        .unwrap()
+        .slice(first, first + frames)
+        .unwrap()
+}
+
+fn mean_joint_error(a: &Motion, b: &Motion) -> f32 {
+    let (pa, pb) = (a.global_positions(), b.global_positions());
+    pa.iter()
+        .zip(&pb)
+        .map(|(x, y)| (*x - *y).length())
+        .sum::<f32>()
+        / pa.len() as f32
+}
+
+fn known(frames: usize, keys: &[usize]) -> Vec<bool> {
+    (0..frames).map(|t| keys.contains(&t)).collect()
+}
+
+fn assert_keys_exact(out: &Motion, motion: &Motion, keys: &[usize]) {
+    let n = motion.joints();
+    for &k in keys {
+        assert_eq!(
+            &out.rotations[k * n..(k + 1) * n],
+            &motion.rotations[k * n..(k + 1) * n]
+        );
+        assert_eq!(
+            &out.translations[k * n..(k + 1) * n],
+            &motion.translations[k * n..(k + 1) * n]
+        );
+    }
+}
+
+/// A short schedule keeps the test fast; the real one is measured by the benchmarks.
+fn quick_inbetween() -> InbetweenConfig {
+    let mut c = InbetweenConfig::default();
+    c.stage3.schedule.warm_iterations = 5;
+    c.stage3.schedule.latent_iterations = 8;
+    c.stage3.schedule.joint_iterations = 5;
+    c
+}
+
+#[test]
+fn fast_inbetweening_is_closer_to_the_capture_than_interp_with_the_keys_exact() {
+    let models = Models::embedded(Shipped::Phase).unwrap();
+    let motion = sample(30, 121);
+    let keys = [0, 30, 60, 90, 120];
+    let out = learned::inbetween(
+        &models,
+        &models.network,
+        &motion,
+        &keys,
+        Mode::Fast,
+        &InbetweenConfig::default(),
+        &mut Control::none(),
+    )
+    .unwrap();
+    assert_eq!(out.start, Start::Network);
+    assert!(out.clips.is_empty() && out.candidates.is_empty());
+    assert_eq!(out.contacts.len(), motion.frames() * 2);
+    assert_keys_exact(&out.motion, &motion, &keys);
+    let curve = interp_motion(&motion, &known(121, &keys)).unwrap();
+    let (learned, classical) = (
+        mean_joint_error(&out.motion, &motion),
+        mean_joint_error(&curve, &motion),
+    );
+    assert!(
+        learned < 0.8 * classical,
+        "network {learned} m, interp {classical} m"
+    );
+}
+
+#[test]
+fn a_motion_shorter_than_the_phase_window_completes() {
+    let models = Models::embedded(Shipped::Phase).unwrap();
+    let motion = sample(30, 46);
+    let keys = [0, 15, 30, 45];
+    let out = learned::inbetween(
+        &models,
+        &models.network,
+        &motion,
+        &keys,
+        Mode::Fast,
+        &InbetweenConfig::default(),
+        &mut Control::none(),
+    )
+    .unwrap();
+    assert_eq!(out.motion.frames(), 46);
+    assert_keys_exact(&out.motion, &motion, &keys);
+    assert!(mean_joint_error(&out.motion, &motion) < 0.1);
+}
+
+#[test]
+fn quality_keeps_the_good_start_over_a_bad_one_by_energy() {
+    let models = Models::embedded(Shipped::Phase).unwrap();
+    let motion = sample(30, 61);
+    let keys = [0, 30, 60];
+    // The capture itself is the good start; the bad one holds the first key still.
+    let good = motion.clone();
+    let mut bad = motion.clone();
+    let n = motion.joints();
+    for t in 0..motion.frames() {
+        for j in 0..n {
+            bad.translations[t * n + j] = motion.translations[j];
+            bad.rotations[t * n + j] = motion.rotations[j];
+        }
+    }
+    let config = quick_inbetween();
+    let out = quality::pick(
+        vec![(Start::Classical, bad.clone()), (Start::Network, good)],
+        &mut Control::none(),
+        |start, c| inbetween_from(&models, &motion, &keys, start, None, &config, c),
+    )
+    .unwrap();
+    assert_eq!(out.start, Start::Network, "{:?}", out.candidates);
+    assert_eq!(out.candidates.len(), 2);
+    assert!(out.candidates[1].energy < out.candidates[0].energy);
+    assert_keys_exact(&out.motion, &motion, &keys);
+    let from_bad = inbetween_from(
+        &models,
+        &motion,
+        &keys,
+        &bad,
+        None,
+        &config,
+        &mut Control::none(),
+    )
+    .unwrap();
+    assert!(
+        mean_joint_error(&out.motion, &motion) < mean_joint_error(&from_bad.motion, &motion),
+        "the kept result is the nearer one"
+    );
+}
+
+#[test]
+fn quality_inbetweening_reports_its_candidates_and_keeps_the_keys() {
+    let models = Models::embedded(Shipped::Phase).unwrap();
+    let motion = sample(30, 61);
+    let keys = [0, 30, 60];
+    let out = learned::inbetween(
+        &models,
+        &models.network,
+        &motion,
+        &keys,
+        Mode::Quality,
+        &quick_inbetween(),
+        &mut Control::none(),
+    )
+    .unwrap();
+    assert_eq!(out.candidates.len(), 2);
+    let best = out
+        .candidates
+        .iter()
+        .map(|c| c.energy)
+        .fold(f64::INFINITY, f64::min);
+    let kept = out
+        .candidates
+        .iter()
+        .find(|c| c.start == out.start)
+        .unwrap();
+    assert_eq!(kept.energy, best);
+    assert!(!out.clips.is_empty());
+    assert_keys_exact(&out.motion, &motion, &keys);
+}
+
+#[test]
+fn modes_parse_and_unknown_ones_are_typed_errors() {
+    assert_eq!("fast".parse::<Mode>().unwrap(), Mode::Fast);
+    assert_eq!("quality".parse::<Mode>().unwrap(), Mode::Quality);
+    assert!(matches!("best".parse::<Mode>(), Err(FitError::Input(_))));
+}
