@@ -1,7 +1,7 @@
-//! `phasemp bench fit`: speed of the test-time optimisation (BENCHMARKS.md
-//! "Speed"): a 90-frame fit per task (median of N runs), one stage-3
+//! `phasemp bench fit`: speed of the learned fit (BENCHMARKS.md "Speed"): a
+//! 90-frame fit per task in each mode (median of N runs), one stage-3
 //! iteration through the hand-written kernels against the same rollout and
-//! backward pass through burn's autodiff, a 3,000-frame denoise, and the
+//! backward pass through burn's autodiff, a 3,000-frame denoise per mode, and the
 //! peak memory of the process.
 
 use std::path::PathBuf;
@@ -13,8 +13,9 @@ use phasemp_eval::camera::Camera;
 use phasemp_fit::energy::{Keypoints, Observations};
 use phasemp_fit::kernels::Unroll;
 use phasemp_fit::stage3::Schedule;
-use phasemp_fit::tasks::{fit_observed, ObservedConfig, ObservedTask};
-use phasemp_fit::{denoise, inbetween, Control, DenoiseConfig, InbetweenConfig, Models};
+use phasemp_fit::learned::{self, Mode};
+use phasemp_fit::tasks::{ObservedConfig, ObservedTask};
+use phasemp_fit::{inbetween, Control, DenoiseConfig, InbetweenConfig, Models};
 use phasemp_motion::Motion;
 use phasemp_prior::embedded::Shipped;
 use phasemp_prior::state::STATE_DIM;
@@ -88,41 +89,51 @@ pub fn run(
     let keys: Vec<usize> = (0..=90).step_by(30).collect();
     let mut cfg = InbetweenConfig::default();
     cfg.stage3.schedule = schedule(cfg.stage3.schedule);
-    let s = time(runs, || {
-        Ok(inbetween(
-            &models,
-            &window,
-            &keys,
-            &cfg,
-            &mut Control::none(),
-        )?)
-    })?;
-    println!("in-betweening, 90 frames, keys every 30: {s:.3} s (aim ≤ 0.3 s)");
     let mut dcfg = DenoiseConfig::default();
     dcfg.stage3.schedule = schedule(dcfg.stage3.schedule);
-    let s = time(runs, || {
-        Ok(denoise(&models, &window, &dcfg, &mut Control::none())?)
-    })?;
-    println!("denoising, 91 frames: {s:.3} s");
-    for (task, name) in [
-        (ObservedTask::Fill, "filling the occluded lower body"),
-        (ObservedTask::Track, "fitting 6 sparse trackers"),
-        (ObservedTask::Lift2d, "lifting 2D keypoints"),
-    ] {
-        let obs = observations(&window, task);
-        let mut cfg = ObservedConfig::for_task(task);
-        cfg.stage3.schedule = schedule(cfg.stage3.schedule);
+    let net = &models.network;
+    for mode in [Mode::Fast, Mode::Quality] {
+        let aim = match mode {
+            Mode::Fast => "aim ≤ 0.05 s",
+            Mode::Quality => "aim ≤ 1 s",
+        };
         let s = time(runs, || {
-            Ok(fit_observed(
-                &models,
-                &obs,
-                30.0,
-                &cfg,
-                &mut Control::none(),
-            )?)
+            Ok(learned::inbetween(&models, net, &window, &keys, mode, &cfg, &mut Control::none())?)
         })?;
-        println!("{name}, 91 frames: {s:.3} s");
+        println!("{mode}: in-betweening, 90 frames, keys every 30: {s:.3} s ({aim})");
+        let s = time(runs, || {
+            Ok(learned::denoise(&models, net, &window, mode, &dcfg, &mut Control::none())?)
+        })?;
+        println!("{mode}: denoising, 91 frames: {s:.3} s");
+        for (task, name) in [
+            (ObservedTask::Fill, "filling the occluded lower body"),
+            (ObservedTask::Track, "fitting 6 sparse trackers"),
+            (ObservedTask::Lift2d, "lifting 2D keypoints"),
+        ] {
+            let obs = observations(&window, task);
+            let mut ocfg = ObservedConfig::for_task(task);
+            ocfg.stage3.schedule = schedule(ocfg.stage3.schedule);
+            let noisy = task != ObservedTask::Track;
+            let s = time(runs, || {
+                Ok(learned::fit_observed(
+                    &models,
+                    net,
+                    &obs,
+                    30.0,
+                    noisy,
+                    mode,
+                    &ocfg,
+                    &mut Control::none(),
+                )?)
+            })?;
+            println!("{mode}: {name}, 91 frames: {s:.3} s");
+        }
     }
+    // The seed's fit from the classical start alone, for comparison.
+    let s = time(runs, || {
+        Ok(inbetween(&models, &window, &keys, &cfg, &mut Control::none())?)
+    })?;
+    println!("the seed's fit from the key curve: in-betweening, 90 frames, keys every 30: {s:.3} s");
 
     // One stage-3 iteration (rollout forward + backward) of 90 frames.
     let net = &models.net;
@@ -195,13 +206,15 @@ pub fn run(
     );
 
     let long = long_motion(&motion, long_frames)?;
-    let started = Instant::now();
-    denoise(&models, &long, &dcfg, &mut Control::none())?;
-    let s = started.elapsed().as_secs_f64();
-    println!(
-        "denoising {long_frames} frames: {s:.2} s ({:.0} frames/s)",
-        long_frames as f64 / s
-    );
+    for mode in [Mode::Fast, Mode::Quality] {
+        let started = Instant::now();
+        learned::denoise(&models, &models.network, &long, mode, &dcfg, &mut Control::none())?;
+        let s = started.elapsed().as_secs_f64();
+        println!(
+            "{mode}: denoising {long_frames} frames: {s:.2} s ({:.0} frames/s)",
+            long_frames as f64 / s
+        );
+    }
     if let Some(m) = peak_mib() {
         println!("peak memory: {m:.0} MiB");
     }

@@ -156,14 +156,20 @@ pub fn denoise(
         });
     }
     let anchor = network.anchor(&learned.motion);
-    pick(
+    let mut out = pick(
         vec![
             (Start::Network, learned.motion.clone()),
             (Start::Classical, filtered),
         ],
         control,
         |start, c| denoise_from(models, motion, start, anchor, config, c),
-    )
+    )?;
+    if let Some(hz) = network.config.smooth_noisy_hz {
+        // The network's own low-pass: stage 3 leaves a high-frequency residue too.
+        out.motion = butterworth_motion(&out.motion, hz, 4)
+            .map_err(|e| FitError::Input(e.to_string()))?;
+    }
+    Ok(out)
 }
 
 /// A motion fitted to `obs` (canonical joints at `fps`): 3D positions
