@@ -84,7 +84,8 @@ SETUP = {s.name: s for s in SETUPS}
 
 
 def clip_bvh(folder: Path, fps: float, frames: int, source: Path = WALK) -> Path:
-    """A sample clip (default the walk) as a BVH at ``fps`` (resampled by phasemp), ``frames`` long."""
+    """A sample clip (default the walk) as a BVH at ``fps`` (resampled by phasemp),
+    ``frames`` long (or as long as the clip, when shorter; :func:`clip_frames`)."""
     import phasemp
 
     name = source.name.split(".")[0]
@@ -95,8 +96,15 @@ def clip_bvh(folder: Path, fps: float, frames: int, source: Path = WALK) -> Path
         m = phasemp.load_bvh(raw)
         if abs(m.fps - fps) > 1e-3:
             m = phasemp.resample(m, fps)
-        phasemp.save_bvh(m.slice(0, frames), path)
+        phasemp.save_bvh(m.slice(0, min(frames, m.frames)), path)
     return path
+
+
+def clip_frames(path: Path) -> int:
+    """Frames of a BVH file written by :func:`clip_bvh`."""
+    import phasemp
+
+    return int(phasemp.load_bvh(path).frames)
 
 
 def import_rig(bvh: Path, setup: Setup, rotate_mode: str = "QUATERNION", frame_start: int = 1) -> Any:
@@ -233,10 +241,14 @@ class Errors:
     addon_bezier: float
     learned_inbetween: float
     butterworth: float
-    learned_smooth: float
+    learned_smooth: float  # the panel's default mode (fast)
+    learned_smooth_quality: float
 
     def row(self, label: str) -> str:
-        v = (self.blender_bezier, self.addon_bezier, self.learned_inbetween, self.butterworth, self.learned_smooth)
+        v = (
+            self.blender_bezier, self.addon_bezier, self.learned_inbetween, self.butterworth, self.learned_smooth,
+            self.learned_smooth_quality,
+        )
         return f"| {label} | " + " | ".join(f"{x:.1f}" for x in v) + " |"
 
 
@@ -244,7 +256,9 @@ def measure(
     folder: Path, setup: Setup, fps: float = 24.0, frames: int = 121, every: int = 30, iterations: int = 35,
     rotate_mode: str = "QUATERNION",
 ) -> Errors:
-    """The five errors of the issue's table for one set-up (cm)."""
+    """The errors of the README's table for one set-up (cm): the learned
+    methods in the panel's default mode (fast), the smooth also in quality
+    mode (``iterations`` per clip)."""
     bvh = clip_bvh(folder, fps, frames)
     span = np.arange(1, frames + 1)
     key_frames = np.unique(np.append(span[::every], span[-1]))
@@ -260,7 +274,7 @@ def measure(
     run_op(bpy.ops.phasemp.inbetween, inbetween_method="BEZIER")
     addon = error_cm(positions(obj, span, setup.cm_per_world_unit), truth, between)
     obj.animation_data.action = original
-    run_op(bpy.ops.phasemp.inbetween, inbetween_method="PHASEMP_INBETWEEN", iterations=iterations)
+    run_op(bpy.ops.phasemp.inbetween, inbetween_method="PHASEMP_INBETWEEN")
     learned = error_cm(positions(obj, span, setup.cm_per_world_unit), truth, between)
 
     obj = import_rig(bvh, setup, rotate_mode)
@@ -271,9 +285,12 @@ def measure(
     run_op(bpy.ops.phasemp.smooth, smooth_method="BUTTERWORTH")
     butter = error_cm(positions(obj, span, setup.cm_per_world_unit), truth)
     obj.animation_data.action = original
-    run_op(bpy.ops.phasemp.smooth, smooth_method="PHASEMP_DENOISE", iterations=iterations)
+    run_op(bpy.ops.phasemp.smooth, smooth_method="PHASEMP_DENOISE")
     smooth = error_cm(positions(obj, span, setup.cm_per_world_unit), truth)
-    return Errors(blender, addon, learned, butter, smooth)
+    obj.animation_data.action = original
+    run_op(bpy.ops.phasemp.smooth, smooth_method="PHASEMP_DENOISE", mode="QUALITY", iterations=iterations)
+    quality = error_cm(positions(obj, span, setup.cm_per_world_unit), truth)
+    return Errors(blender, addon, learned, butter, smooth, quality)
 
 
 TOES = ["mixamorig:LeftToeBase", "mixamorig:RightToeBase"]
@@ -301,7 +318,7 @@ def feet(folder: Path, source: Path, setup: Setup, fps: float = 24.0, frames: in
     toes of Blender's Bézier keys and of the learned in-between slide where the
     capture's stand."""
     bvh = clip_bvh(folder, fps, frames, source)
-    span = np.arange(1, frames + 1)
+    span = np.arange(1, clip_frames(bvh) + 1)
     key_frames = np.unique(np.append(span[::every], span[-1]))
     between = ~np.isin(span, key_frames)
     obj = import_rig(bvh, setup)
@@ -472,7 +489,7 @@ def picture(folder: Path, path: Path, fps: float = 24.0, frames: int = 121, ever
     original = obj.animation_data.action
     keep_only_keys(original, keys)
     rows["keys only (Blender's Bézier)"] = positions(obj, span, 0.01)
-    run_op(bpy.ops.phasemp.inbetween, inbetween_method="PHASEMP_INBETWEEN", iterations=35)
+    run_op(bpy.ops.phasemp.inbetween, inbetween_method="PHASEMP_INBETWEEN")
     rows["learned in-between"] = positions(obj, span, 0.01)
     err = np.linalg.norm(rows["keys only (Blender's Bézier)"] - rows["original"], axis=-1).mean(axis=1)
     gaps = [(int(a), int(b)) for a, b in zip(keys[:-1], keys[1:])]
@@ -557,8 +574,9 @@ def main() -> int:
     bpy.ops.extensions.package_install_files(filepath=zips[-1], repo="user_default", enable_on_install=True)
     folder = Path(tempfile.mkdtemp(prefix="phasemp-truth-"))
     try:
-        print("| rig set-up | Blender's own Bézier keys | add-on Bézier | learned in-between | add-on Butterworth | learned smooth |")
-        print("|---|---:|---:|---:|---:|---:|")
+        print("| rig set-up | Blender's own Bézier keys | add-on Bézier | learned in-between | add-on Butterworth "
+              "| learned smooth | learned smooth, quality |")
+        print("|---|---:|---:|---:|---:|---:|---:|")
         for s in SETUPS:
             print(measure(folder, s, fps=args.fps, iterations=args.iterations).row(s.label), flush=True)
         if args.picture:

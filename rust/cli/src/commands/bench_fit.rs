@@ -12,8 +12,8 @@ use burn::prelude::*;
 use phasemp_eval::camera::Camera;
 use phasemp_fit::energy::{Keypoints, Observations};
 use phasemp_fit::kernels::Unroll;
-use phasemp_fit::stage3::Schedule;
 use phasemp_fit::learned::{self, Mode};
+use phasemp_fit::stage3::Schedule;
 use phasemp_fit::tasks::{ObservedConfig, ObservedTask};
 use phasemp_fit::{inbetween, Control, DenoiseConfig, InbetweenConfig, Models};
 use phasemp_motion::Motion;
@@ -98,11 +98,26 @@ pub fn run(
             Mode::Quality => "aim ≤ 1 s",
         };
         let s = time(runs, || {
-            Ok(learned::inbetween(&models, net, &window, &keys, mode, &cfg, &mut Control::none())?)
+            Ok(learned::inbetween(
+                &models,
+                net,
+                &window,
+                &keys,
+                mode,
+                &cfg,
+                &mut Control::none(),
+            )?)
         })?;
         println!("{mode}: in-betweening, 90 frames, keys every 30: {s:.3} s ({aim})");
         let s = time(runs, || {
-            Ok(learned::denoise(&models, net, &window, mode, &dcfg, &mut Control::none())?)
+            Ok(learned::denoise(
+                &models,
+                net,
+                &window,
+                mode,
+                &dcfg,
+                &mut Control::none(),
+            )?)
         })?;
         println!("{mode}: denoising, 91 frames: {s:.3} s");
         for (task, name) in [
@@ -131,9 +146,17 @@ pub fn run(
     }
     // The seed's fit from the classical start alone, for comparison.
     let s = time(runs, || {
-        Ok(inbetween(&models, &window, &keys, &cfg, &mut Control::none())?)
+        Ok(inbetween(
+            &models,
+            &window,
+            &keys,
+            &cfg,
+            &mut Control::none(),
+        )?)
     })?;
-    println!("the seed's fit from the key curve: in-betweening, 90 frames, keys every 30: {s:.3} s");
+    println!(
+        "the seed's fit from the key curve: in-betweening, 90 frames, keys every 30: {s:.3} s"
+    );
 
     // One stage-3 iteration (rollout forward + backward) of 90 frames.
     let net = &models.net;
@@ -208,7 +231,14 @@ pub fn run(
     let long = long_motion(&motion, long_frames)?;
     for mode in [Mode::Fast, Mode::Quality] {
         let started = Instant::now();
-        learned::denoise(&models, &models.network, &long, mode, &dcfg, &mut Control::none())?;
+        learned::denoise(
+            &models,
+            &models.network,
+            &long,
+            mode,
+            &dcfg,
+            &mut Control::none(),
+        )?;
         let s = started.elapsed().as_secs_f64();
         println!(
             "{mode}: denoising {long_frames} frames: {s:.2} s ({:.0} frames/s)",

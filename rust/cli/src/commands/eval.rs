@@ -103,9 +103,13 @@ pub struct Args {
     #[arg(long, value_name = "DIR")]
     pub completion_nophase_model: Option<PathBuf>,
     /// Denoising by the completion methods falls back to Butterworth where the
-    /// network moves the noisy input by more than this many metres (0: never).
-    #[arg(long, value_name = "METRES", default_value_t = phasemp_fit::learned::network::FALLBACK_DISPLACEMENT)]
+    /// network moves the noisy input by more than this many metres (0: never;
+    /// before the ratio below replaced it, 0.065)…
+    #[arg(long, value_name = "METRES", default_value_t = 0.0)]
     pub completion_fallback: f32,
+    /// …or by more than this many times what Butterworth moves it (0: never).
+    #[arg(long, value_name = "RATIO", default_value_t = phasemp_fit::learned::network::FALLBACK_RATIO)]
+    pub completion_fallback_ratio: f32,
     /// Cutoff (Hz) of the Butterworth pass over the completion methods' denoised
     /// output (0: none).
     #[arg(long, value_name = "HZ", default_value_t = phasemp_fit::learned::network::SMOOTH_NOISY_HZ)]
@@ -151,6 +155,7 @@ struct FitTuning<'a> {
     completion_nophase: Option<&'a Path>,
     /// The completion methods' denoising fall-back (metres) and smoothing (Hz); 0: off.
     completion_fallback: f32,
+    completion_fallback_ratio: f32,
     completion_smooth: f32,
     /// The completion methods' refinement towards positions and keypoints.
     completion_refine: usize,
@@ -369,6 +374,8 @@ fn network(name: &str, tuning: FitTuning<'_>) -> Result<Network> {
     let c = &mut network.config;
     c.fallback_displacement =
         (tuning.completion_fallback > 0.0).then_some(tuning.completion_fallback);
+    c.fallback_ratio =
+        (tuning.completion_fallback_ratio > 0.0).then_some(tuning.completion_fallback_ratio);
     c.smooth_noisy_hz = (tuning.completion_smooth > 0.0).then_some(tuning.completion_smooth);
     c.refine_iterations = tuning.completion_refine;
     c.refine_noisy_weight = tuning.completion_refine_noisy;
@@ -559,6 +566,7 @@ pub fn run(a: Args) -> Result<()> {
             completion: a.completion_model.as_deref(),
             completion_nophase: a.completion_nophase_model.as_deref(),
             completion_fallback: a.completion_fallback,
+            completion_fallback_ratio: a.completion_fallback_ratio,
             completion_smooth: a.completion_smooth,
             completion_refine: a.completion_refine,
             completion_refine_noisy: a.completion_refine_noisy,

@@ -33,6 +33,10 @@ pub struct NetworkConfig {
     /// 4) where the network moves the noisy input by more than this, metres
     /// ([`observed_displacement`]): the motion is unlike anything it learned.
     pub fallback_displacement: Option<f32>,
+    /// …or by more than this many times what the classical filter moves it
+    /// (the same measure): the noise may be large, but the network should
+    /// not move the motion much further than the filter does.
+    pub fallback_ratio: Option<f32>,
     /// The network's denoised output goes through the Butterworth filter
     /// (order 4) at this cutoff, Hz: it removes the high-frequency residue the
     /// network leaves (on val's first 60 jitter windows the acceleration error
@@ -60,8 +64,16 @@ pub struct NetworkConfig {
 /// The default of [`NetworkConfig::smooth_noisy_hz`], Hz.
 pub const SMOOTH_NOISY_HZ: f32 = 3.0;
 
-/// The default of [`NetworkConfig::fallback_displacement`], metres.
-pub const FALLBACK_DISPLACEMENT: f32 = 0.065;
+/// The default of [`NetworkConfig::fallback_ratio`]. On val (`phasemp eval
+/// denoise --completion-fallback 0 --completion-fallback-ratio R`): jitter
+/// MPJPE 16.19 / 12.29 / 12.29 / 12.35 / 12.35 mm at R = 1.0 / 1.1 / 1.2 /
+/// 1.5 / 1.7 (the absolute 6.5 cm: 12.70), spikes 27.49 / 17.38 / 16.27 /
+/// 16.31 / 16.53 (16.53); val's dataset-1 part jitter 17.90 at 1.2 (6.5 cm,
+/// the absolute [`NetworkConfig::fallback_displacement`] it replaces:
+/// 23.50; Butterworth 15.90); the CMU take falls back at every R ≤ 1.7. A
+/// larger noise than val's (a wobbling root in Blender) no longer falls back
+/// for its size alone.
+pub const FALLBACK_RATIO: f32 = 1.2;
 
 /// The default of [`NetworkConfig::refine_iterations`].
 pub const REFINE_ITERATIONS: usize = 80;
@@ -82,7 +94,8 @@ impl Default for NetworkConfig {
         NetworkConfig {
             positions: ObservedConfig::for_task(ObservedTask::Fill).stage1,
             keypoints: ObservedConfig::for_task(ObservedTask::Lift2d).stage1,
-            fallback_displacement: Some(FALLBACK_DISPLACEMENT),
+            fallback_displacement: None,
+            fallback_ratio: Some(FALLBACK_RATIO),
             smooth_noisy_hz: Some(SMOOTH_NOISY_HZ),
             refine_iterations: REFINE_ITERATIONS,
             refine_noisy_weight: REFINE_NOISY_WEIGHT,
@@ -184,14 +197,24 @@ impl Network {
         let butterworth = |m: &Motion, hz: f32| {
             butterworth_motion(m, hz, 4).map_err(|e| FitError::Input(e.to_string()))
         };
+        let filtered = butterworth(motion, 3.0)?;
         let moved = observed_displacement(&observed, &out);
-        if let (Some(d), Some(limit)) = (moved, self.config.fallback_displacement) {
-            if d > limit {
-                return Ok(Denoised {
-                    motion: butterworth(motion, 3.0)?,
-                    fell_back: true,
-                });
+        let too_far = match moved {
+            None => false,
+            Some(d) => {
+                self.config
+                    .fallback_displacement
+                    .is_some_and(|limit| d > limit)
+                    || self.config.fallback_ratio.is_some_and(|ratio| {
+                        observed_displacement(&observed, &filtered).is_some_and(|b| d > ratio * b)
+                    })
             }
+        };
+        if too_far {
+            return Ok(Denoised {
+                motion: filtered,
+                fell_back: true,
+            });
         }
         let motion = match self.config.smooth_noisy_hz {
             Some(hz) => butterworth(&out, hz)?,

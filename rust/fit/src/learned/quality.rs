@@ -166,8 +166,8 @@ pub fn denoise(
     )?;
     if let Some(hz) = network.config.smooth_noisy_hz {
         // The network's own low-pass: stage 3 leaves a high-frequency residue too.
-        out.motion = butterworth_motion(&out.motion, hz, 4)
-            .map_err(|e| FitError::Input(e.to_string()))?;
+        out.motion =
+            butterworth_motion(&out.motion, hz, 4).map_err(|e| FitError::Input(e.to_string()))?;
     }
     Ok(out)
 }
