@@ -89,6 +89,7 @@ def _operator(addon: Any, cls_name: str, **props: Any) -> Any:
 @pytest.fixture(autouse=True)
 def ui_mode(addon: Any, monkeypatch: pytest.MonkeyPatch) -> None:
     """Makes the operators take their UI (modal) path."""
+    monkeypatch.setattr(addon.blender.runner, "headless", lambda: False)
     monkeypatch.setattr(addon.blender.operators, "headless", lambda: False)
 
 

@@ -9,7 +9,7 @@ import bpy
 from ..core import bonemap, tasks
 from ..core.tasks import TaskError
 from . import bridge
-from .operators import bone_map_of, rig_units, target_armature
+from .armature import bone_map_of, rig_units, target_armature
 
 
 class PHASEMP_UL_bone_map(bpy.types.UIList):
