@@ -27,10 +27,6 @@
 //!   the capture (mean joint distance, mm), and the lower-energy of the two;
 //! * with `--oracle-phase M`: stage 3 from the curve with stage 2's phase
 //!   and, as an oracle, with the capture's phase: mm from the capture;
-//! * with `--goal-model DIR` (a prior trained with `--goal-every`): the
-//!   rollouts of `--prior-starts` are that prior's, reading the keys' goal
-//!   features; with `--goal-fit M` stage 3 runs with it as the prior term
-//!   (phase refinement off), from the curve and from the capture;
 //! * with `--prior-starts M [--samples 4] [--temperature 0.5]`: stage 3 also
 //!   from the prior's own rollouts from the curve's first frame (its mean,
 //!   then samples), keeping the lowest-energy result: how far that and the
@@ -40,6 +36,13 @@
 //!   capture's phase, with `--capture-state` they start from the capture's
 //!   first state (its velocities: what a transition's context gives). With `--with-capture`: in
 //!   how many windows stage 3 from the capture (an oracle) ends lower still.
+//!
+//!
+//! The goal prior's parts (`--goal-model DIR`, `--goal-fit M`: a prior
+//! trained with `phasemp train prior --goal-every`, an experiment that was
+//! not shipped) left with that option; they are in git history at commit
+//! 655e497 (`rust/fit/examples/prior_energy.rs`), their figures in
+//! `rust/prior/README.md` and `docs/fit.md`.
 //!
 //! ```text
 //! cargo run --release -p phasemp-fit --example prior_energy -- \
@@ -322,26 +325,6 @@ fn prior_starts(
     Ok(out)
 }
 
-/// Stage 2 for a prior whose phase slot reads goal features
-/// (`phasemp train prior --goal-every`): the features of the keys at both
-/// ends of `curve`, the latents from them.
-fn goal_initialise(
-    models: &Models,
-    start: &phasemp_motion::Motion,
-    curve: &phasemp_motion::Motion,
-) -> Result<stage2::Initialisation, Box<dyn std::error::Error>> {
-    let span = curve.frames() - 1;
-    let mut init = stage2::initialise(&models.prior, models.pae.as_ref(), start)?;
-    let mut goal = phasemp_prior::goal::goal_features(curve, &[0, span], span)?;
-    init.latents = models.prior.posterior_latents(&init.states, &goal)?;
-    for f in goal.chunks_mut(phasemp_prior::PHASE_FEATURES) {
-        models.prior.stats().normalise_phase(f);
-    }
-    init.phase = goal;
-    init.track = None;
-    Ok(init)
-}
-
 fn joint_mm(a: &[glam::Vec3], b: &[glam::Vec3]) -> f64 {
     a.iter()
         .zip(b)
@@ -408,9 +391,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(dir) => Models::load(&PathBuf::from(dir), None)?,
         None => Models::embedded(Shipped::Phase)?,
     };
-    let goal_models = get("--goal-model")
-        .map(|dir| Models::load(&PathBuf::from(dir), None))
-        .transpose()?;
     let clips = load_clips(&data, &data.join("val.txt"), &LoadOptions::default())?;
     let (mut n, mut wins) = (0usize, 0usize);
     let (mut nll_true, mut nll_interp, mut res_true, mut res_interp) = (0.0, 0.0, 0.0, 0.0);
@@ -497,33 +477,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             true_phase / q
         );
     }
-    if let (Some(m), Some(g)) = (
-        get("--goal-fit").map(|v| v.parse::<usize>()).transpose()?,
-        &goal_models,
-    ) {
-        let mut cfg = InbetweenConfig::default();
-        cfg.stage3.phase_rate = 0.0;
-        let (mut from_curve, mut goal_curve, mut goal_capture, mut lower, mut done) =
-            (0.0, 0.0, 0.0, 0usize, 0usize);
-        for kw in keyed_windows(&clips, span, m)? {
-            let (window, curve, obs) = (&kw.capture, &kw.curve, &kw.keys);
-            from_curve += fit_scored(&models, window, curve, obs, &InbetweenConfig::default())?.1;
-            let run =
-                |start: &phasemp_motion::Motion| -> Result<(f64, f64), Box<dyn std::error::Error>> {
-                    let init = goal_initialise(g, start, curve)?;
-                    stage3_scored(g, &init, obs, &cfg.stage3, window)
-                };
-            let a = run(curve)?;
-            let b = run(window)?;
-            goal_curve += a.1;
-            goal_capture += b.1;
-            lower += usize::from(b.0 < a.0);
-            done += 1;
-        }
-        let q = done.max(1) as f64;
-        println!("stage 3 of in-betweening with the goal prior as the prior term, {done} windows, mm from the capture:");
-        println!("  the main prior from the curve {:.2}; the goal prior from the curve {:.2}, from the capture {:.2} (that one's energy lower in {lower})", from_curve / q, goal_curve / q, goal_capture / q);
-    }
     if let Some(m) = get("--prior-starts")
         .map(|v| v.parse::<usize>())
         .transpose()?
@@ -551,16 +504,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let mut best = base;
             let mut closest = base.1;
             let state_from = if state_source { window } else { curve };
-            let starts = match &goal_models {
-                Some(g) => {
-                    let raw = phasemp_prior::goal::goal_features(curve, &[0, span], span)?;
-                    prior_starts(g, state_from, &raw, samples, temperature, done as u64)?
-                }
-                None => {
-                    let raw = raw_phase_of(&models, if phase_source { window } else { curve })?;
-                    prior_starts(&models, state_from, &raw, samples, temperature, done as u64)?
-                }
-            };
+            let raw = raw_phase_of(&models, if phase_source { window } else { curve })?;
+            let starts = prior_starts(&models, state_from, &raw, samples, temperature, done as u64)?;
             for start in starts {
                 let start = if warp {
                     phasemp_motion::keyed::warp_to_keys(&start, curve, &[0, span])
@@ -587,12 +532,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let q = done.max(1) as f64;
         println!("stage 3 of in-betweening from the curve and from {samples} of the prior's own rollouts (mean, then temperature {temperature}), {done} windows, mm from the capture:");
         let how = format!(
-            "{}{}{}{}",
-            if goal_models.is_some() {
-                "the goal prior's, "
-            } else {
-                ""
-            },
+            "{}{}{}",
             if warp {
                 "warped to both keys"
             } else {

@@ -201,12 +201,6 @@ pub struct TrainingConfig {
     /// Frames between the keys of that curve.
     #[serde(default = "default_curve_every")]
     pub curve_every: usize,
-    /// An experiment, not the seed's method: the phase slot reads goal
-    /// features of the next key instead of the PAE's phase
-    /// ([`crate::goal::goal_features`], keys every `goal_every` frames from a
-    /// first key picked by the clip's name). `None` (the default): the phase.
-    #[serde(default)]
-    pub goal_every: Option<usize>,
 }
 
 fn default_curve_every() -> usize {
@@ -245,7 +239,6 @@ impl TrainingConfig {
             foot_weight: 0.0,
             curve_share: 0.0,
             curve_every: default_curve_every(),
-            goal_every: None,
         }
     }
 
@@ -282,11 +275,6 @@ impl TrainingConfig {
         }
         if !(0.0..=1.0).contains(&self.curve_share) || self.curve_every < 2 {
             return bad("curve_share must be in [0, 1] and curve_every ≥ 2");
-        }
-        if self.goal_every.is_some_and(|k| k < 2)
-            || (self.goal_every.is_some() && !self.model.uses_phase())
-        {
-            return bad("goal_every must be ≥ 2, and it needs the phase slot (not --no-phase)");
         }
         Ok(())
     }

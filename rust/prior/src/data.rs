@@ -173,17 +173,6 @@ fn first_key(name: &str, every: usize) -> usize {
         % every
 }
 
-/// The goal features of `motion` for keys every `every` frames
-/// ([`crate::goal`]), trimmed as [`trimmed_arrays`] trims.
-fn goal_phase(name: &str, motion: &Motion, every: usize) -> Result<Vec<f32>> {
-    let keys = keyed::regular_keys(motion.frames(), first_key(name, every), every);
-    let g = crate::goal::goal_features(motion, &keys, every)?;
-    let frames = motion.frames();
-    let trim = (frames as f32 * TRIM_FRACTION).floor() as usize;
-    let p = crate::config::PHASE_FEATURES;
-    Ok(g[trim * p..(frames - trim) * p].to_vec())
-}
-
 /// One split, normalised.
 #[derive(Clone, Debug, Default)]
 pub struct Split {
@@ -334,9 +323,6 @@ impl TrainingData {
         let mut done = 0;
         let arrays = |name: &str, motion: &Motion, curve: bool| -> Result<ClipArrays> {
             let mut a = trimmed_arrays(name, motion, &config.model, pae)?;
-            if let Some(every) = config.goal_every {
-                a.phase = goal_phase(name, motion, every)?;
-            }
             if curve {
                 a.curve = curve_states(name, motion, config.curve_every)?;
             }

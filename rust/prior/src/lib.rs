@@ -26,7 +26,6 @@ pub mod data;
 pub mod driver;
 pub mod embedded;
 pub mod error;
-pub mod goal;
 pub mod model;
 pub mod rollout;
 pub mod state;

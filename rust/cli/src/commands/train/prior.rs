@@ -95,12 +95,6 @@ pub struct Args {
     /// Frames between the keys of that curve.
     #[arg(long, default_value_t = defaults().curve_every)]
     pub curve_every: usize,
-    /// An experiment, not the seed's method: the phase slot reads features of
-    /// the next key (its pose, the time and the ground offset to it; keys
-    /// every K frames) instead of the PAE's phase. Such a model is for the
-    /// `prior_energy` diagnostic only: the fit would feed it phase.
-    #[arg(long, value_name = "K")]
-    pub goal_every: Option<usize>,
     /// A PAE model folder for the phase (default: the embedded PAE).
     #[arg(long)]
     pub pae: Option<PathBuf>,
@@ -135,7 +129,6 @@ impl Args {
         c.foot_weight = self.foot_weight;
         c.curve_share = self.curve_share;
         c.curve_every = self.curve_every;
-        c.goal_every = self.goal_every;
         c.model.hidden = self.hidden;
         c.model.siren_omega = self.siren_omega;
         c.model.encoder_reads_change = self.encoder_reads_change.then_some(true);
