@@ -188,23 +188,6 @@ pub struct TrainingConfig {
     /// toe that stands still. 0 (the default): none.
     #[serde(default)]
     pub foot_weight: f64,
-    /// Share of the training subsequences whose previous states (those read
-    /// from the data, not the model's own) are pulled toward the clip's key
-    /// curve: `x'_{t−1} = x_{t−1} + α·(c_{t−1} − x_{t−1})`, `c` the states of
-    /// the root LERP / rotation SLERP through keys every [`Self::curve_every`]
-    /// frames ([`phasemp_motion::keyed::interpolate`], what stage 1 of
-    /// in-betweening gives the fit), `α ~ U(0, 1)` per subsequence; the target
-    /// stays the data's `x_t`. The prior learns that such a curve is not
-    /// motion and where motion lies from it. 0 (the default): none.
-    #[serde(default)]
-    pub curve_share: f32,
-    /// Frames between the keys of that curve.
-    #[serde(default = "default_curve_every")]
-    pub curve_every: usize,
-}
-
-fn default_curve_every() -> usize {
-    30
 }
 
 /// Step of the KL controller of [`TrainingConfig::kl_target`] (log-units per
@@ -237,8 +220,6 @@ impl TrainingConfig {
             mirror: false,
             kl_target: None,
             foot_weight: 0.0,
-            curve_share: 0.0,
-            curve_every: default_curve_every(),
         }
     }
 
@@ -272,9 +253,6 @@ impl TrainingConfig {
         }
         if !(self.foot_weight.is_finite() && self.foot_weight >= 0.0) {
             return bad("foot_weight must be a finite value ≥ 0");
-        }
-        if !(0.0..=1.0).contains(&self.curve_share) || self.curve_every < 2 {
-            return bad("curve_share must be in [0, 1] and curve_every ≥ 2");
         }
         Ok(())
     }

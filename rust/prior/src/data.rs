@@ -16,7 +16,6 @@
 //! Training reads subsequences of `sequence_frames + 1` consecutive frames.
 
 use phasemp_motion::dataset::{Clip, FeatureStats};
-use phasemp_motion::keyed;
 use phasemp_motion::mirror::mirrored;
 use phasemp_motion::resample::resample;
 use phasemp_motion::retarget;
@@ -45,9 +44,6 @@ pub struct ClipArrays {
     pub phase: Vec<f32>,
     /// `[frames * CONTACTS]`, 0/1.
     pub contacts: Vec<f32>,
-    /// `[frames * STATE_DIM]` the states of the clip's key curve
-    /// ([`TrainingConfig::curve_share`]); empty when training does not ask for it.
-    pub curve: Vec<f32>,
 }
 
 /// The arrays of one motion (canonical skeleton at `config.fps`): states,
@@ -87,7 +83,6 @@ pub fn motion_arrays(
         states: states.values,
         phase,
         contacts,
-        curve: Vec::new(),
     })
 }
 
@@ -101,11 +96,6 @@ impl ClipArrays {
             states: self.states[start * STATE_DIM..end * STATE_DIM].to_vec(),
             phase: self.phase[start * p..end * p].to_vec(),
             contacts: self.contacts[start * CONTACTS..end * CONTACTS].to_vec(),
-            curve: if self.curve.is_empty() {
-                Vec::new()
-            } else {
-                self.curve[start * STATE_DIM..end * STATE_DIM].to_vec()
-            },
         }
     }
 
@@ -153,26 +143,6 @@ fn trimmed_arrays(
     Ok(arrays.slice(trim, arrays.frames - trim))
 }
 
-/// The states of the key curve of `motion` (keys every `every` frames from
-/// a first key in `0..every` picked by the clip's name, so that clips differ
-/// and runs repeat), trimmed as [`trimmed_arrays`] trims.
-fn curve_states(name: &str, motion: &Motion, every: usize) -> Result<Vec<f32>> {
-    let keys = keyed::regular_keys(motion.frames(), first_key(name, every), every);
-    let curve = keyed::interpolate(motion, &keys);
-    let (states, _) = encode(&curve)?;
-    let frames = states.frames();
-    let trim = (frames as f32 * TRIM_FRACTION).floor() as usize;
-    Ok(states.values[trim * STATE_DIM..(frames - trim) * STATE_DIM].to_vec())
-}
-
-/// A first key in `0..every` picked by the clip's name, so that clips differ
-/// and runs repeat.
-fn first_key(name: &str, every: usize) -> usize {
-    name.bytes()
-        .fold(0usize, |h, b| h.wrapping_mul(31).wrapping_add(b as usize))
-        % every
-}
-
 /// One split, normalised.
 #[derive(Clone, Debug, Default)]
 pub struct Split {
@@ -212,21 +182,11 @@ impl Split {
             states: vec![Vec::with_capacity(starts.len() * STATE_DIM); frames],
             phase: vec![Vec::with_capacity(starts.len() * p); frames],
             contacts: vec![Vec::with_capacity(starts.len() * CONTACTS); frames],
-            curve: Vec::new(),
         };
-        let curves = starts
-            .iter()
-            .all(|&(clip, _)| !self.clips[clip as usize].curve.is_empty());
-        if curves {
-            b.curve = vec![Vec::with_capacity(starts.len() * STATE_DIM); frames];
-        }
         for &(clip, start) in starts {
             let c = &self.clips[clip as usize];
             for t in 0..frames {
                 let f = start as usize + t;
-                if curves {
-                    b.curve[t].extend_from_slice(&c.curve[f * STATE_DIM..(f + 1) * STATE_DIM]);
-                }
                 b.states[t].extend_from_slice(&c.states[f * STATE_DIM..(f + 1) * STATE_DIM]);
                 b.phase[t].extend_from_slice(&c.phase[f * p..(f + 1) * p]);
                 b.contacts[t].extend_from_slice(&c.contacts[f * CONTACTS..(f + 1) * CONTACTS]);
@@ -244,9 +204,6 @@ pub struct HostBatch {
     pub states: Vec<Vec<f32>>,
     pub phase: Vec<Vec<f32>>,
     pub contacts: Vec<Vec<f32>>,
-    /// Per frame, the batch's key-curve states `[B * STATE_DIM]`; empty when a
-    /// clip of the batch has none.
-    pub curve: Vec<Vec<f32>>,
 }
 
 /// Statistics of the training split (raw arrays).
@@ -287,11 +244,7 @@ pub fn compute_stats(clips: &[ClipArrays], config: &PriorConfig) -> NormStats {
 
 /// Normalises a clip's states and phase in place.
 pub fn normalise(c: &mut ClipArrays, stats: &NormStats) {
-    for x in c
-        .states
-        .chunks_mut(STATE_DIM)
-        .chain(c.curve.chunks_mut(STATE_DIM))
-    {
+    for x in c.states.chunks_mut(STATE_DIM) {
         stats.normalise_state(x);
     }
     let p = stats.phase_mean.len();
@@ -321,24 +274,19 @@ impl TrainingData {
     ) -> Result<TrainingData> {
         let total = train.len() + val.len();
         let mut done = 0;
-        let arrays = |name: &str, motion: &Motion, curve: bool| -> Result<ClipArrays> {
-            let mut a = trimmed_arrays(name, motion, &config.model, pae)?;
-            if curve {
-                a.curve = curve_states(name, motion, config.curve_every)?;
-            }
-            Ok(a)
+        let arrays = |name: &str, motion: &Motion| -> Result<ClipArrays> {
+            trimmed_arrays(name, motion, &config.model, pae)
         };
         let mut prepare = |clips: &[Clip], training: bool| -> Result<Split> {
             let mut split = Split::default();
-            let curve = training && config.curve_share > 0.0;
             for clip in clips {
                 match canonical_motion(clip, &config.model)? {
                     Some(motion) => {
-                        split.clips.push(arrays(&clip.name, &motion, curve)?);
+                        split.clips.push(arrays(&clip.name, &motion)?);
                         if training && config.mirror {
                             let name = format!("{} (mirrored)", clip.name);
                             let m = mirrored(&motion)?;
-                            split.clips.push(arrays(&name, &m, curve)?);
+                            split.clips.push(arrays(&name, &m)?);
                         }
                     }
                     None => split.skipped.push(clip.name.clone()),
@@ -389,28 +337,4 @@ pub fn sample_starts(starts: &[(u32, u32)], n: usize, rng: &mut impl Rng) -> Vec
     (0..n)
         .map(|_| starts[rng.random_range(0..starts.len())])
         .collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::synthetic::synthetic_motion;
-
-    #[test]
-    fn a_clip_s_key_curve_is_trimmed_like_its_states_and_differs_between_keys() {
-        let motion = synthetic_motion(120, 4);
-        let config = PriorConfig::new().with_phase_features(0);
-        let arrays = trimmed_arrays("clip", &motion, &config, None).unwrap();
-        let curve = curve_states("clip", &motion, 30).unwrap();
-        assert_eq!(curve.len(), arrays.states.len());
-        assert!(curve.iter().all(|v| v.is_finite()));
-        let differs = curve
-            .iter()
-            .zip(&arrays.states)
-            .filter(|(a, b)| (*a - *b).abs() > 1e-3)
-            .count();
-        assert!(differs > curve.len() / 4, "{differs} of {}", curve.len());
-        // The same name gives the same keys.
-        assert_eq!(curve, curve_states("clip", &motion, 30).unwrap());
-    }
 }

@@ -36,7 +36,7 @@ use crate::config::TrainingConfig;
 use crate::data::{sample_starts, HostBatch, Split, TrainingData};
 use crate::error::{PriorError, Result};
 use crate::model::{bce_with_logits, gaussian_kl, Prior};
-use crate::state::{CONTACT_JOINTS, STATE_DIM, VELOCITIES};
+use crate::state::{CONTACT_JOINTS, VELOCITIES};
 use crate::stats::NormStats;
 use crate::store::{self, write_atomic, ModelMeta};
 use burn::tensor::activation::sigmoid;
@@ -260,36 +260,6 @@ pub fn sequence_loss(
     }
 }
 
-/// Per predicted frame `t ≥ 1`, `[B * STATE_DIM]`: `α_b·(c_{t−1} − x_{t−1})`,
-/// which moves the previous state of subsequence `b` toward its key curve by
-/// `pulls[b]` ([`TrainingConfig::curve_share`]); zero where the model reads its
-/// own prediction (`own[t − 1]`, `t > 1`).
-pub fn curve_offsets(batch: &HostBatch, pulls: &[f32], own: &[bool]) -> Vec<Vec<f32>> {
-    let frames = batch.states.len();
-    (1..frames)
-        .map(|t| {
-            let mut out = vec![0.0f32; batch.batch * STATE_DIM];
-            if t > 1 && own[t - 1] {
-                return out;
-            }
-            for (b, &alpha) in pulls.iter().enumerate() {
-                if alpha == 0.0 {
-                    continue;
-                }
-                let r = b * STATE_DIM..(b + 1) * STATE_DIM;
-                for ((o, c), x) in out[r.clone()]
-                    .iter_mut()
-                    .zip(&batch.curve[t - 1][r.clone()])
-                    .zip(&batch.states[t - 1][r])
-                {
-                    *o = alpha * (c - x);
-                }
-            }
-            out
-        })
-        .collect()
-}
-
 fn scalar(t: Tensor<1>) -> f64 {
     t.into_scalar::<f32>() as f64
 }
@@ -480,7 +450,7 @@ pub fn train(
                         .collect()
                 })
                 .collect();
-            let mut input_noise: Option<Vec<Vec<f32>>> = (config.input_noise > 0.0).then(|| {
+            let input_noise: Option<Vec<Vec<f32>>> = (config.input_noise > 0.0).then(|| {
                 (0..config.sequence_frames)
                     .map(|_| {
                         (0..chunk.len() * config.model.state_dim)
@@ -489,29 +459,6 @@ pub fn train(
                     })
                     .collect()
             });
-            if config.curve_share > 0.0 && !batch.curve.is_empty() {
-                let pulls: Vec<f32> = (0..chunk.len())
-                    .map(|_| {
-                        if rng.random::<f32>() < config.curve_share {
-                            rng.random::<f32>()
-                        } else {
-                            0.0
-                        }
-                    })
-                    .collect();
-                let offsets = curve_offsets(&batch, &pulls, &own);
-                input_noise = Some(match input_noise {
-                    Some(mut n) => {
-                        for (a, b) in n.iter_mut().zip(&offsets) {
-                            for (x, y) in a.iter_mut().zip(b) {
-                                *x += y;
-                            }
-                        }
-                        n
-                    }
-                    None => offsets,
-                });
-            }
             let l = sequence_loss(
                 &model,
                 &batch,
@@ -706,44 +653,6 @@ mod tests {
         assert!(run.history.iter().all(|h| h.train_loss.is_finite()));
         let _ = std::fs::remove_dir_all(&dir);
         config.input_noise = -1.0;
-        assert!(matches!(config.validate(), Err(PriorError::Invalid(_))));
-    }
-
-    #[test]
-    fn curve_pulls_move_the_data_s_previous_states_onto_the_key_curve() {
-        let config = tiny(false);
-        let mut data = tiny_data(&config);
-        // A stand-in curve: every state shifted by 1 (normalised units).
-        for c in &mut data.train.clips {
-            c.curve = c.states.iter().map(|x| x + 1.0).collect();
-        }
-        let starts = data.train.starts(5, 3);
-        let batch = data.train.batch(&starts[..3], 5);
-        assert_eq!(batch.curve.len(), 5);
-        let own = vec![false, false, true, false];
-        let offsets = curve_offsets(&batch, &[1.0, 0.0, 0.25], &own);
-        assert_eq!(offsets.len(), 4);
-        for (t, o) in offsets.iter().enumerate() {
-            let (first, second, third) = (
-                &o[..STATE_DIM],
-                &o[STATE_DIM..2 * STATE_DIM],
-                &o[2 * STATE_DIM..],
-            );
-            // Frame t + 1 reads its own prediction at t = 2: nothing moves it.
-            let expect = if t == 2 { (0.0, 0.0) } else { (1.0, 0.25) };
-            assert!(first.iter().all(|v| (v - expect.0).abs() < 1e-6), "t {t}");
-            assert!(second.iter().all(|v| *v == 0.0));
-            assert!(third.iter().all(|v| (v - expect.1).abs() < 1e-6), "t {t}");
-        }
-        // Training with the pulls on runs and stays finite.
-        let mut config = config;
-        config.curve_share = 0.5;
-        let dir = std::env::temp_dir().join(format!("phasemp-prior-curve-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        let run = train(&config, &data, &mut |_| {}, &dir, false, usize::MAX).unwrap();
-        assert!(run.history.iter().all(|h| h.train_loss.is_finite()));
-        let _ = std::fs::remove_dir_all(&dir);
-        config.curve_share = 1.5;
         assert!(matches!(config.validate(), Err(PriorError::Invalid(_))));
     }
 

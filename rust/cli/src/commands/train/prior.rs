@@ -86,15 +86,6 @@ pub struct Args {
     /// Weight of the foot term σ(contact)·|toe velocity|² (m²/s²; 0: none).
     #[arg(long, default_value_t = defaults().foot_weight)]
     pub foot_weight: f64,
-    /// Share of the training subsequences whose previous states are pulled
-    /// toward the clip's key curve (root LERP, rotation SLERP through keys
-    /// every --curve-every frames) by a random share, the target unchanged:
-    /// teaches the prior that such a curve is not motion (0: none).
-    #[arg(long, default_value_t = defaults().curve_share)]
-    pub curve_share: f32,
-    /// Frames between the keys of that curve.
-    #[arg(long, default_value_t = defaults().curve_every)]
-    pub curve_every: usize,
     /// A PAE model folder for the phase (default: the embedded PAE).
     #[arg(long)]
     pub pae: Option<PathBuf>,
@@ -127,8 +118,6 @@ impl Args {
         c.mirror = self.mirror;
         c.kl_target = self.kl_target;
         c.foot_weight = self.foot_weight;
-        c.curve_share = self.curve_share;
-        c.curve_every = self.curve_every;
         c.model.hidden = self.hidden;
         c.model.siren_omega = self.siren_omega;
         c.model.encoder_reads_change = self.encoder_reads_change.then_some(true);
