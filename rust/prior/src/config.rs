@@ -172,29 +172,7 @@ pub struct TrainingConfig {
     /// default, and what configs written before this option mean): none.
     #[serde(default)]
     pub input_noise: f32,
-    /// Left–right mirrored copies of the training clips join the training
-    /// split ([`phasemp_motion::mirror`]); validation stays as recorded.
-    #[serde(default)]
-    pub mirror: bool,
-    /// A KL target, nats per frame: the KL weight then follows a controller
-    /// (from `kl_weight`, `log β += KL_RATE·(KL − target)/target` after every
-    /// step, no annealing) so that the latent carries about this much and the
-    /// prior's own prediction does the rest of the step. `None`: the fixed,
-    /// annealed `kl_weight`.
-    #[serde(default)]
-    pub kl_target: Option<f64>,
-    /// Weight of the foot term: `σ(contact logit)·|v_toe|²` (m²/s², the toe's
-    /// velocity in the predicted state), which ties a predicted contact to a
-    /// toe that stands still. 0 (the default): none.
-    #[serde(default)]
-    pub foot_weight: f64,
 }
-
-/// Step of the KL controller of [`TrainingConfig::kl_target`] (log-units per
-/// optimiser step at a KL twice the target).
-pub const KL_RATE: f64 = 0.05;
-/// The controller keeps the KL weight inside this range.
-pub const KL_WEIGHT_RANGE: (f64, f64) = (1e-7, 1e-1);
 
 impl TrainingConfig {
     pub fn new(model: PriorConfig) -> TrainingConfig {
@@ -217,9 +195,6 @@ impl TrainingConfig {
             val_stride: 15,
             seed: 0,
             input_noise: 0.0,
-            mirror: false,
-            kl_target: None,
-            foot_weight: 0.0,
         }
     }
 
@@ -245,15 +220,6 @@ impl TrainingConfig {
         if !(self.input_noise.is_finite() && self.input_noise >= 0.0) {
             return bad("input_noise must be a finite value ≥ 0");
         }
-        if self.kl_target.is_some_and(|t| !(t.is_finite() && t > 0.0)) {
-            return bad("kl_target must be a positive number of nats");
-        }
-        if self.kl_target.is_some() && !(self.kl_weight > 0.0) {
-            return bad("kl_target needs a starting kl_weight > 0");
-        }
-        if !(self.foot_weight.is_finite() && self.foot_weight >= 0.0) {
-            return bad("foot_weight must be a finite value ≥ 0");
-        }
         Ok(())
     }
 
@@ -261,34 +227,12 @@ impl TrainingConfig {
         self.sequences_per_epoch.div_ceil(self.batch_size)
     }
 
-    /// KL weight during `epoch` (0-based) without a KL target.
+    /// KL weight during `epoch` (0-based).
     pub fn kl_weight_at(&self, epoch: usize) -> f64 {
-        if self.kl_anneal_epochs == 0 || self.kl_target.is_some() {
+        if self.kl_anneal_epochs == 0 {
             return self.kl_weight;
         }
         self.kl_weight * ((epoch + 1) as f64 / self.kl_anneal_epochs as f64).min(1.0)
-    }
-
-    /// The KL weight after one controller step at a batch KL of `kl` nats
-    /// ([`TrainingConfig::kl_target`]); `beta` unchanged without a target.
-    pub fn next_kl_weight(&self, beta: f64, kl: f64) -> f64 {
-        match self.kl_target {
-            Some(target) if kl.is_finite() => {
-                let step = (KL_RATE * (kl - target) / target).clamp(-KL_RATE, KL_RATE);
-                (beta * step.exp()).clamp(KL_WEIGHT_RANGE.0, KL_WEIGHT_RANGE.1)
-            }
-            _ => beta,
-        }
-    }
-
-    /// What "best epoch" minimises: `recon + β·KL` at the full KL weight; with
-    /// a KL target, the closed-loop error among epochs whose KL is within 1.5×
-    /// the target (others score 1e3 higher).
-    pub fn selection_score(&self, val_recon: f64, val_kl: f64) -> f64 {
-        match self.kl_target {
-            Some(target) => val_recon + if val_kl <= 1.5 * target { 0.0 } else { 1e3 },
-            None => val_recon + self.kl_weight * val_kl,
-        }
     }
 
     /// Chance of feeding the model's own prediction as the previous state
@@ -352,22 +296,5 @@ mod tests {
         );
         assert!(c.kl_weight_at(0) < c.kl_weight_at(c.kl_anneal_epochs - 1));
         assert_eq!(c.kl_weight_at(100), c.kl_weight);
-    }
-
-    #[test]
-    fn the_kl_controller_moves_the_weight_toward_the_target() {
-        let mut c = TrainingConfig::new(PriorConfig::new());
-        assert_eq!(c.next_kl_weight(1e-4, 40.0), 1e-4);
-        c.kl_target = Some(15.0);
-        c.validate().unwrap();
-        assert!(c.next_kl_weight(1e-4, 40.0) > 1e-4);
-        assert!(c.next_kl_weight(1e-4, 5.0) < 1e-4);
-        assert!((c.next_kl_weight(1e-4, 15.0) - 1e-4).abs() < 1e-12);
-        assert_eq!(c.kl_weight_at(0), c.kl_weight);
-        // Within 1.5× the target the lower error wins; beyond it an epoch loses.
-        assert!(c.selection_score(0.1, 20.0) < c.selection_score(0.2, 10.0));
-        assert!(c.selection_score(0.1, 30.0) > c.selection_score(0.2, 10.0));
-        c.kl_target = Some(-1.0);
-        assert!(c.validate().is_err());
     }
 }

@@ -10,13 +10,9 @@
 //! 5. drop the first and last 10 % of the frames (low-dynamic starts and ends);
 //! 6. normalise by the training split's statistics.
 //!
-//! With `TrainingConfig::mirror`, every training clip also joins mirrored
-//! left–right (after step 2; its phase is the PAE's of the mirrored motion).
-//!
 //! Training reads subsequences of `sequence_frames + 1` consecutive frames.
 
 use phasemp_motion::dataset::{Clip, FeatureStats};
-use phasemp_motion::mirror::mirrored;
 use phasemp_motion::resample::resample;
 use phasemp_motion::retarget;
 use phasemp_motion::Motion;
@@ -274,20 +270,13 @@ impl TrainingData {
     ) -> Result<TrainingData> {
         let total = train.len() + val.len();
         let mut done = 0;
-        let arrays = |name: &str, motion: &Motion| -> Result<ClipArrays> {
-            trimmed_arrays(name, motion, &config.model, pae)
-        };
-        let mut prepare = |clips: &[Clip], training: bool| -> Result<Split> {
+        let mut prepare = |clips: &[Clip]| -> Result<Split> {
             let mut split = Split::default();
             for clip in clips {
                 match canonical_motion(clip, &config.model)? {
                     Some(motion) => {
-                        split.clips.push(arrays(&clip.name, &motion)?);
-                        if training && config.mirror {
-                            let name = format!("{} (mirrored)", clip.name);
-                            let m = mirrored(&motion)?;
-                            split.clips.push(arrays(&name, &m)?);
-                        }
+                        let arrays = trimmed_arrays(&clip.name, &motion, &config.model, pae)?;
+                        split.clips.push(arrays);
                     }
                     None => split.skipped.push(clip.name.clone()),
                 }
@@ -296,8 +285,8 @@ impl TrainingData {
             }
             Ok(split)
         };
-        let mut train = prepare(train, true)?;
-        let mut val = prepare(val, false)?;
+        let mut train = prepare(train)?;
+        let mut val = prepare(val)?;
         if train.total_frames() == 0 {
             return Err(PriorError::Data(
                 "no training clip is longer than 2 s".into(),

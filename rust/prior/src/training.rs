@@ -36,11 +36,8 @@ use crate::config::TrainingConfig;
 use crate::data::{sample_starts, HostBatch, Split, TrainingData};
 use crate::error::{PriorError, Result};
 use crate::model::{bce_with_logits, gaussian_kl, Prior};
-use crate::state::{CONTACT_JOINTS, VELOCITIES};
 use crate::stats::NormStats;
 use crate::store::{self, write_atomic, ModelMeta};
-use burn::tensor::activation::sigmoid;
-use phasemp_motion::retarget::canonical;
 
 /// Validation figures (normalised state units).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -109,9 +106,6 @@ struct CheckpointState {
     stats: NormStats,
     epochs_done: usize,
     history: Vec<EpochReport>,
-    /// The KL controller's weight after the last step (with a KL target).
-    #[serde(default)]
-    kl_weight_now: Option<f64>,
 }
 
 /// The device training runs on: the PAE's default device with autodiff.
@@ -134,56 +128,6 @@ pub struct SequenceLoss {
     pub contact: Tensor<1>,
     /// Per predicted frame, `[B, CONTACTS]`.
     pub contact_logits: Vec<Tensor<2>>,
-    /// Mean over the batch of `Σ_toes σ(logit)·|v_toe|²` (m²/s²), zero when
-    /// no [`FootVelocity`] is given.
-    pub foot: Tensor<1>,
-}
-
-/// Where the contact joints' velocities sit in the (normalised) state and how
-/// to bring them back to m/s, for the foot term of [`sequence_loss`].
-pub struct FootVelocity {
-    /// First column of each contact joint's velocity (`CONTACT_JOINTS` order).
-    columns: Vec<usize>,
-    /// Per contact joint, `[1, 3]` standard deviations and means.
-    std: Vec<Tensor<2>>,
-    mean: Vec<Tensor<2>>,
-}
-
-impl FootVelocity {
-    pub fn new(stats: &NormStats, device: &Device) -> FootVelocity {
-        let mut f = FootVelocity {
-            columns: Vec::new(),
-            std: Vec::new(),
-            mean: Vec::new(),
-        };
-        for name in CONTACT_JOINTS {
-            let j = canonical::index_of(name).expect("contact joints are canonical joints");
-            let c = VELOCITIES.start + 3 * j;
-            f.columns.push(c);
-            f.std.push(tensor(&stats.state_std[c..c + 3], 1, device));
-            f.mean.push(tensor(&stats.state_mean[c..c + 3], 1, device));
-        }
-        f
-    }
-
-    /// `Σ_toes σ(logit)·|v_toe|²`, mean over the batch; `next` `[B, STATE_DIM]`
-    /// (normalised), `logits` `[B, CONTACTS]`.
-    fn term(&self, next: &Tensor<2>, logits: &Tensor<2>) -> Tensor<1> {
-        let b = next.dims()[0];
-        let p = sigmoid(logits.clone());
-        let mut total: Option<Tensor<1>> = None;
-        for (k, &c) in self.columns.iter().enumerate() {
-            let v =
-                next.clone().slice([0..b, c..c + 3]) * self.std[k].clone() + self.mean[k].clone();
-            let speed2 = v.powi_scalar(2).sum_dim(1); // [B, 1]
-            let t = (p.clone().slice([0..b, k..k + 1]) * speed2).mean();
-            total = Some(match total {
-                Some(x) => x + t,
-                None => t,
-            });
-        }
-        total.expect("at least one contact joint")
-    }
 }
 
 /// Runs the model over a batch of subsequences: frame `t ≥ 1` is predicted
@@ -200,7 +144,6 @@ pub fn sequence_loss(
     own: &[bool],
     noise: Option<&[Vec<f32>]>,
     input_noise: Option<&[Vec<f32>]>,
-    foot: Option<&FootVelocity>,
     device: &Device,
 ) -> SequenceLoss {
     let b = batch.batch;
@@ -211,7 +154,6 @@ pub fn sequence_loss(
     let mut kl = Vec::with_capacity(predicted);
     let mut contact = Vec::with_capacity(predicted);
     let mut logits = Vec::with_capacity(predicted);
-    let mut feet = Vec::with_capacity(predicted);
     let mut last: Option<Tensor<2>> = None;
     for t in 1..frames {
         if t > 1 && own[t - 1] {
@@ -240,9 +182,6 @@ pub fn sequence_loss(
         kl.push(gaussian_kl(mq, lq, mp, lp).mean());
         let labels = tensor(&batch.contacts[t], b, device);
         contact.push(bce_with_logits(step.contact_logits.clone(), labels));
-        if let Some(f) = foot {
-            feet.push(f.term(&step.next, &step.contact_logits));
-        }
         logits.push(step.contact_logits);
         last = Some(step.next);
     }
@@ -252,11 +191,6 @@ pub fn sequence_loss(
         kl: Tensor::cat(kl, 0).sum().div_scalar(n),
         contact: Tensor::cat(contact, 0).sum().div_scalar(n),
         contact_logits: logits,
-        foot: if feet.is_empty() {
-            Tensor::zeros([1], device)
-        } else {
-            Tensor::cat(feet, 0).sum().div_scalar(n)
-        },
     }
 }
 
@@ -281,7 +215,7 @@ pub fn evaluate(
     for chunk in starts.chunks(512) {
         let batch = split.batch(chunk, frames + 1);
         let own = vec![true; frames];
-        let l = sequence_loss(&model, &batch, (&a, &b), &own, None, None, None, &device);
+        let l = sequence_loss(&model, &batch, (&a, &b), &own, None, None, &device);
         let w = chunk.len() as f64;
         recon += scalar(l.recon) * w;
         kl += scalar(l.kl) * w;
@@ -300,7 +234,6 @@ pub fn evaluate(
             &batch,
             (&a, &b),
             &vec![false; frames],
-            None,
             None,
             None,
             &device,
@@ -405,7 +338,6 @@ pub fn train(
             stats: data.stats.clone(),
             epochs_done: 0,
             history: Vec::new(),
-            kl_weight_now: None,
         };
         (
             config.model.init_seeded(&device, config.seed),
@@ -416,7 +348,6 @@ pub fn train(
     state.config = config.clone();
 
     let (a, b) = data.stats.delta_affine_tensors(&device);
-    let foot = (config.foot_weight > 0.0).then(|| FootVelocity::new(&data.stats, &device));
     let steps = config.steps_per_epoch();
     let total_steps = steps * config.epochs;
     progress(&Progress::Start {
@@ -433,10 +364,7 @@ pub fn train(
         let mut rng = epoch_rng(config.seed, epoch);
         let starts = sample_starts(&train_starts, config.sequences_per_epoch, &mut rng);
         let p_own = config.sampling_probability(epoch);
-        let mut beta = match (config.kl_target, state.kl_weight_now) {
-            (Some(_), Some(b)) => b,
-            _ => config.kl_weight_at(epoch),
-        };
+        let beta = config.kl_weight_at(epoch);
         let (mut loss_sum, mut recon_sum, mut kl_sum) = (0.0, 0.0, 0.0);
         for (step, chunk) in starts.chunks(config.batch_size).enumerate() {
             let batch = data.train.batch(chunk, frames);
@@ -466,13 +394,11 @@ pub fn train(
                 &own,
                 Some(&noise),
                 input_noise.as_deref(),
-                foot.as_ref(),
                 &device,
             );
             let loss = l.recon.clone()
                 + l.kl.clone().mul_scalar(beta)
-                + l.contact.mul_scalar(config.contact_weight)
-                + l.foot.mul_scalar(config.foot_weight);
+                + l.contact.mul_scalar(config.contact_weight);
             let value = scalar(loss.clone());
             if !value.is_finite() {
                 return Err(PriorError::Data(format!(
@@ -480,15 +406,10 @@ pub fn train(
                 )));
             }
             recon_sum += scalar(l.recon);
-            let batch_kl = scalar(l.kl);
-            kl_sum += batch_kl;
+            kl_sum += scalar(l.kl);
             let grads = GradientsParams::from_grads(loss.backward(), &model);
             let lr = config.learning_rate_at(epoch * steps + step, total_steps);
             model = optim.step(lr, model, grads);
-            if config.kl_target.is_some() {
-                beta = config.next_kl_weight(beta, batch_kl);
-                state.kl_weight_now = Some(beta);
-            }
             loss_sum += value;
             progress(&Progress::Step {
                 epoch,
@@ -516,12 +437,12 @@ pub fn train(
                 &device,
             )?
         };
-        let score = config.selection_score(val.recon, val.kl);
+        let score = val.score(config.kl_weight);
         let best_before = state
             .history
             .iter()
             .filter(|h| h.best)
-            .map(|h| config.selection_score(h.val.recon, h.val.kl))
+            .map(|h| h.val.score(config.kl_weight))
             .next_back();
         let best = score.is_finite() && best_before.is_none_or(|b| score < b);
         if best {
@@ -615,7 +536,7 @@ mod tests {
         let own = vec![false; 4];
         let mut optim = AdamWConfig::new().init();
         let loss_of = |m: &Prior| {
-            let l = sequence_loss(m, &batch, (&a, &b), &own, None, None, None, &device);
+            let l = sequence_loss(m, &batch, (&a, &b), &own, None, None, &device);
             l.recon + l.kl.mul_scalar(1e-3) + l.contact.mul_scalar(0.02)
         };
         let first = scalar(loss_of(&model));
@@ -639,7 +560,7 @@ mod tests {
         let batch = data.train.batch(&starts[..8], 5);
         let own = vec![false; 4];
         let recon = |noise: Option<&[Vec<f32>]>| {
-            scalar(sequence_loss(&model, &batch, (&a, &b), &own, None, noise, None, &device).recon)
+            scalar(sequence_loss(&model, &batch, (&a, &b), &own, None, noise, &device).recon)
         };
         let zeros = vec![vec![0.0f32; 8 * STATE_DIM]; 4];
         let ones = vec![vec![0.5f32; 8 * STATE_DIM]; 4];

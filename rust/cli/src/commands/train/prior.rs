@@ -76,16 +76,6 @@ pub struct Args {
     /// Epochs over which the share of fed-back predictions rises to 1.
     #[arg(long, default_value_t = defaults().mixed_epochs)]
     pub mixed_epochs: usize,
-    /// Add left–right mirrored copies of the training clips.
-    #[arg(long)]
-    pub mirror: bool,
-    /// Steer the KL weight (from --kl-weight) so that the KL is about this
-    /// many nats per frame.
-    #[arg(long)]
-    pub kl_target: Option<f64>,
-    /// Weight of the foot term σ(contact)·|toe velocity|² (m²/s²; 0: none).
-    #[arg(long, default_value_t = defaults().foot_weight)]
-    pub foot_weight: f64,
     /// A PAE model folder for the phase (default: the embedded PAE).
     #[arg(long)]
     pub pae: Option<PathBuf>,
@@ -115,9 +105,6 @@ impl Args {
         c.sequence_frames = self.frames;
         c.teacher_epochs = self.teacher_epochs;
         c.mixed_epochs = self.mixed_epochs;
-        c.mirror = self.mirror;
-        c.kl_target = self.kl_target;
-        c.foot_weight = self.foot_weight;
         c.model.hidden = self.hidden;
         c.model.siren_omega = self.siren_omega;
         c.model.encoder_reads_change = self.encoder_reads_change.then_some(true);
