@@ -19,12 +19,18 @@
 //! `checkpoint_dir` holds `checkpoint/{model.bpk, optim.bpk, state.json}`
 //! (written after every epoch, so an interrupted run resumes where it
 //! stopped) and `best/{prior.bpk, prior.json}`.
+//!
+//! The parts: `loss` (one batch's loss, [`sequence_loss`]), `validation`
+//! (the val figures, [`evaluate`]); here the loop, the checkpoints and the
+//! reports.
+
+mod loss;
+mod validation;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use burn::grad_clipping::GradientClippingConfig;
-use burn::module::Module;
 use burn::optim::{AdamWConfig, GradientsParams};
 use burn::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -33,33 +39,14 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 use crate::config::TrainingConfig;
-use crate::data::{sample_starts, HostBatch, Split, TrainingData};
+use crate::data::{sample_starts, TrainingData};
 use crate::error::{PriorError, Result};
-use crate::model::{bce_with_logits, gaussian_kl, Prior};
 use crate::stats::NormStats;
 use crate::store::{self, write_atomic, ModelMeta};
+use loss::scalar;
 
-/// Validation figures (normalised state units).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct EvalStats {
-    /// Mean squared error of the predicted states, feeding back the model's
-    /// own predictions, latents at the posterior means.
-    pub recon: f64,
-    /// The same, feeding the ground-truth previous state (one-step).
-    pub recon_teacher: f64,
-    /// Mean `KL(q ‖ p)` per frame, nats.
-    pub kl: f64,
-    /// Share of contact labels predicted right (logit > 0 ⇔ contact).
-    pub contact_accuracy: f64,
-    pub sequences: usize,
-}
-
-impl EvalStats {
-    /// What "best" means: `recon + β·KL` at the full KL weight.
-    pub fn score(&self, kl_weight: f64) -> f64 {
-        self.recon + kl_weight * self.kl
-    }
-}
+pub use loss::{sequence_loss, SequenceLoss};
+pub use validation::{evaluate, EvalStats};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EpochReport {
@@ -111,144 +98,6 @@ struct CheckpointState {
 /// The device training runs on: the PAE's default device with autodiff.
 pub fn training_device() -> Device {
     phasemp_pae::default_device().autodiff()
-}
-
-fn tensor(values: &[f32], rows: usize, device: &Device) -> Tensor<2> {
-    let cols = values.len() / rows.max(1);
-    Tensor::from_data(TensorData::new(values.to_vec(), [rows, cols]), device)
-}
-
-/// The loss terms of one batch of subsequences, each averaged over the
-/// predicted frames.
-pub struct SequenceLoss {
-    /// Mean squared error of the predicted states.
-    pub recon: Tensor<1>,
-    /// Mean over the batch of `KL(q ‖ p)`.
-    pub kl: Tensor<1>,
-    pub contact: Tensor<1>,
-    /// Per predicted frame, `[B, CONTACTS]`.
-    pub contact_logits: Vec<Tensor<2>>,
-}
-
-/// Runs the model over a batch of subsequences: frame `t ≥ 1` is predicted
-/// from frame `t − 1` — the ground truth, or the model's own prediction where
-/// `own[t − 1]` (`own[0]` is ignored: the first step always starts from the
-/// data). `noise[t − 1]` (`[B * latent]`) draws `z_t = μ_q + σ_q·ε`; `None`
-/// takes the posterior means. `input_noise[t − 1]` (`[B * STATE_DIM]`,
-/// normalised units), when given, is added to the previous state the model
-/// reads for frame `t` (the target stays the data's `x_t`).
-pub fn sequence_loss(
-    model: &Prior,
-    batch: &HostBatch,
-    affine: (&Tensor<2>, &Tensor<2>),
-    own: &[bool],
-    noise: Option<&[Vec<f32>]>,
-    input_noise: Option<&[Vec<f32>]>,
-    device: &Device,
-) -> SequenceLoss {
-    let b = batch.batch;
-    let frames = batch.states.len();
-    let predicted = frames - 1;
-    let mut prev = tensor(&batch.states[0], b, device);
-    let mut recon = Vec::with_capacity(predicted);
-    let mut kl = Vec::with_capacity(predicted);
-    let mut contact = Vec::with_capacity(predicted);
-    let mut logits = Vec::with_capacity(predicted);
-    let mut last: Option<Tensor<2>> = None;
-    for t in 1..frames {
-        if t > 1 && own[t - 1] {
-            // Detached: the loss does not differentiate through the fed-back
-            // prediction (see the module documentation).
-            prev = last.take().expect("a previous prediction").detach();
-        } else if t > 1 {
-            prev = tensor(&batch.states[t - 1], b, device);
-        }
-        if let Some(n) = input_noise {
-            prev = prev + tensor(&n[t - 1], b, device);
-        }
-        let target = tensor(&batch.states[t], b, device);
-        let phase = (batch.phase_features > 0).then(|| tensor(&batch.phase[t], b, device));
-        let (mq, lq) = model.posterior(prev.clone(), target.clone(), &phase, affine);
-        let (mp, lp) = model.prior_dist(prev.clone(), &phase);
-        let z = match noise {
-            Some(n) => {
-                let eps = tensor(&n[t - 1], b, device);
-                mq.clone() + lq.clone().mul_scalar(0.5).exp() * eps
-            }
-            None => mq.clone(),
-        };
-        let step = model.decode(prev.clone(), z, &phase, affine.0, affine.1);
-        recon.push((step.next.clone() - target).powi_scalar(2).mean());
-        kl.push(gaussian_kl(mq, lq, mp, lp).mean());
-        let labels = tensor(&batch.contacts[t], b, device);
-        contact.push(bce_with_logits(step.contact_logits.clone(), labels));
-        logits.push(step.contact_logits);
-        last = Some(step.next);
-    }
-    let n = predicted as f32;
-    SequenceLoss {
-        recon: Tensor::cat(recon, 0).sum().div_scalar(n),
-        kl: Tensor::cat(kl, 0).sum().div_scalar(n),
-        contact: Tensor::cat(contact, 0).sum().div_scalar(n),
-        contact_logits: logits,
-    }
-}
-
-fn scalar(t: Tensor<1>) -> f64 {
-    t.into_scalar::<f32>() as f64
-}
-
-/// Validation figures of `model` on subsequences of `split` (no autodiff).
-pub fn evaluate(
-    model: &Prior,
-    split: &Split,
-    starts: &[(u32, u32)],
-    frames: usize,
-    stats: &NormStats,
-    device: &Device,
-) -> Result<EvalStats> {
-    let device = device.clone().without_autodiff();
-    let model = model.valid().to_device(&device);
-    let (a, b) = stats.delta_affine_tensors(&device);
-    let (mut recon, mut teacher, mut kl, mut right, mut labels, mut n) =
-        (0.0, 0.0, 0.0, 0usize, 0usize, 0usize);
-    for chunk in starts.chunks(512) {
-        let batch = split.batch(chunk, frames + 1);
-        let own = vec![true; frames];
-        let l = sequence_loss(&model, &batch, (&a, &b), &own, None, None, &device);
-        let w = chunk.len() as f64;
-        recon += scalar(l.recon) * w;
-        kl += scalar(l.kl) * w;
-        for (t, logits) in l.contact_logits.into_iter().enumerate() {
-            let v: Vec<f32> = logits
-                .into_data()
-                .try_into_vec()
-                .map_err(|e| PriorError::Invalid(format!("reading logits: {e:?}")))?;
-            for (p, y) in v.iter().zip(&batch.contacts[t + 1]) {
-                right += usize::from((*p > 0.0) == (*y > 0.5));
-                labels += 1;
-            }
-        }
-        let l = sequence_loss(
-            &model,
-            &batch,
-            (&a, &b),
-            &vec![false; frames],
-            None,
-            None,
-            &device,
-        );
-        teacher += scalar(l.recon) * w;
-        n += chunk.len();
-    }
-    let d = n.max(1) as f64;
-    Ok(EvalStats {
-        recon: recon / d,
-        recon_teacher: teacher / d,
-        kl: kl / d,
-        contact_accuracy: right as f64 / labels.max(1) as f64,
-        sequences: n,
-    })
 }
 
 fn epoch_rng(seed: u64, epoch: usize) -> ChaCha8Rng {
@@ -494,6 +343,7 @@ pub fn train(
 mod tests {
     use super::*;
     use crate::config::PriorConfig;
+    use crate::model::Prior;
     use crate::state::STATE_DIM;
     use crate::synthetic::synthetic_arrays;
 
