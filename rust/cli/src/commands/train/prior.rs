@@ -76,31 +76,6 @@ pub struct Args {
     /// Epochs over which the share of fed-back predictions rises to 1.
     #[arg(long, default_value_t = defaults().mixed_epochs)]
     pub mixed_epochs: usize,
-    /// Add left–right mirrored copies of the training clips.
-    #[arg(long)]
-    pub mirror: bool,
-    /// Steer the KL weight (from --kl-weight) so that the KL is about this
-    /// many nats per frame.
-    #[arg(long)]
-    pub kl_target: Option<f64>,
-    /// Weight of the foot term σ(contact)·|toe velocity|² (m²/s²; 0: none).
-    #[arg(long, default_value_t = defaults().foot_weight)]
-    pub foot_weight: f64,
-    /// Share of the training subsequences whose previous states are pulled
-    /// toward the clip's key curve (root LERP, rotation SLERP through keys
-    /// every --curve-every frames) by a random share, the target unchanged:
-    /// teaches the prior that such a curve is not motion (0: none).
-    #[arg(long, default_value_t = defaults().curve_share)]
-    pub curve_share: f32,
-    /// Frames between the keys of that curve.
-    #[arg(long, default_value_t = defaults().curve_every)]
-    pub curve_every: usize,
-    /// An experiment, not the seed's method: the phase slot reads features of
-    /// the next key (its pose, the time and the ground offset to it; keys
-    /// every K frames) instead of the PAE's phase. Such a model is for the
-    /// `prior_energy` diagnostic only: the fit would feed it phase.
-    #[arg(long, value_name = "K")]
-    pub goal_every: Option<usize>,
     /// A PAE model folder for the phase (default: the embedded PAE).
     #[arg(long)]
     pub pae: Option<PathBuf>,
@@ -130,12 +105,6 @@ impl Args {
         c.sequence_frames = self.frames;
         c.teacher_epochs = self.teacher_epochs;
         c.mixed_epochs = self.mixed_epochs;
-        c.mirror = self.mirror;
-        c.kl_target = self.kl_target;
-        c.foot_weight = self.foot_weight;
-        c.curve_share = self.curve_share;
-        c.curve_every = self.curve_every;
-        c.goal_every = self.goal_every;
         c.model.hidden = self.hidden;
         c.model.siren_omega = self.siren_omega;
         c.model.encoder_reads_change = self.encoder_reads_change.then_some(true);

@@ -19,12 +19,18 @@
 //! `checkpoint_dir` holds `checkpoint/{model.bpk, optim.bpk, state.json}`
 //! (written after every epoch, so an interrupted run resumes where it
 //! stopped) and `best/{prior.bpk, prior.json}`.
+//!
+//! The parts: `loss` (one batch's loss, [`sequence_loss`]), `validation`
+//! (the val figures, [`evaluate`]); here the loop, the checkpoints and the
+//! reports.
+
+mod loss;
+mod validation;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use burn::grad_clipping::GradientClippingConfig;
-use burn::module::Module;
 use burn::optim::{AdamWConfig, GradientsParams};
 use burn::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -33,36 +39,14 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 use crate::config::TrainingConfig;
-use crate::data::{sample_starts, HostBatch, Split, TrainingData};
+use crate::data::{sample_starts, TrainingData};
 use crate::error::{PriorError, Result};
-use crate::model::{bce_with_logits, gaussian_kl, Prior};
-use crate::state::{CONTACT_JOINTS, STATE_DIM, VELOCITIES};
 use crate::stats::NormStats;
 use crate::store::{self, write_atomic, ModelMeta};
-use burn::tensor::activation::sigmoid;
-use phasemp_motion::retarget::canonical;
+use loss::scalar;
 
-/// Validation figures (normalised state units).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct EvalStats {
-    /// Mean squared error of the predicted states, feeding back the model's
-    /// own predictions, latents at the posterior means.
-    pub recon: f64,
-    /// The same, feeding the ground-truth previous state (one-step).
-    pub recon_teacher: f64,
-    /// Mean `KL(q ‖ p)` per frame, nats.
-    pub kl: f64,
-    /// Share of contact labels predicted right (logit > 0 ⇔ contact).
-    pub contact_accuracy: f64,
-    pub sequences: usize,
-}
-
-impl EvalStats {
-    /// What "best" means: `recon + β·KL` at the full KL weight.
-    pub fn score(&self, kl_weight: f64) -> f64 {
-        self.recon + kl_weight * self.kl
-    }
-}
+pub use loss::{sequence_loss, SequenceLoss};
+pub use validation::{evaluate, EvalStats};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EpochReport {
@@ -109,243 +93,11 @@ struct CheckpointState {
     stats: NormStats,
     epochs_done: usize,
     history: Vec<EpochReport>,
-    /// The KL controller's weight after the last step (with a KL target).
-    #[serde(default)]
-    kl_weight_now: Option<f64>,
 }
 
 /// The device training runs on: the PAE's default device with autodiff.
 pub fn training_device() -> Device {
     phasemp_pae::default_device().autodiff()
-}
-
-fn tensor(values: &[f32], rows: usize, device: &Device) -> Tensor<2> {
-    let cols = values.len() / rows.max(1);
-    Tensor::from_data(TensorData::new(values.to_vec(), [rows, cols]), device)
-}
-
-/// The loss terms of one batch of subsequences, each averaged over the
-/// predicted frames.
-pub struct SequenceLoss {
-    /// Mean squared error of the predicted states.
-    pub recon: Tensor<1>,
-    /// Mean over the batch of `KL(q ‖ p)`.
-    pub kl: Tensor<1>,
-    pub contact: Tensor<1>,
-    /// Per predicted frame, `[B, CONTACTS]`.
-    pub contact_logits: Vec<Tensor<2>>,
-    /// Mean over the batch of `Σ_toes σ(logit)·|v_toe|²` (m²/s²), zero when
-    /// no [`FootVelocity`] is given.
-    pub foot: Tensor<1>,
-}
-
-/// Where the contact joints' velocities sit in the (normalised) state and how
-/// to bring them back to m/s, for the foot term of [`sequence_loss`].
-pub struct FootVelocity {
-    /// First column of each contact joint's velocity (`CONTACT_JOINTS` order).
-    columns: Vec<usize>,
-    /// Per contact joint, `[1, 3]` standard deviations and means.
-    std: Vec<Tensor<2>>,
-    mean: Vec<Tensor<2>>,
-}
-
-impl FootVelocity {
-    pub fn new(stats: &NormStats, device: &Device) -> FootVelocity {
-        let mut f = FootVelocity {
-            columns: Vec::new(),
-            std: Vec::new(),
-            mean: Vec::new(),
-        };
-        for name in CONTACT_JOINTS {
-            let j = canonical::index_of(name).expect("contact joints are canonical joints");
-            let c = VELOCITIES.start + 3 * j;
-            f.columns.push(c);
-            f.std.push(tensor(&stats.state_std[c..c + 3], 1, device));
-            f.mean.push(tensor(&stats.state_mean[c..c + 3], 1, device));
-        }
-        f
-    }
-
-    /// `Σ_toes σ(logit)·|v_toe|²`, mean over the batch; `next` `[B, STATE_DIM]`
-    /// (normalised), `logits` `[B, CONTACTS]`.
-    fn term(&self, next: &Tensor<2>, logits: &Tensor<2>) -> Tensor<1> {
-        let b = next.dims()[0];
-        let p = sigmoid(logits.clone());
-        let mut total: Option<Tensor<1>> = None;
-        for (k, &c) in self.columns.iter().enumerate() {
-            let v =
-                next.clone().slice([0..b, c..c + 3]) * self.std[k].clone() + self.mean[k].clone();
-            let speed2 = v.powi_scalar(2).sum_dim(1); // [B, 1]
-            let t = (p.clone().slice([0..b, k..k + 1]) * speed2).mean();
-            total = Some(match total {
-                Some(x) => x + t,
-                None => t,
-            });
-        }
-        total.expect("at least one contact joint")
-    }
-}
-
-/// Runs the model over a batch of subsequences: frame `t ≥ 1` is predicted
-/// from frame `t − 1` — the ground truth, or the model's own prediction where
-/// `own[t − 1]` (`own[0]` is ignored: the first step always starts from the
-/// data). `noise[t − 1]` (`[B * latent]`) draws `z_t = μ_q + σ_q·ε`; `None`
-/// takes the posterior means. `input_noise[t − 1]` (`[B * STATE_DIM]`,
-/// normalised units), when given, is added to the previous state the model
-/// reads for frame `t` (the target stays the data's `x_t`).
-pub fn sequence_loss(
-    model: &Prior,
-    batch: &HostBatch,
-    affine: (&Tensor<2>, &Tensor<2>),
-    own: &[bool],
-    noise: Option<&[Vec<f32>]>,
-    input_noise: Option<&[Vec<f32>]>,
-    foot: Option<&FootVelocity>,
-    device: &Device,
-) -> SequenceLoss {
-    let b = batch.batch;
-    let frames = batch.states.len();
-    let predicted = frames - 1;
-    let mut prev = tensor(&batch.states[0], b, device);
-    let mut recon = Vec::with_capacity(predicted);
-    let mut kl = Vec::with_capacity(predicted);
-    let mut contact = Vec::with_capacity(predicted);
-    let mut logits = Vec::with_capacity(predicted);
-    let mut feet = Vec::with_capacity(predicted);
-    let mut last: Option<Tensor<2>> = None;
-    for t in 1..frames {
-        if t > 1 && own[t - 1] {
-            // Detached: the loss does not differentiate through the fed-back
-            // prediction (see the module documentation).
-            prev = last.take().expect("a previous prediction").detach();
-        } else if t > 1 {
-            prev = tensor(&batch.states[t - 1], b, device);
-        }
-        if let Some(n) = input_noise {
-            prev = prev + tensor(&n[t - 1], b, device);
-        }
-        let target = tensor(&batch.states[t], b, device);
-        let phase = (batch.phase_features > 0).then(|| tensor(&batch.phase[t], b, device));
-        let (mq, lq) = model.posterior(prev.clone(), target.clone(), &phase, affine);
-        let (mp, lp) = model.prior_dist(prev.clone(), &phase);
-        let z = match noise {
-            Some(n) => {
-                let eps = tensor(&n[t - 1], b, device);
-                mq.clone() + lq.clone().mul_scalar(0.5).exp() * eps
-            }
-            None => mq.clone(),
-        };
-        let step = model.decode(prev.clone(), z, &phase, affine.0, affine.1);
-        recon.push((step.next.clone() - target).powi_scalar(2).mean());
-        kl.push(gaussian_kl(mq, lq, mp, lp).mean());
-        let labels = tensor(&batch.contacts[t], b, device);
-        contact.push(bce_with_logits(step.contact_logits.clone(), labels));
-        if let Some(f) = foot {
-            feet.push(f.term(&step.next, &step.contact_logits));
-        }
-        logits.push(step.contact_logits);
-        last = Some(step.next);
-    }
-    let n = predicted as f32;
-    SequenceLoss {
-        recon: Tensor::cat(recon, 0).sum().div_scalar(n),
-        kl: Tensor::cat(kl, 0).sum().div_scalar(n),
-        contact: Tensor::cat(contact, 0).sum().div_scalar(n),
-        contact_logits: logits,
-        foot: if feet.is_empty() {
-            Tensor::zeros([1], device)
-        } else {
-            Tensor::cat(feet, 0).sum().div_scalar(n)
-        },
-    }
-}
-
-/// Per predicted frame `t ≥ 1`, `[B * STATE_DIM]`: `α_b·(c_{t−1} − x_{t−1})`,
-/// which moves the previous state of subsequence `b` toward its key curve by
-/// `pulls[b]` ([`TrainingConfig::curve_share`]); zero where the model reads its
-/// own prediction (`own[t − 1]`, `t > 1`).
-pub fn curve_offsets(batch: &HostBatch, pulls: &[f32], own: &[bool]) -> Vec<Vec<f32>> {
-    let frames = batch.states.len();
-    (1..frames)
-        .map(|t| {
-            let mut out = vec![0.0f32; batch.batch * STATE_DIM];
-            if t > 1 && own[t - 1] {
-                return out;
-            }
-            for (b, &alpha) in pulls.iter().enumerate() {
-                if alpha == 0.0 {
-                    continue;
-                }
-                let r = b * STATE_DIM..(b + 1) * STATE_DIM;
-                for ((o, c), x) in out[r.clone()]
-                    .iter_mut()
-                    .zip(&batch.curve[t - 1][r.clone()])
-                    .zip(&batch.states[t - 1][r])
-                {
-                    *o = alpha * (c - x);
-                }
-            }
-            out
-        })
-        .collect()
-}
-
-fn scalar(t: Tensor<1>) -> f64 {
-    t.into_scalar::<f32>() as f64
-}
-
-/// Validation figures of `model` on subsequences of `split` (no autodiff).
-pub fn evaluate(
-    model: &Prior,
-    split: &Split,
-    starts: &[(u32, u32)],
-    frames: usize,
-    stats: &NormStats,
-    device: &Device,
-) -> Result<EvalStats> {
-    let device = device.clone().without_autodiff();
-    let model = model.valid().to_device(&device);
-    let (a, b) = stats.delta_affine_tensors(&device);
-    let (mut recon, mut teacher, mut kl, mut right, mut labels, mut n) =
-        (0.0, 0.0, 0.0, 0usize, 0usize, 0usize);
-    for chunk in starts.chunks(512) {
-        let batch = split.batch(chunk, frames + 1);
-        let own = vec![true; frames];
-        let l = sequence_loss(&model, &batch, (&a, &b), &own, None, None, None, &device);
-        let w = chunk.len() as f64;
-        recon += scalar(l.recon) * w;
-        kl += scalar(l.kl) * w;
-        for (t, logits) in l.contact_logits.into_iter().enumerate() {
-            let v: Vec<f32> = logits
-                .into_data()
-                .try_into_vec()
-                .map_err(|e| PriorError::Invalid(format!("reading logits: {e:?}")))?;
-            for (p, y) in v.iter().zip(&batch.contacts[t + 1]) {
-                right += usize::from((*p > 0.0) == (*y > 0.5));
-                labels += 1;
-            }
-        }
-        let l = sequence_loss(
-            &model,
-            &batch,
-            (&a, &b),
-            &vec![false; frames],
-            None,
-            None,
-            None,
-            &device,
-        );
-        teacher += scalar(l.recon) * w;
-        n += chunk.len();
-    }
-    let d = n.max(1) as f64;
-    Ok(EvalStats {
-        recon: recon / d,
-        recon_teacher: teacher / d,
-        kl: kl / d,
-        contact_accuracy: right as f64 / labels.max(1) as f64,
-        sequences: n,
-    })
 }
 
 fn epoch_rng(seed: u64, epoch: usize) -> ChaCha8Rng {
@@ -435,7 +187,6 @@ pub fn train(
             stats: data.stats.clone(),
             epochs_done: 0,
             history: Vec::new(),
-            kl_weight_now: None,
         };
         (
             config.model.init_seeded(&device, config.seed),
@@ -446,7 +197,6 @@ pub fn train(
     state.config = config.clone();
 
     let (a, b) = data.stats.delta_affine_tensors(&device);
-    let foot = (config.foot_weight > 0.0).then(|| FootVelocity::new(&data.stats, &device));
     let steps = config.steps_per_epoch();
     let total_steps = steps * config.epochs;
     progress(&Progress::Start {
@@ -463,10 +213,7 @@ pub fn train(
         let mut rng = epoch_rng(config.seed, epoch);
         let starts = sample_starts(&train_starts, config.sequences_per_epoch, &mut rng);
         let p_own = config.sampling_probability(epoch);
-        let mut beta = match (config.kl_target, state.kl_weight_now) {
-            (Some(_), Some(b)) => b,
-            _ => config.kl_weight_at(epoch),
-        };
+        let beta = config.kl_weight_at(epoch);
         let (mut loss_sum, mut recon_sum, mut kl_sum) = (0.0, 0.0, 0.0);
         for (step, chunk) in starts.chunks(config.batch_size).enumerate() {
             let batch = data.train.batch(chunk, frames);
@@ -480,7 +227,7 @@ pub fn train(
                         .collect()
                 })
                 .collect();
-            let mut input_noise: Option<Vec<Vec<f32>>> = (config.input_noise > 0.0).then(|| {
+            let input_noise: Option<Vec<Vec<f32>>> = (config.input_noise > 0.0).then(|| {
                 (0..config.sequence_frames)
                     .map(|_| {
                         (0..chunk.len() * config.model.state_dim)
@@ -489,29 +236,6 @@ pub fn train(
                     })
                     .collect()
             });
-            if config.curve_share > 0.0 && !batch.curve.is_empty() {
-                let pulls: Vec<f32> = (0..chunk.len())
-                    .map(|_| {
-                        if rng.random::<f32>() < config.curve_share {
-                            rng.random::<f32>()
-                        } else {
-                            0.0
-                        }
-                    })
-                    .collect();
-                let offsets = curve_offsets(&batch, &pulls, &own);
-                input_noise = Some(match input_noise {
-                    Some(mut n) => {
-                        for (a, b) in n.iter_mut().zip(&offsets) {
-                            for (x, y) in a.iter_mut().zip(b) {
-                                *x += y;
-                            }
-                        }
-                        n
-                    }
-                    None => offsets,
-                });
-            }
             let l = sequence_loss(
                 &model,
                 &batch,
@@ -519,13 +243,11 @@ pub fn train(
                 &own,
                 Some(&noise),
                 input_noise.as_deref(),
-                foot.as_ref(),
                 &device,
             );
             let loss = l.recon.clone()
                 + l.kl.clone().mul_scalar(beta)
-                + l.contact.mul_scalar(config.contact_weight)
-                + l.foot.mul_scalar(config.foot_weight);
+                + l.contact.mul_scalar(config.contact_weight);
             let value = scalar(loss.clone());
             if !value.is_finite() {
                 return Err(PriorError::Data(format!(
@@ -533,15 +255,10 @@ pub fn train(
                 )));
             }
             recon_sum += scalar(l.recon);
-            let batch_kl = scalar(l.kl);
-            kl_sum += batch_kl;
+            kl_sum += scalar(l.kl);
             let grads = GradientsParams::from_grads(loss.backward(), &model);
             let lr = config.learning_rate_at(epoch * steps + step, total_steps);
             model = optim.step(lr, model, grads);
-            if config.kl_target.is_some() {
-                beta = config.next_kl_weight(beta, batch_kl);
-                state.kl_weight_now = Some(beta);
-            }
             loss_sum += value;
             progress(&Progress::Step {
                 epoch,
@@ -569,12 +286,12 @@ pub fn train(
                 &device,
             )?
         };
-        let score = config.selection_score(val.recon, val.kl);
+        let score = val.score(config.kl_weight);
         let best_before = state
             .history
             .iter()
             .filter(|h| h.best)
-            .map(|h| config.selection_score(h.val.recon, h.val.kl))
+            .map(|h| h.val.score(config.kl_weight))
             .next_back();
         let best = score.is_finite() && best_before.is_none_or(|b| score < b);
         if best {
@@ -626,6 +343,7 @@ pub fn train(
 mod tests {
     use super::*;
     use crate::config::PriorConfig;
+    use crate::model::Prior;
     use crate::state::STATE_DIM;
     use crate::synthetic::synthetic_arrays;
 
@@ -668,7 +386,7 @@ mod tests {
         let own = vec![false; 4];
         let mut optim = AdamWConfig::new().init();
         let loss_of = |m: &Prior| {
-            let l = sequence_loss(m, &batch, (&a, &b), &own, None, None, None, &device);
+            let l = sequence_loss(m, &batch, (&a, &b), &own, None, None, &device);
             l.recon + l.kl.mul_scalar(1e-3) + l.contact.mul_scalar(0.02)
         };
         let first = scalar(loss_of(&model));
@@ -692,7 +410,7 @@ mod tests {
         let batch = data.train.batch(&starts[..8], 5);
         let own = vec![false; 4];
         let recon = |noise: Option<&[Vec<f32>]>| {
-            scalar(sequence_loss(&model, &batch, (&a, &b), &own, None, noise, None, &device).recon)
+            scalar(sequence_loss(&model, &batch, (&a, &b), &own, None, noise, &device).recon)
         };
         let zeros = vec![vec![0.0f32; 8 * STATE_DIM]; 4];
         let ones = vec![vec![0.5f32; 8 * STATE_DIM]; 4];
@@ -706,44 +424,6 @@ mod tests {
         assert!(run.history.iter().all(|h| h.train_loss.is_finite()));
         let _ = std::fs::remove_dir_all(&dir);
         config.input_noise = -1.0;
-        assert!(matches!(config.validate(), Err(PriorError::Invalid(_))));
-    }
-
-    #[test]
-    fn curve_pulls_move_the_data_s_previous_states_onto_the_key_curve() {
-        let config = tiny(false);
-        let mut data = tiny_data(&config);
-        // A stand-in curve: every state shifted by 1 (normalised units).
-        for c in &mut data.train.clips {
-            c.curve = c.states.iter().map(|x| x + 1.0).collect();
-        }
-        let starts = data.train.starts(5, 3);
-        let batch = data.train.batch(&starts[..3], 5);
-        assert_eq!(batch.curve.len(), 5);
-        let own = vec![false, false, true, false];
-        let offsets = curve_offsets(&batch, &[1.0, 0.0, 0.25], &own);
-        assert_eq!(offsets.len(), 4);
-        for (t, o) in offsets.iter().enumerate() {
-            let (first, second, third) = (
-                &o[..STATE_DIM],
-                &o[STATE_DIM..2 * STATE_DIM],
-                &o[2 * STATE_DIM..],
-            );
-            // Frame t + 1 reads its own prediction at t = 2: nothing moves it.
-            let expect = if t == 2 { (0.0, 0.0) } else { (1.0, 0.25) };
-            assert!(first.iter().all(|v| (v - expect.0).abs() < 1e-6), "t {t}");
-            assert!(second.iter().all(|v| *v == 0.0));
-            assert!(third.iter().all(|v| (v - expect.1).abs() < 1e-6), "t {t}");
-        }
-        // Training with the pulls on runs and stays finite.
-        let mut config = config;
-        config.curve_share = 0.5;
-        let dir = std::env::temp_dir().join(format!("phasemp-prior-curve-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        let run = train(&config, &data, &mut |_| {}, &dir, false, usize::MAX).unwrap();
-        assert!(run.history.iter().all(|h| h.train_loss.is_finite()));
-        let _ = std::fs::remove_dir_all(&dir);
-        config.curve_share = 1.5;
         assert!(matches!(config.validate(), Err(PriorError::Invalid(_))));
     }
 
