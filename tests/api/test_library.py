@@ -16,7 +16,8 @@ import pytest
 
 from conftest import CMU, ROOT
 
-CLI = ROOT / "target" / "debug" / "phasemp"
+# The test build's binary (cargo honours CARGO_TARGET_DIR, e.g. a target folder shared between clones).
+CLI = Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target") / "debug" / "phasemp"
 ITERATIONS = "2"  # a real fit, kept short: the comparison is of bits, not quality
 
 

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use phasemp_fit::learned::{Mode, Network};
+use phasemp_fit::learned::{Mode, Network, Start};
 use phasemp_fit::stage3::Schedule;
 use phasemp_fit::tasks::FitOutput;
 use phasemp_fit::Models;
@@ -64,7 +64,7 @@ pub fn read(a: &FitArgs) -> Result<Input> {
         .with_context(|| format!("mapping {} onto the canonical skeleton", a.input.display()))?;
     if (canonical.fps - 30.0).abs() > 1e-3 {
         bail!(
-            "{} runs at {} fps; the prior works at 30 fps: resample it first (phasemp convert {} clip30.bvh --fps 30)",
+            "{} runs at {} fps; the networks work at 30 fps: resample it first (phasemp convert {} clip30.bvh --fps 30)",
             a.input.display(),
             canonical.fps,
             a.input.display()
@@ -231,6 +231,11 @@ pub fn report(out: &FitOutput, json: Option<&Path>, seconds: f64) -> Result<()> 
             c.best.smooth,
             c.best.dynamics,
             if c.diverged { " — diverged, best iterate kept" } else { "" }
+        );
+    }
+    if out.candidates.is_empty() && out.clips.is_empty() && out.start == Start::Classical {
+        println!(
+            "  start: classical (Butterworth's answer: the take is unlike what the network learned)"
         );
     }
     if !out.candidates.is_empty() {

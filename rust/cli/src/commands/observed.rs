@@ -51,7 +51,7 @@ pub fn run(a: Args, task: ObservedTask) -> Result<()> {
     };
     if (fps - 30.0).abs() > 1e-3 {
         bail!(
-            "{} runs at {fps} fps; the prior works at 30 fps: resample the observations first",
+            "{} runs at {fps} fps; the networks work at 30 fps: resample the observations first",
             a.input.display()
         );
     }
