@@ -65,6 +65,7 @@ def test_find_takes_lists_the_folder_as_the_cli_does(library: Path) -> None:
 def test_process_take_converts_reports_and_skips(library: Path, tmp_path: Path) -> None:
     line = phasemp.process_take("convert", library, "walk_01.bvh", tmp_path, fps=30.0)
     assert line["status"] == "done" and line["frames"] == 120 and line["fps"] == 30.0
+    assert "start" not in line  # a conversion fits nothing
     written = phasemp.load_bvh(tmp_path / "walk_01.bvh")
     # Retargeted onto the canonical skeleton: same hips height as the CMU take's
     # own conversion (metres on both sides).
@@ -123,6 +124,9 @@ def test_ray_batch_matches_the_cli_batch_bit_for_bit(library: Path, tmp_path: Pa
         for line in report["results"]
     ]
     assert ray_lines == cli_lines
+    # Every denoised take says where its result came from (the CMU takes: Butterworth, the network unsure).
+    assert {line.get("start") for line in cli_report["results"] if line["status"] == "done"} <= {"network", "classical"}
+    assert all("start" in line for line in cli_report["results"] if line["status"] == "done")
     cli_files, ray_files = _files(cli_out), _files(ray_out)
     assert sorted(cli_files) == ["run_01.bvh", "sub/kick_03.bvh", "walk_01.bvh"]
     assert ray_files == cli_files

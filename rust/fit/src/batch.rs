@@ -107,6 +107,8 @@ pub struct TakeReport {
     pub fps: f32,
     /// Whether a clip's optimisation diverged (its best iterate was kept).
     pub diverged: bool,
+    /// Where a fit's result came from ([`crate::learned::Start`]); `None` for a conversion.
+    pub start: Option<String>,
     pub seconds: f64,
 }
 
@@ -147,6 +149,9 @@ pub struct TakeLine {
     pub fps: Option<f32>,
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub diverged: bool,
+    /// Where a fit's result came from: `network` or `classical`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start: Option<String>,
     /// Wall time spent on the take.
     pub seconds: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -179,6 +184,7 @@ pub fn run_take(
         frames: None,
         fps: None,
         diverged: false,
+        start: None,
         seconds: 0.0,
         error: None,
     };
@@ -194,6 +200,7 @@ pub fn run_take(
                 line.frames = Some(rep.frames);
                 line.fps = Some(rep.fps);
                 line.diverged = rep.diverged;
+                line.start = rep.start;
             }
             Ok(Err(e)) => {
                 line.status = TakeStatus::Failed;
@@ -254,13 +261,13 @@ pub fn process_take(
     };
     let on_canonical = retarget::retarget(&original, &map, canonical::skeleton())?;
 
-    let (written, write_unit, diverged) = match task {
+    let (written, write_unit, diverged, start) = match task {
         TakeTask::Convert { fps } => {
             let out = match fps {
                 Some(f) => resample(&on_canonical, *f)?,
                 None => on_canonical,
             };
-            (out, 0.01, false)
+            (out, 0.01, false, None)
         }
         TakeTask::Denoise | TakeTask::Inbetween { .. } => {
             let models = models.ok_or_else(|| {
@@ -309,7 +316,7 @@ pub fn process_take(
             let diverged = fitted.diverged();
             let back = at_rate(&fitted.motion, original.fps, original.frames())?;
             let out = retarget::retarget(&back, &map.inverse(), original.skeleton.clone())?;
-            (out, unit, diverged)
+            (out, unit, diverged, Some(fitted.start.name().to_string()))
         }
     };
     write_whole(output, &written, write_unit)?;
@@ -317,6 +324,7 @@ pub fn process_take(
         frames: written.frames(),
         fps: written.fps,
         diverged,
+        start,
         seconds: started.elapsed().as_secs_f64(),
     })
 }

@@ -117,6 +117,9 @@ fn line_dict<'py>(py: Python<'py>, l: &TakeLine) -> PyResult<Bound<'py, PyDict>>
     if l.diverged {
         d.set_item("diverged", true)?;
     }
+    if let Some(s) = &l.start {
+        d.set_item("start", s)?;
+    }
     d.set_item("seconds", l.seconds)?;
     if let Some(e) = &l.error {
         d.set_item("error", e)?;
@@ -129,8 +132,9 @@ fn line_dict<'py>(py: Python<'py>, l: &TakeLine) -> PyResult<Bound<'py, PyDict>>
 /// under `output_dir`: exactly what ``phasemp batch`` does to each file.
 /// Returns the take's report line as a dict (``take``, ``status`` —
 /// ``"done"``, ``"skipped"`` or ``"failed"`` —, ``output``, ``frames``,
-/// ``fps``, ``seconds``, ``error``); a take that cannot be processed is a
-/// ``"failed"`` line, not an exception. Bad arguments raise ``InputError``.
+/// ``fps``, ``start`` — ``"network"`` or ``"classical"``, for a fit —,
+/// ``seconds``, ``error``); a take that cannot be processed is a ``"failed"``
+/// line, not an exception. Bad arguments raise ``InputError``.
 #[pyfunction]
 #[pyo3(signature = (task, input_dir, take, output_dir, *, every = None, fps = None, bone_map = None, scale = None, model = None, iterations = None, mode = "fast", overwrite = false))]
 #[allow(clippy::too_many_arguments)]

@@ -322,7 +322,7 @@ fn check_joints(j: usize, name: &str) -> Result<()> {
 fn check_fps(fps: f32) -> Result<()> {
     if (fps - 30.0).abs() > 1e-3 {
         return Err(input(format!(
-            "fps {fps}: the prior works at 30 fps; resample the observations first"
+            "fps {fps}: the networks work at 30 fps; resample the observations first"
         )));
     }
     Ok(())
