@@ -235,7 +235,7 @@ pub fn report(out: &FitOutput, json: Option<&Path>, seconds: f64) -> Result<()> 
     }
     if out.candidates.is_empty() && out.clips.is_empty() && out.start == Start::Classical {
         println!(
-            "  start: classical (Butterworth's answer: the take is unlike what the network learned)"
+            "  start: classical (Butterworth's answer: the network would move the take further than the filter does)"
         );
     }
     if !out.candidates.is_empty() {
