@@ -230,13 +230,30 @@ impl Network {
     /// (`noisy`: they carry noise, as markers do; trackers do not) or 2D
     /// keypoints (the network reads stage 1's lift as noisy positions).
     pub fn observed(&self, obs: &Observations, fps: f32, noisy: bool) -> Result<Motion> {
-        crate::tasks::check_observations(obs)?;
-        self.check_fps(fps)?;
-        let config = if obs.keypoints.is_some() {
+        self.observed_with_lift(obs, fps, noisy, None)
+    }
+
+    /// Stage 1's settings for what `obs` observes (keypoints or positions).
+    pub fn stage1_config(&self, obs: &Observations) -> &Stage1Config {
+        if obs.keypoints.is_some() {
             &self.config.keypoints
         } else {
             &self.config.positions
-        };
+        }
+    }
+
+    /// [`Network::observed`] with stage 1's fit to `obs` given, where the
+    /// caller has it already (by [`Network::stage1_config`]); `None`: fitted
+    /// here when the network reads it.
+    pub fn observed_with_lift(
+        &self,
+        obs: &Observations,
+        fps: f32,
+        noisy: bool,
+        lift: Option<&Motion>,
+    ) -> Result<Motion> {
+        crate::tasks::check_observations(obs)?;
+        self.check_fps(fps)?;
         let reads_positions = self.completer.meta().config.observed_positions;
         let complete_positions = |observed: Observed| -> Result<Motion> {
             let noisy = observed.noisy.iter().any(|&n| n);
@@ -252,7 +269,10 @@ impl Network {
                 noisy,
             ));
         }
-        let pose = stage1_only(obs, fps, config, &mut Control::none())?;
+        let pose = match lift {
+            Some(m) => m.clone(),
+            None => stage1_only(obs, fps, self.stage1_config(obs), &mut Control::none())?,
+        };
         let frames = pose.frames();
         if reads_positions {
             // Video: the lifted pose's joints as noisy positions, every joint seen.

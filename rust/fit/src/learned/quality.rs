@@ -186,12 +186,15 @@ pub fn fit_observed(
 ) -> Result<FitOutput> {
     check_fit_observed(models, obs, fps)?;
     control.tick(0, 1)?;
-    let learned = network.observed(obs, fps, noisy)?;
     if mode == Mode::Fast {
+        let learned = network.observed(obs, fps, noisy)?;
         return fast_output(learned, control);
     }
     let guess = stage1::initial_guess(obs, fps)?;
     let (fitted1, _) = stage1::fit(&guess, obs, &config.stage1, &mut Control::none())?;
+    // The network reads the same lift of keypoints: fit stage 1 once.
+    let same = *network.stage1_config(obs) == config.stage1;
+    let learned = network.observed_with_lift(obs, fps, noisy, same.then_some(&fitted1))?;
     let anchor = network.anchor(&learned);
     pick(
         vec![
