@@ -20,6 +20,7 @@
 //! * [`store`] — weights (burnpack) and metadata (JSON).
 //! * [`predict`] — residual plus fill, back to motions.
 //! * [`infer`] — [`Completer`]: complete windows and whole motions.
+//! * [`mirror_average`] — a completion averaged with its mirror image's.
 //! * [`embedded`] — the shipped model.
 //! * [`driver`] — `phasemp train completion` end to end.
 //!
@@ -40,6 +41,7 @@ pub mod ik;
 pub mod infer;
 pub mod masks;
 pub mod matching;
+pub mod mirror_average;
 pub mod model;
 pub mod observed;
 pub mod predict;

@@ -133,6 +133,10 @@ pub struct Args {
     /// answer, relative to an observation's 1 (0: not at all).
     #[arg(long, value_name = "W", default_value_t = phasemp_fit::learned::network::ANCHOR_WEIGHT)]
     pub quality_anchor: f32,
+    /// The completion methods average each completion with that of its
+    /// mirror image (`false`: the network's one completion).
+    #[arg(long, value_name = "BOOL", default_value_t = phasemp_fit::learned::network::NetworkConfig::default().mirror_average, action = clap::ArgAction::Set)]
+    pub completion_mirror: bool,
 }
 
 /// How the learned methods' stage 3 is set up (tuning on val.txt).
@@ -163,6 +167,7 @@ struct FitTuning<'a> {
     completion_refine_rate: f32,
     completion_plant_speed: f32,
     quality_anchor: f32,
+    completion_mirror: bool,
     /// The matching database's clips (`match`): the training split.
     data: &'a Path,
     train_list: &'a Path,
@@ -386,6 +391,7 @@ fn network(name: &str, tuning: FitTuning<'_>) -> Result<Network> {
             ..Default::default()
         });
     c.anchor_weight = tuning.quality_anchor;
+    c.mirror_average = tuning.completion_mirror;
     Ok(network)
 }
 
@@ -573,6 +579,7 @@ pub fn run(a: Args) -> Result<()> {
             completion_refine_rate: a.completion_refine_rate,
             completion_plant_speed: a.completion_plant_speed,
             quality_anchor: a.quality_anchor,
+            completion_mirror: a.completion_mirror,
             data: &a.data,
             train_list: &a.train_list,
             no_cache: a.no_cache,

@@ -59,6 +59,12 @@ pub struct NetworkConfig {
     /// and poses of every frame) with this weight, relative to an
     /// observation's 1 (0: not at all).
     pub anchor_weight: f32,
+    /// Every completion is averaged with that of the observation's mirror
+    /// image ([`Completer::complete_mirror_averaged`]; on val, network
+    /// 2678c32's: keys K = 15 / 30 13.71 → 13.31 / 22.32 → 21.91 mm, lower
+    /// body 31.17 → 30.43, gaps of 30 frames 30.84 → 30.00, sparse 16.79 →
+    /// 16.73, jitter 12.29 → 11.91; for about 1.5 × the network's time).
+    pub mirror_average: bool,
 }
 
 /// The default of [`NetworkConfig::smooth_noisy_hz`], Hz.
@@ -102,6 +108,7 @@ impl Default for NetworkConfig {
             refine_rate: REFINE_RATE,
             plant: Some(PlantConfig::default()),
             anchor_weight: ANCHOR_WEIGHT,
+            mirror_average: true,
         }
     }
 }
@@ -151,6 +158,16 @@ impl Network {
         })
     }
 
+    /// The network's completion of `observed` (mirror-averaged where
+    /// [`NetworkConfig::mirror_average`] is set).
+    fn complete(&self, observed: &Observed) -> Result<Motion> {
+        Ok(if self.config.mirror_average {
+            self.completer.complete_mirror_averaged(observed)?
+        } else {
+            self.completer.complete(observed)?
+        })
+    }
+
     fn check_fps(&self, fps: f32) -> Result<()> {
         let want = self.completer.meta().config.fps;
         if (fps - want).abs() > 1e-3 * want {
@@ -172,9 +189,7 @@ impl Network {
                 motion.frames()
             )));
         }
-        let mut out = self
-            .completer
-            .complete(&Observed::keys(motion.clone(), known))?;
+        let mut out = self.complete(&Observed::keys(motion.clone(), known))?;
         if let Some(plant) = &self.config.plant {
             plant_feet(&mut out, known, plant);
         }
@@ -193,7 +208,7 @@ impl Network {
     pub fn denoise(&self, motion: &Motion) -> Result<Denoised> {
         self.check_fps(motion.fps)?;
         let observed = Observed::noisy(motion.clone());
-        let out = self.completer.complete(&observed)?;
+        let out = self.complete(&observed)?;
         let butterworth = |m: &Motion, hz: f32| {
             butterworth_motion(m, hz, 4).map_err(|e| FitError::Input(e.to_string()))
         };
@@ -257,7 +272,7 @@ impl Network {
         let reads_positions = self.completer.meta().config.observed_positions;
         let complete_positions = |observed: Observed| -> Result<Motion> {
             let noisy = observed.noisy.iter().any(|&n| n);
-            let out = self.completer.complete(&observed)?;
+            let out = self.complete(&observed)?;
             self.refined(out, obs, noisy)
         };
         if reads_positions && obs.keypoints.is_none() {
@@ -294,7 +309,7 @@ impl Network {
                 observed.root_seen = vec![true; frames];
             }
         }
-        Ok(self.completer.complete(&observed)?)
+        self.complete(&observed)
     }
 
     /// `out` refined towards `obs` ([`NetworkConfig::refine_iterations`]).

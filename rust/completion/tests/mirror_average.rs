@@ -1,0 +1,107 @@
+//! Mirror averaging: the mirror of an observation mirrored again is the
+//! observation; the shipped network's completion of a mirrored window,
+//! mirrored back, is as good as its direct one; and the average of the two
+//! is nearer the capture than the direct completion (keys, lower body,
+//! trackers on the bundled sample clips, an unseen style).
+
+use std::path::Path;
+
+use phasemp_completion::mirror_average::mirrored_observed;
+use phasemp_completion::{embedded, Observed, JOINTS};
+use phasemp_motion::bvh::{self, ReadOptions};
+use phasemp_motion::dataset::fold_root_into_child;
+use phasemp_motion::mirror::mirrored;
+use phasemp_motion::resample::resample;
+use phasemp_motion::retarget::to_canonical;
+use phasemp_motion::Motion;
+
+fn samples() -> Vec<Motion> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../samples/bandai");
+    [
+        "dataset-1_walk_proud_001.bvh.gz",
+        "dataset-1_run_proud_001.bvh.gz",
+    ]
+    .iter()
+    .map(|f| {
+        let m = bvh::read_file(&dir.join(f), &ReadOptions::default()).unwrap();
+        let m = to_canonical(&fold_root_into_child(&m).unwrap()).unwrap();
+        resample(&m, 30.0).unwrap()
+    })
+    .collect()
+}
+
+/// Mean joint position error over every frame, mm.
+fn mpjpe(a: &Motion, b: &Motion) -> f64 {
+    let (pa, pb) = (a.global_positions(), b.global_positions());
+    let sum: f64 = pa
+        .iter()
+        .zip(&pb)
+        .map(|(x, y)| (*x - *y).length() as f64)
+        .sum();
+    1000.0 * sum / pa.len() as f64
+}
+
+#[test]
+fn an_observation_mirrored_twice_comes_back() {
+    let w = samples()[0].slice(0, 70).unwrap();
+    let p = w.global_positions();
+    let seen: Vec<bool> = (0..p.len())
+        .map(|i| i % 3 == 0 || i % JOINTS == 4)
+        .collect();
+    let obs = Observed::positions(p, seen, 30.0, true);
+    let twice = mirrored_observed(&mirrored_observed(&obs).unwrap()).unwrap();
+    assert_eq!(twice.rotation_seen, obs.rotation_seen);
+    assert_eq!(twice.position_seen, obs.position_seen);
+    assert_eq!(twice.positions, obs.positions);
+    assert!(mpjpe(&twice.motion, &obs.motion) < 1e-3);
+    let once = mirrored_observed(&obs).unwrap();
+    assert_ne!(
+        once.position_seen, obs.position_seen,
+        "the mask moves to the partner joints"
+    );
+}
+
+#[test]
+fn the_mirror_average_is_nearer_the_capture_than_one_completion() {
+    let net = embedded::default_model().unwrap();
+    let legs = phasemp_completion::masks::LEGS;
+    let trackers = phasemp_completion::masks::TRACKERS;
+    // [direct, mirrored back, averaged] per task, mm summed over windows.
+    let mut sums = [[0.0f64; 3]; 3];
+    for clip in samples() {
+        for start in (0..clip.frames().saturating_sub(121)).step_by(90).take(3) {
+            let w = clip.slice(start, start + 91).unwrap();
+            let p = w.global_positions();
+            let known: Vec<bool> = (0..91).map(|f| f % 30 == 0).collect();
+            let keys = Observed::keys(w.clone(), &known);
+            let lower = |i: usize| !legs.contains(&(i % JOINTS));
+            let sparse = |i: usize| trackers.contains(&(i % JOINTS));
+            let positions = |seen: &dyn Fn(usize) -> bool| {
+                Observed::positions(p.clone(), (0..p.len()).map(seen).collect(), 30.0, false)
+            };
+            for (k, obs) in [keys, positions(&lower), positions(&sparse)]
+                .iter()
+                .enumerate()
+            {
+                let direct = net.complete(obs).unwrap();
+                let back =
+                    mirrored(&net.complete(&mirrored_observed(obs).unwrap()).unwrap()).unwrap();
+                let averaged = net.complete_mirror_averaged(obs).unwrap();
+                for f in obs.exact_frames() {
+                    assert_eq!(averaged.frame_rotations(f), w.frame_rotations(f));
+                }
+                sums[k][0] += mpjpe(&direct, &w);
+                sums[k][1] += mpjpe(&back, &w);
+                sums[k][2] += mpjpe(&averaged, &w);
+            }
+        }
+    }
+    eprintln!("keys K=30 {:?}, lower body {:?}, trackers {:?} (direct, mirrored back, averaged; mm summed)", sums[0], sums[1], sums[2]);
+    for s in sums {
+        assert!(
+            s[1] < 1.2 * s[0],
+            "the mirrored completion is much worse: {s:?}"
+        );
+        assert!(s[2] < s[0], "the average is no nearer: {s:?}");
+    }
+}
