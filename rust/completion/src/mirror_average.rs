@@ -43,10 +43,13 @@ pub fn mirrored_observed(obs: &Observed) -> Result<Observed> {
 
 /// The mean of two motions of the same skeleton and length: root positions
 /// halfway, every joint's *global* rotation by SLERP halfway, turned back
-/// into local ones (other joints' offsets are `a`'s). Global, not local:
-/// where positions leave a bone's twist open (trackers), the two answers may
-/// twist a bone and untwist its child in opposite ways, and a local mean
-/// would bend the chain; the globals of the joints that place others agree.
+/// into local ones on `a`'s side of the sphere (other joints' offsets are
+/// `a`'s). Global, not local: where positions leave a bone's twist open
+/// (trackers), the two answers may twist a bone and untwist its child in
+/// opposite ways, and a local mean would bend the chain (six trackers on
+/// the sample clips: 159.7 mm summed against 667.1 by local SLERP). The
+/// twists such a mean leaves are not a prior's, though: see
+/// `phasemp_fit::learned::NetworkConfig::mirror_average` for where it is used.
 pub fn average(a: &Motion, b: &Motion) -> Motion {
     let mut out = a.clone();
     let n = a.joints();
@@ -57,13 +60,20 @@ pub fn average(a: &Motion, b: &Motion) -> Motion {
             .collect();
         for (j, joint) in a.skeleton.joints.iter().enumerate() {
             let i = f * n + j;
-            match joint.parent {
+            let local = match joint.parent {
                 None => {
-                    out.rotations[i] = mean[j];
                     out.translations[i] = lerp(a.translations[i], b.translations[i], 0.5);
+                    mean[j]
                 }
-                Some(p) => out.rotations[i] = (mean[p].inverse() * mean[j]).normalize(),
-            }
+                Some(p) => (mean[p].inverse() * mean[j]).normalize(),
+            };
+            // `a`'s sign: a fit that optimises rotations frame to frame reads
+            // q and −q as a full turn apart.
+            out.rotations[i] = if local.dot(a.rotations[i]) < 0.0 {
+                -local
+            } else {
+                local
+            };
         }
     }
     out

@@ -87,6 +87,12 @@ fn the_mirror_average_is_nearer_the_capture_than_one_completion() {
                 let back =
                     mirrored(&net.complete(&mirrored_observed(obs).unwrap()).unwrap()).unwrap();
                 let averaged = net.complete_mirror_averaged(obs).unwrap();
+                // Each rotation on the direct answer's side of the sphere (a fit reads q, −q apart).
+                assert!(averaged
+                    .rotations
+                    .iter()
+                    .zip(&direct.rotations)
+                    .all(|(x, y)| x.dot(*y) >= 0.0));
                 for f in obs.exact_frames() {
                     assert_eq!(averaged.frame_rotations(f), w.frame_rotations(f));
                 }

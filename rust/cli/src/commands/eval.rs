@@ -133,8 +133,8 @@ pub struct Args {
     /// answer, relative to an observation's 1 (0: not at all).
     #[arg(long, value_name = "W", default_value_t = phasemp_fit::learned::network::ANCHOR_WEIGHT)]
     pub quality_anchor: f32,
-    /// The completion methods average each completion with that of its
-    /// mirror image (`false`: the network's one completion).
+    /// The completion methods' in-betweens and denoising average the network's
+    /// completion with that of its mirror image (`false`: one completion).
     #[arg(long, value_name = "BOOL", default_value_t = phasemp_fit::learned::network::NetworkConfig::default().mirror_average, action = clap::ArgAction::Set)]
     pub completion_mirror: bool,
 }

@@ -59,11 +59,16 @@ pub struct NetworkConfig {
     /// and poses of every frame) with this weight, relative to an
     /// observation's 1 (0: not at all).
     pub anchor_weight: f32,
-    /// Every completion is averaged with that of the observation's mirror
-    /// image ([`Completer::complete_mirror_averaged`]; on val, network
-    /// 2678c32's: keys K = 15 / 30 13.71 → 13.31 / 22.32 → 21.91 mm, lower
-    /// body 31.17 → 30.43, gaps of 30 frames 30.84 → 30.00, sparse 16.79 →
-    /// 16.73, jitter 12.29 → 11.91; for about 1.5 × the network's time).
+    /// In-betweens and denoising average the network's completion with that
+    /// of the observation's mirror image ([`Completer::complete_mirror_averaged`];
+    /// on whole val with network 2678c32: keys K = 15 / 30 13.71 → 13.31 /
+    /// 22.32 → 21.91 mm, transition T = 30 L2P 1.23 → 1.20, jitter 12.29 →
+    /// 11.91, for about 1.5 × the network's time). Observed positions and
+    /// keypoints are completed once: there the two answers twist bones in
+    /// opposite ways, and the mean's twists send quality mode's energy from
+    /// the network's start to 10× (val's dataset-1 lower body: quality 132.2
+    /// mm against the network's 89.4; fast alone gains 2 % on the lower body
+    /// and gaps, 0.4 % on sparse trackers).
     pub mirror_average: bool,
 }
 
@@ -158,7 +163,7 @@ impl Network {
         })
     }
 
-    /// The network's completion of `observed` (mirror-averaged where
+    /// The network's completion of observed rotations (mirror-averaged where
     /// [`NetworkConfig::mirror_average`] is set).
     fn complete(&self, observed: &Observed) -> Result<Motion> {
         Ok(if self.config.mirror_average {
@@ -272,7 +277,7 @@ impl Network {
         let reads_positions = self.completer.meta().config.observed_positions;
         let complete_positions = |observed: Observed| -> Result<Motion> {
             let noisy = observed.noisy.iter().any(|&n| n);
-            let out = self.complete(&observed)?;
+            let out = self.completer.complete(&observed)?;
             self.refined(out, obs, noisy)
         };
         if reads_positions && obs.keypoints.is_none() {
@@ -309,7 +314,7 @@ impl Network {
                 observed.root_seen = vec![true; frames];
             }
         }
-        self.complete(&observed)
+        Ok(self.completer.complete(&observed)?)
     }
 
     /// `out` refined towards `obs` ([`NetworkConfig::refine_iterations`]).
