@@ -318,7 +318,7 @@ impl Network {
     }
 
     /// `out` refined towards `obs` ([`NetworkConfig::refine_iterations`]).
-    fn refined(&self, out: Motion, obs: &Observations, noisy: bool) -> Result<Motion> {
+    pub(crate) fn refined(&self, out: Motion, obs: &Observations, noisy: bool) -> Result<Motion> {
         let c = &self.config;
         if c.refine_iterations == 0 {
             return Ok(out);

@@ -196,12 +196,16 @@ pub fn fit_observed(
     let same = *network.stage1_config(obs) == config.stage1;
     let learned = network.observed_with_lift(obs, fps, noisy, same.then_some(&fitted1))?;
     let anchor = network.anchor(&learned);
-    pick(
+    let mut out = pick(
         vec![
             (Start::Network, learned.clone()),
             (Start::Classical, fitted1),
         ],
         control,
         |start, c| fit_observed_from(models, obs, fps, start, anchor, config, c),
-    )
+    )?;
+    // The network's own last pass: stage 3 meets what is observed less closely
+    // than stage 1's energy does.
+    out.motion = network.refined(out.motion, obs, noisy)?;
+    Ok(out)
 }
