@@ -6,8 +6,10 @@
 use std::path::Path;
 
 use phasemp_eval::baselines::interp_motion;
+use phasemp_fit::energy::Observations;
 use phasemp_fit::learned::{self, quality, Mode, Start};
 use phasemp_fit::tasks::inbetween::inbetween_from;
+use phasemp_fit::tasks::{ObservedConfig, ObservedTask};
 use phasemp_fit::{Control, FitError, InbetweenConfig, Models};
 use phasemp_motion::bvh::{self, ReadOptions};
 use phasemp_motion::retarget::to_canonical;
@@ -181,6 +183,77 @@ fn quality_inbetweening_reports_its_candidates_and_keeps_the_keys() {
     assert_eq!(kept.energy, best);
     assert!(!out.clips.is_empty());
     assert_keys_exact(&out.motion, &motion, &keys);
+}
+
+#[test]
+fn quality_on_sparse_trackers_meets_them_and_is_nearer_the_capture_than_stage_1() {
+    let models = Models::embedded(Shipped::Phase).unwrap();
+    let motion = sample(30, 70);
+    let n = motion.joints();
+    let trackers = phasemp_completion::masks::TRACKERS;
+    let truth = motion.global_positions();
+    let mut obs = Observations::empty(motion.frames());
+    for (k, p) in truth.iter().enumerate() {
+        if trackers.contains(&(k % n)) {
+            obs.positions[k] = *p;
+            obs.weights[k] = 1.0;
+        }
+    }
+    let mut config = ObservedConfig::for_task(ObservedTask::Track);
+    config.stage3.schedule.warm_iterations = 4;
+    config.stage3.schedule.latent_iterations = 5;
+    config.stage3.schedule.joint_iterations = 4;
+    let out = learned::fit_observed(
+        &models,
+        &models.network,
+        &obs,
+        30.0,
+        false,
+        Mode::Quality,
+        &config,
+        &mut Control::none(),
+    )
+    .unwrap();
+    assert_eq!(out.candidates.len(), 2);
+    let got = out.motion.global_positions();
+    let error = |joints: &dyn Fn(usize) -> bool, p: &[glam::Vec3]| {
+        let (sum, count) = p
+            .iter()
+            .zip(&truth)
+            .enumerate()
+            .filter(|(k, _)| joints(k % n))
+            .fold((0.0, 0), |(s, c), (_, (a, b))| {
+                (s + (*a - *b).length(), c + 1)
+            });
+        sum / count as f32
+    };
+    let tracked = |j: usize| trackers.contains(&j);
+    let untracked = |j: usize| !trackers.contains(&j);
+    // The last pass (stage 1's energy) meets the trackers.
+    assert!(
+        error(&tracked, &got) < 0.005,
+        "trackers {} m",
+        error(&tracked, &got)
+    );
+    let (stage1, _) = phasemp_fit::stage1::fit(
+        &phasemp_fit::stage1::initial_guess(&obs, 30.0).unwrap(),
+        &obs,
+        &config.stage1,
+        &mut Control::none(),
+    )
+    .unwrap();
+    let (learned, classical) = (
+        error(&untracked, &got),
+        error(&untracked, &stage1.global_positions()),
+    );
+    eprintln!(
+        "trackers {} m; untracked joints: quality {learned} m, stage 1 {classical} m",
+        error(&tracked, &got)
+    );
+    assert!(
+        learned < 0.5 * classical,
+        "untracked joints: quality {learned} m, stage 1 {classical} m"
+    );
 }
 
 #[test]
