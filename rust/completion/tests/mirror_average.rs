@@ -4,41 +4,17 @@
 //! is nearer the capture than the direct completion (keys, lower body,
 //! trackers on the bundled sample clips, an unseen style).
 
-use std::path::Path;
-
 use phasemp_completion::mirror_average::mirrored_observed;
 use phasemp_completion::{embedded, Observed, JOINTS};
-use phasemp_motion::bvh::{self, ReadOptions};
-use phasemp_motion::dataset::fold_root_into_child;
 use phasemp_motion::mirror::mirrored;
-use phasemp_motion::resample::resample;
-use phasemp_motion::retarget::to_canonical;
 use phasemp_motion::Motion;
 
-fn samples() -> Vec<Motion> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../samples/bandai");
-    [
-        "dataset-1_walk_proud_001.bvh.gz",
-        "dataset-1_run_proud_001.bvh.gz",
-    ]
-    .iter()
-    .map(|f| {
-        let m = bvh::read_file(&dir.join(f), &ReadOptions::default()).unwrap();
-        let m = to_canonical(&fold_root_into_child(&m).unwrap()).unwrap();
-        resample(&m, 30.0).unwrap()
-    })
-    .collect()
-}
+mod common;
+use common::{mpjpe, sample_clips as samples};
 
 /// Mean joint position error over every frame, mm.
-fn mpjpe(a: &Motion, b: &Motion) -> f64 {
-    let (pa, pb) = (a.global_positions(), b.global_positions());
-    let sum: f64 = pa
-        .iter()
-        .zip(&pb)
-        .map(|(x, y)| (*x - *y).length() as f64)
-        .sum();
-    1000.0 * sum / pa.len() as f64
+fn mpjpe_all(a: &Motion, b: &Motion) -> f64 {
+    mpjpe(a, b, &(0..a.frames()).collect::<Vec<_>>())
 }
 
 #[test]
@@ -53,7 +29,7 @@ fn an_observation_mirrored_twice_comes_back() {
     assert_eq!(twice.rotation_seen, obs.rotation_seen);
     assert_eq!(twice.position_seen, obs.position_seen);
     assert_eq!(twice.positions, obs.positions);
-    assert!(mpjpe(&twice.motion, &obs.motion) < 1e-3);
+    assert!(mpjpe_all(&twice.motion, &obs.motion) < 1e-3);
     let once = mirrored_observed(&obs).unwrap();
     assert_ne!(
         once.position_seen, obs.position_seen,
@@ -96,9 +72,9 @@ fn the_mirror_average_is_nearer_the_capture_than_one_completion() {
                 for f in obs.exact_frames() {
                     assert_eq!(averaged.frame_rotations(f), w.frame_rotations(f));
                 }
-                sums[k][0] += mpjpe(&direct, &w);
-                sums[k][1] += mpjpe(&back, &w);
-                sums[k][2] += mpjpe(&averaged, &w);
+                sums[k][0] += mpjpe_all(&direct, &w);
+                sums[k][1] += mpjpe_all(&back, &w);
+                sums[k][2] += mpjpe_all(&averaged, &w);
             }
         }
     }

@@ -4,44 +4,14 @@
 //! transition against the classical curve, jitter noise against its input;
 //! the lower body and six trackers from 3D positions against their fill.
 
-use std::path::Path;
-
 use phasemp_completion::masks::add_noise;
 use phasemp_completion::{embedded, Observed, JOINTS};
-use phasemp_motion::bvh::{self, ReadOptions};
-use phasemp_motion::dataset::fold_root_into_child;
-use phasemp_motion::resample::resample;
-use phasemp_motion::retarget::to_canonical;
-use phasemp_motion::{keyed, Motion};
+use phasemp_motion::keyed;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-fn samples() -> Vec<Motion> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../samples/bandai");
-    [
-        "dataset-1_walk_proud_001.bvh.gz",
-        "dataset-1_run_proud_001.bvh.gz",
-    ]
-    .iter()
-    .map(|f| {
-        let m = bvh::read_file(&dir.join(f), &ReadOptions::default()).unwrap();
-        let m = to_canonical(&fold_root_into_child(&m).unwrap()).unwrap();
-        resample(&m, 30.0).unwrap()
-    })
-    .collect()
-}
-
-/// Mean joint position error over `frames`, mm.
-fn mpjpe(a: &Motion, b: &Motion, frames: &[usize]) -> f64 {
-    let (pa, pb) = (a.global_positions(), b.global_positions());
-    let mut sum = 0.0;
-    for &f in frames {
-        for j in 0..JOINTS {
-            sum += (pa[f * JOINTS + j] - pb[f * JOINTS + j]).length() as f64;
-        }
-    }
-    1000.0 * sum / (frames.len() * JOINTS) as f64
-}
+mod common;
+use common::{mpjpe, sample_clips as samples};
 
 #[test]
 fn the_shipped_network_beats_the_classical_fill_on_val_windows() {
