@@ -4,9 +4,9 @@
 //! differ, so their mean is nearer the truth than either (test-time
 //! augmentation); it costs a second window in the same batch.
 
-use glam::{Quat, Vec3};
+use glam::Vec3;
+use phasemp_motion::blend::blend_global;
 use phasemp_motion::mirror::{mirror_pairs, mirrored};
-use phasemp_motion::rotation::{lerp, slerp};
 use phasemp_motion::Motion;
 
 use crate::error::Result;
@@ -41,42 +41,16 @@ pub fn mirrored_observed(obs: &Observed) -> Result<Observed> {
     Ok(out)
 }
 
-/// The mean of two motions of the same skeleton and length: root positions
-/// halfway, every joint's *global* rotation by SLERP halfway, turned back
-/// into local ones on `a`'s side of the sphere (other joints' offsets are
-/// `a`'s). Global, not local: where positions leave a bone's twist open
-/// (trackers), the two answers may twist a bone and untwist its child in
-/// opposite ways, and a local mean would bend the chain (six trackers on
-/// the sample clips: 159.7 mm summed against 667.1 by local SLERP). The
-/// twists such a mean leaves are not a prior's, though: see
+/// The mean of two motions of the same skeleton and length: halfway by
+/// [`blend_global`] (each joint's *global* rotation SLERPed, back to local
+/// rotations on `a`'s side of the sphere). Global, not local: where positions
+/// leave a bone's twist open (trackers), the two answers may twist a bone and
+/// untwist its child in opposite ways, and a local mean would bend the chain
+/// (six trackers on the sample clips: 159.7 mm summed against 667.1 by local
+/// SLERP). The twists such a mean leaves are not a prior's, though: see
 /// `phasemp_fit::learned::NetworkConfig::mirror_average` for where it is used.
-pub fn average(a: &Motion, b: &Motion) -> Motion {
-    let mut out = a.clone();
-    let n = a.joints();
-    let (ga, gb) = (a.global_rotations(), b.global_rotations());
-    for f in 0..a.frames() {
-        let mean: Vec<Quat> = (0..n)
-            .map(|j| slerp(ga[f * n + j], gb[f * n + j], 0.5))
-            .collect();
-        for (j, joint) in a.skeleton.joints.iter().enumerate() {
-            let i = f * n + j;
-            let local = match joint.parent {
-                None => {
-                    out.translations[i] = lerp(a.translations[i], b.translations[i], 0.5);
-                    mean[j]
-                }
-                Some(p) => (mean[p].inverse() * mean[j]).normalize(),
-            };
-            // `a`'s sign: a fit that optimises rotations frame to frame reads
-            // q and −q as a full turn apart.
-            out.rotations[i] = if local.dot(a.rotations[i]) < 0.0 {
-                -local
-            } else {
-                local
-            };
-        }
-    }
-    out
+pub fn average(a: &Motion, b: &Motion) -> Result<Motion> {
+    Ok(blend_global(a, b, 0.5)?)
 }
 
 impl Completer {
@@ -98,7 +72,7 @@ impl Completer {
         } else {
             (self.complete(obs)?, self.complete(&mirror)?)
         };
-        let mut out = average(&direct, &mirrored(&other)?);
+        let mut out = average(&direct, &mirrored(&other)?)?;
         let n = JOINTS;
         for f in obs.exact_frames() {
             out.translations[f * n..(f + 1) * n]

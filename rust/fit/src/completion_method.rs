@@ -72,7 +72,7 @@ impl Method for CompletionMethod {
             Observation::Noisy { motion } => {
                 let source = to_canonical(motion).map_err(failed)?;
                 let out = self.network.denoise(&source).map_err(failed)?;
-                if out.fell_back {
+                if out.fell_back() {
                     // Butterworth's answer on the window's own skeleton, not a round trip.
                     return Ok(Prediction::from_motion(
                         phasemp_eval::baselines::butterworth_motion(motion, 3.0, 4)

@@ -262,3 +262,27 @@ fn modes_parse_and_unknown_ones_are_typed_errors() {
     assert_eq!("quality".parse::<Mode>().unwrap(), Mode::Quality);
     assert!(matches!("best".parse::<Mode>(), Err(FitError::Input(_))));
 }
+
+#[test]
+fn fast_denoising_of_the_unseen_style_is_no_worse_than_butterworth() {
+    use phasemp_eval::baselines::butterworth_motion;
+    use phasemp_eval::corruption::jitter;
+    use rand::SeedableRng;
+    let network = learned::Network::embedded().unwrap();
+    let (mut ours, mut filter, mut shares) = (0.0, 0.0, vec![]);
+    for (w, first) in [0, 120].into_iter().enumerate() {
+        let motion = sample(first, 120);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(w as u64);
+        let noisy = jitter(&motion, &mut rng);
+        let out = network.denoise(&noisy).unwrap();
+        assert!((0.0..=1.0).contains(&out.network_share));
+        shares.push(out.network_share);
+        ours += mean_joint_error(&out.motion, &motion);
+        filter += mean_joint_error(&butterworth_motion(&noisy, 3.0, 4).unwrap(), &motion);
+    }
+    eprintln!("network {ours} m, Butterworth {filter} m, shares {shares:?}");
+    assert!(
+        ours <= 1.0 * filter,
+        "network {ours} m, Butterworth {filter} m"
+    );
+}

@@ -7,6 +7,7 @@
 //! * [`fk`] — forward kinematics to global positions and rotations.
 //! * [`heading`] — the facing direction (yaw) of a body from joint positions.
 //! * [`mirror`] — left–right mirroring (training augmentation).
+//! * [`blend`] — a blend of two motions, by global rotations.
 //! * [`resample`] — change of frame rate.
 //! * [`bvh`] — BVH reader and writer (any channel order and count, `.bvh.gz`).
 //! * [`asf`] — ASF/AMC reader (CMU's own format, `.amc.gz`).
@@ -20,6 +21,7 @@
 //! metres; the BVH reader and writer convert from and to the file's unit.
 
 pub mod asf;
+pub mod blend;
 pub mod bvh;
 pub mod contacts;
 pub mod dataset;

@@ -110,6 +110,10 @@ pub struct Args {
     /// …or by more than this many times what Butterworth moves it (0: never).
     #[arg(long, value_name = "RATIO", default_value_t = phasemp_fit::learned::network::FALLBACK_RATIO)]
     pub completion_fallback_ratio: f32,
+    /// …blended towards Butterworth's answer from this ratio on (0: a hard
+    /// switch at the ratio above).
+    #[arg(long, value_name = "RATIO", default_value_t = phasemp_fit::learned::network::BLEND_RATIO)]
+    pub completion_blend_ratio: f32,
     /// Cutoff (Hz) of the Butterworth pass over the completion methods' denoised
     /// output (0: none).
     #[arg(long, value_name = "HZ", default_value_t = phasemp_fit::learned::network::SMOOTH_NOISY_HZ)]
@@ -160,6 +164,7 @@ struct FitTuning<'a> {
     /// The completion methods' denoising fall-back (metres) and smoothing (Hz); 0: off.
     completion_fallback: f32,
     completion_fallback_ratio: f32,
+    completion_blend_ratio: f32,
     completion_smooth: f32,
     /// The completion methods' refinement towards positions and keypoints.
     completion_refine: usize,
@@ -381,6 +386,7 @@ fn network(name: &str, tuning: FitTuning<'_>) -> Result<Network> {
         (tuning.completion_fallback > 0.0).then_some(tuning.completion_fallback);
     c.fallback_ratio =
         (tuning.completion_fallback_ratio > 0.0).then_some(tuning.completion_fallback_ratio);
+    c.blend_ratio = (tuning.completion_blend_ratio > 0.0).then_some(tuning.completion_blend_ratio);
     c.smooth_noisy_hz = (tuning.completion_smooth > 0.0).then_some(tuning.completion_smooth);
     c.refine_iterations = tuning.completion_refine;
     c.refine_noisy_weight = tuning.completion_refine_noisy;
@@ -573,6 +579,7 @@ pub fn run(a: Args) -> Result<()> {
             completion_nophase: a.completion_nophase_model.as_deref(),
             completion_fallback: a.completion_fallback,
             completion_fallback_ratio: a.completion_fallback_ratio,
+            completion_blend_ratio: a.completion_blend_ratio,
             completion_smooth: a.completion_smooth,
             completion_refine: a.completion_refine,
             completion_refine_noisy: a.completion_refine_noisy,

@@ -13,6 +13,7 @@ use phasemp_completion::confidence::observed_displacement;
 use phasemp_completion::contact::{plant_feet, PlantConfig};
 use phasemp_completion::{Completer, Observed, JOINTS};
 use phasemp_eval::baselines::butterworth_motion;
+use phasemp_motion::blend::blend_global;
 use phasemp_motion::retarget::canonical;
 use phasemp_motion::Motion;
 
@@ -34,9 +35,15 @@ pub struct NetworkConfig {
     /// ([`observed_displacement`]): the motion is unlike anything it learned.
     pub fallback_displacement: Option<f32>,
     /// …or by more than this many times what the classical filter moves it
-    /// (the same measure): the noise may be large, but the network should
-    /// not move the motion much further than the filter does.
+    /// (the same measure, on the network's answer after
+    /// [`NetworkConfig::smooth_noisy_hz`]): the noise may be large, but the
+    /// network should not move the motion much further than the filter does.
     pub fallback_ratio: Option<f32>,
+    /// Between this ratio and [`NetworkConfig::fallback_ratio`] the answer is
+    /// blended from the network's to Butterworth's (by [`blend_global`], the
+    /// network's share falling linearly from 1 to 0); `None`: a hard switch
+    /// at the fall-back ratio.
+    pub blend_ratio: Option<f32>,
     /// The network's denoised output goes through the Butterworth filter
     /// (order 4) at this cutoff, Hz: it removes the high-frequency residue the
     /// network leaves (on val's first 60 jitter windows the acceleration error
@@ -75,16 +82,24 @@ pub struct NetworkConfig {
 /// The default of [`NetworkConfig::smooth_noisy_hz`], Hz.
 pub const SMOOTH_NOISY_HZ: f32 = 3.0;
 
-/// The default of [`NetworkConfig::fallback_ratio`]. On val (`phasemp eval
-/// denoise --completion-fallback 0 --completion-fallback-ratio R`): jitter
-/// MPJPE 16.19 / 12.29 / 12.29 / 12.35 / 12.35 mm at R = 1.0 / 1.1 / 1.2 /
-/// 1.5 / 1.7 (the absolute 6.5 cm: 12.70), spikes 27.49 / 17.38 / 16.27 /
-/// 16.31 / 16.53 (16.53); val's dataset-1 part jitter 17.90 at 1.2 (6.5 cm,
-/// the absolute [`NetworkConfig::fallback_displacement`] it replaces:
-/// 23.50; Butterworth 15.90); the CMU take falls back at every R ≤ 1.7. A
-/// larger noise than val's (a wobbling root in Blender) no longer falls back
-/// for its size alone.
-pub const FALLBACK_RATIO: f32 = 1.2;
+/// The default of [`NetworkConfig::fallback_ratio`], with
+/// [`BLEND_RATIO`]. The ratio is measured on the network's low-passed answer
+/// ([`NetworkConfig::smooth_noisy_hz`]). On val (`phasemp eval denoise
+/// --completion-fallback-ratio HI --completion-blend-ratio LO`), jitter /
+/// spikes MPJPE, whole val then its dataset-1 part: a hard switch at 1.2
+/// 11.27 / 15.08, 16.14 / 24.48; blends (HI, LO) = (1.3, 1.1) 11.19 / 15.15,
+/// 15.30 / 23.22; (1.25, 1.1) 11.18 / 15.24, 15.09 / 23.34; (1.3, 1.0)
+/// 11.84 / 17.27, 14.76 / 23.52; (1.35, 1.05) 11.35 / 15.77, 15.06 / 23.11
+/// (Butterworth 16.40 / 27.67, 15.90 / 27.11). The CMU take still falls back.
+/// Before, on the unfiltered answer, a hard switch at 1.2 (the absolute
+/// [`NetworkConfig::fallback_displacement`] of 6.5 cm it replaced: whole val
+/// jitter 12.70 against 12.29 with network 2678c32, dataset-1 23.50 against
+/// 17.90): a larger noise than val's (a wobbling root in Blender) no longer
+/// falls back for its size alone.
+pub const FALLBACK_RATIO: f32 = 1.3;
+
+/// The default of [`NetworkConfig::blend_ratio`] (see [`FALLBACK_RATIO`]).
+pub const BLEND_RATIO: f32 = 1.1;
 
 /// The default of [`NetworkConfig::refine_iterations`].
 pub const REFINE_ITERATIONS: usize = 80;
@@ -107,6 +122,7 @@ impl Default for NetworkConfig {
             keypoints: ObservedConfig::for_task(ObservedTask::Lift2d).stage1,
             fallback_displacement: None,
             fallback_ratio: Some(FALLBACK_RATIO),
+            blend_ratio: Some(BLEND_RATIO),
             smooth_noisy_hz: Some(SMOOTH_NOISY_HZ),
             refine_iterations: REFINE_ITERATIONS,
             refine_noisy_weight: REFINE_NOISY_WEIGHT,
@@ -118,13 +134,21 @@ impl Default for NetworkConfig {
     }
 }
 
-/// A denoised motion and whether it is the classical filter's.
+/// A denoised motion and how much of it is the network's.
 #[derive(Clone, Debug)]
 pub struct Denoised {
     pub motion: Motion,
-    /// The network moved the input by more than
-    /// [`NetworkConfig::fallback_displacement`]: this is Butterworth's answer.
-    pub fell_back: bool,
+    /// The network's share of `motion` (1: its answer, low-passed; 0:
+    /// Butterworth's, where the network moved the input too far —
+    /// [`NetworkConfig::fallback_ratio`]; between: a blend of the two).
+    pub network_share: f32,
+}
+
+impl Denoised {
+    /// This is Butterworth's answer alone.
+    pub fn fell_back(&self) -> bool {
+        self.network_share <= 0.0
+    }
 }
 
 /// A completion network with the passes around it.
@@ -208,8 +232,8 @@ impl Network {
         Ok(out)
     }
 
-    /// `motion` denoised: the network's answer low-passed, or Butterworth's
-    /// where the network is unsure.
+    /// `motion` denoised: the network's answer low-passed, Butterworth's
+    /// where the network is unsure, or a blend of the two between.
     pub fn denoise(&self, motion: &Motion) -> Result<Denoised> {
         self.check_fps(motion.fps)?;
         let observed = Observed::noisy(motion.clone());
@@ -218,31 +242,41 @@ impl Network {
             butterworth_motion(m, hz, 4).map_err(|e| FitError::Input(e.to_string()))
         };
         let filtered = butterworth(motion, 3.0)?;
-        let moved = observed_displacement(&observed, &out);
-        let too_far = match moved {
-            None => false,
-            Some(d) => {
-                self.config
-                    .fallback_displacement
-                    .is_some_and(|limit| d > limit)
-                    || self.config.fallback_ratio.is_some_and(|ratio| {
-                        observed_displacement(&observed, &filtered).is_some_and(|b| d > ratio * b)
-                    })
-            }
-        };
-        if too_far {
-            return Ok(Denoised {
-                motion: filtered,
-                fell_back: true,
-            });
-        }
-        let motion = match self.config.smooth_noisy_hz {
+        let out = match self.config.smooth_noisy_hz {
             Some(hz) => butterworth(&out, hz)?,
             None => out,
         };
+        let share = match observed_displacement(&observed, &out) {
+            None => 1.0,
+            Some(d)
+                if self
+                    .config
+                    .fallback_displacement
+                    .is_some_and(|limit| d > limit) =>
+            {
+                0.0
+            }
+            Some(d) => match (
+                self.config.fallback_ratio,
+                observed_displacement(&observed, &filtered),
+            ) {
+                (Some(hi), Some(b)) if b > 0.0 => network_share(d / b, self.config.blend_ratio, hi),
+                _ => 1.0,
+            },
+        };
+        if share <= 0.0 {
+            return Ok(Denoised {
+                motion: filtered,
+                network_share: 0.0,
+            });
+        }
+        let mut motion = out;
+        if share < 1.0 {
+            motion = blend_global(&motion, &filtered, 1.0 - share)?;
+        }
         Ok(Denoised {
             motion,
-            fell_back: false,
+            network_share: share,
         })
     }
 
@@ -336,6 +370,22 @@ impl Network {
     }
 }
 
+/// The network's share of a denoised answer where it moved the noisy input
+/// `ratio` times what Butterworth moves it: 1 up to `blend_from` (or up to
+/// `fall_back` when there is no blend), 0 from `fall_back` on, linear between.
+pub fn network_share(ratio: f32, blend_from: Option<f32>, fall_back: f32) -> f32 {
+    match blend_from {
+        Some(lo) if lo < fall_back => ((fall_back - ratio) / (fall_back - lo)).clamp(0.0, 1.0),
+        _ => {
+            if ratio > fall_back {
+                0.0
+            } else {
+                1.0
+            }
+        }
+    }
+}
+
 /// Which local rotations stage 1 could read off visible positions: a joint's
 /// rotation when it and at least one child are seen (a leaf's when it is seen).
 /// `visible`: `[frames * JOINTS]` canonical → `[frames * JOINTS]`.
@@ -353,4 +403,19 @@ pub fn rotations_seen(visible: &[bool]) -> Vec<bool> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::network_share;
+
+    #[test]
+    fn the_network_share_falls_from_the_blend_ratio_to_the_fall_back() {
+        assert_eq!(network_share(1.0, Some(1.1), 1.3), 1.0);
+        assert!((network_share(1.2, Some(1.1), 1.3) - 0.5).abs() < 1e-5);
+        assert_eq!(network_share(1.4, Some(1.1), 1.3), 0.0);
+        // No blend: a hard switch.
+        assert_eq!(network_share(1.29, None, 1.3), 1.0);
+        assert_eq!(network_share(1.31, None, 1.3), 0.0);
+    }
 }

@@ -142,15 +142,16 @@ pub fn denoise(
     control.tick(0, 1)?;
     let learned = network.denoise(motion)?;
     if mode == Mode::Fast {
+        let fell_back = learned.fell_back();
         let mut out = fast_output(learned.motion, control)?;
-        if learned.fell_back {
+        if fell_back {
             out.start = Start::Classical;
         }
         return Ok(out);
     }
     let filtered = butterworth_motion(motion, config.cutoff_hz, 4)
         .map_err(|e| FitError::Input(e.to_string()))?;
-    if learned.fell_back {
+    if learned.fell_back() {
         return pick(vec![(Start::Classical, filtered)], control, |start, c| {
             denoise_from(models, motion, start, None, config, c)
         });
