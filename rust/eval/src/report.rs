@@ -92,13 +92,14 @@ pub fn print_table(results: &[TaskResult]) {
             rows[0].n_windows, rows[0].split
         );
         let width = columns.iter().map(|c| c.len().max(9)).collect::<Vec<_>>();
-        print!("{:<12}", "method");
+        let name_w = rows.iter().map(|r| r.method.len()).max().unwrap_or(0).max(12);
+        print!("{:<name_w$}", "method");
         for (c, w) in columns.iter().zip(&width) {
             print!(" {:>w$}", c, w = w);
         }
         println!(" {:>9}", "seconds");
         for r in rows {
-            print!("{:<12}", r.method);
+            print!("{:<name_w$}", r.method);
             for (c, w) in columns.iter().zip(&width) {
                 match r.metrics.iter().find(|(k, _)| k == c) {
                     Some((_, v)) if v.is_finite() => print!(" {:>w$}", format_value(*v), w = w),
