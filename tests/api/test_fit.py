@@ -54,6 +54,7 @@ def test_fast_inbetween_beats_interp_against_the_capture(walk: phasemp.Motion, m
     seen: list[float] = []
     fit = phasemp.inbetween(walk, known, model=model, progress=seen.append)
     assert fit.start == "network" and fit.candidates == [] and fit.clips == []
+    assert fit.network_share is None
     np.testing.assert_array_equal(fit.motion.rotations[known], walk.rotations[known])
     np.testing.assert_array_equal(fit.motion.translations[known], walk.translations[known])
     curve = phasemp.interp(walk, known)
@@ -146,6 +147,9 @@ def test_denoise_lowers_the_noise(walk: phasemp.Motion, model: phasemp.Model) ->
     fit = phasemp.denoise(noisy, model=model)
     assert fit.motion.frames == walk.frames
     assert _positions_error(fit.motion, walk) < 0.8 * _positions_error(noisy, walk)
+    share = fit.network_share
+    assert share is not None and 0.0 <= share <= 1.0
+    assert (fit.start == "classical") == (share == 0.0)
     with pytest.raises(phasemp.InputError, match="cutoff"):
         phasemp.denoise(noisy, model=model, cutoff_hz=20.0)
 

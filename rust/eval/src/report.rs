@@ -92,7 +92,12 @@ pub fn print_table(results: &[TaskResult]) {
             rows[0].n_windows, rows[0].split
         );
         let width = columns.iter().map(|c| c.len().max(9)).collect::<Vec<_>>();
-        let name_w = rows.iter().map(|r| r.method.len()).max().unwrap_or(0).max(12);
+        let name_w = rows
+            .iter()
+            .map(|r| r.method.len())
+            .max()
+            .unwrap_or(0)
+            .max(12);
         print!("{:<name_w$}", "method");
         for (c, w) in columns.iter().zip(&width) {
             print!(" {:>w$}", c, w = w);

@@ -42,6 +42,9 @@ use crate::progress::{CancelToken, Progress};
 ///   diverged (empty in fast mode);
 /// * ``start``: where the result came from: ``"network"`` or ``"classical"``
 ///   (quality: whichever start stage 3 took to the lower energy);
+/// * ``network_share``: denoising's share of the network in the answer
+///   (1: its own; 0: Butterworth's; between: blended towards the filter's
+///   where the network is unsure), ``None`` for other tasks;
 /// * ``candidates``: quality mode's starts, a dict each of ``start``,
 ///   ``energy`` (after stage 3) and ``diverged``;
 /// * ``diverged``: True when any clip diverged (its best iterate was kept;
@@ -113,6 +116,11 @@ impl PyFit {
     #[getter]
     fn start(&self) -> &'static str {
         self.out.start.name()
+    }
+
+    #[getter]
+    fn network_share(&self) -> Option<f32> {
+        self.out.network_share
     }
 
     #[getter]
@@ -243,7 +251,8 @@ pub fn inbetween(
 /// Denoises ``motion`` (canonical skeleton, 30 fps, at least 2 frames).
 /// ``mode``: ``"fast"`` (the completion network, low-passed; Butterworth
 /// where the motion is unlike what it learned, ``Fit.start`` then
-/// ``"classical"``) or ``"quality"`` (stage 3 from the network's answer and
+/// ``"classical"``; blended towards Butterworth where the network is unsure,
+/// ``Fit.network_share`` its share) or ``"quality"`` (stage 3 from the network's answer and
 /// from the input low-passed at ``cutoff_hz``); ``iterations``: quality's
 /// stage-3 iterations per 90-frame clip (default the seed's 70).
 #[pyfunction]
@@ -509,6 +518,7 @@ fn fit_observations(
                     motion,
                     start: phasemp_fit::learned::Start::Classical,
                     candidates: vec![],
+                    network_share: None,
                 })
             })
             .map(|out| PyFit { out })

@@ -238,6 +238,12 @@ pub fn report(out: &FitOutput, json: Option<&Path>, seconds: f64) -> Result<()> 
             "  start: classical (Butterworth's answer: the network would move the take further than the filter does)"
         );
     }
+    if let Some(share) = out.network_share.filter(|s| *s > 0.0 && *s < 1.0) {
+        println!(
+            "  blended towards Butterworth's answer, the network's share {:.0} % (it moves the take further than the filter does)",
+            100.0 * share
+        );
+    }
     if !out.candidates.is_empty() {
         let energies: Vec<String> = out
             .candidates
@@ -277,6 +283,7 @@ pub fn report(out: &FitOutput, json: Option<&Path>, seconds: f64) -> Result<()> 
         let v = serde_json::json!({
             "frames": out.motion.frames(),
             "start": out.start.name(),
+            "network_share": out.network_share,
             "candidates": candidates,
             "seconds": seconds,
             "contacts": out.contacts.chunks(2).collect::<Vec<_>>(),

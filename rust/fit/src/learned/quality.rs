@@ -48,6 +48,7 @@ fn fast_output(motion: Motion, control: &mut Control) -> Result<FitOutput> {
         clips: vec![],
         start: Start::Network,
         candidates: vec![],
+        network_share: None,
     })
 }
 
@@ -141,20 +142,24 @@ pub fn denoise(
     check_denoise(models, motion)?;
     control.tick(0, 1)?;
     let learned = network.denoise(motion)?;
+    let share = Some(learned.network_share);
     if mode == Mode::Fast {
         let fell_back = learned.fell_back();
         let mut out = fast_output(learned.motion, control)?;
         if fell_back {
             out.start = Start::Classical;
         }
+        out.network_share = share;
         return Ok(out);
     }
     let filtered = butterworth_motion(motion, config.cutoff_hz, 4)
         .map_err(|e| FitError::Input(e.to_string()))?;
     if learned.fell_back() {
-        return pick(vec![(Start::Classical, filtered)], control, |start, c| {
+        let mut out = pick(vec![(Start::Classical, filtered)], control, |start, c| {
             denoise_from(models, motion, start, None, config, c)
-        });
+        })?;
+        out.network_share = share;
+        return Ok(out);
     }
     let anchor = network.anchor(&learned.motion);
     let mut out = pick(
@@ -165,6 +170,7 @@ pub fn denoise(
         control,
         |start, c| denoise_from(models, motion, start, anchor, config, c),
     )?;
+    out.network_share = share;
     if let Some(hz) = network.config.smooth_noisy_hz {
         // The network's own low-pass: stage 3 leaves a high-frequency residue too.
         out.motion =

@@ -125,5 +125,6 @@ pub fn denoise_from(
         clips: result.clips,
         start: crate::learned::Start::Classical,
         candidates: vec![],
+        network_share: None,
     })
 }

@@ -181,5 +181,6 @@ pub fn inbetween_from(
         clips: result.clips,
         start: crate::learned::Start::Classical,
         candidates: vec![],
+        network_share: None,
     })
 }

@@ -40,6 +40,10 @@ pub struct FitOutput {
     /// A quality fit's candidate starts and the energy stage 3 reached from
     /// each (empty otherwise).
     pub candidates: Vec<Candidate>,
+    /// Learned denoising: the network's share of the answer (1: its own, 0:
+    /// Butterworth's; between where it was blended towards the filter's,
+    /// see `learned::NetworkConfig::blend_ratio`). `None` for other fits.
+    pub network_share: Option<f32>,
 }
 
 impl FitOutput {

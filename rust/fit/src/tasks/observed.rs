@@ -254,6 +254,7 @@ pub fn fit_observed_from(
         clips: result.clips,
         start: crate::learned::Start::Classical,
         candidates: vec![],
+        network_share: None,
     })
 }
 

@@ -237,6 +237,10 @@ class Fit:
     def start(self) -> str:
         """``"network"`` or ``"classical"``: where the result came from."""
     @property
+    def network_share(self) -> float | None:
+        """Denoising: the network's share of the answer (1: its own, 0:
+        Butterworth's, between: blended where it is unsure); ``None`` otherwise."""
+    @property
     def candidates(self) -> list[dict[str, Any]]:
         """Quality mode's starts: ``start``, ``energy``, ``diverged`` each."""
 
