@@ -127,6 +127,10 @@ def test_ray_batch_matches_the_cli_batch_bit_for_bit(library: Path, tmp_path: Pa
     # Every denoised take says where its result came from (the CMU takes: Butterworth, the network unsure).
     assert {line.get("start") for line in cli_report["results"] if line["status"] == "done"} <= {"network", "classical"}
     assert all("start" in line for line in cli_report["results"] if line["status"] == "done")
+    for line in cli_report["results"]:
+        if line["status"] == "done":  # the network's share of each denoised answer
+            share = line["network_share"]
+            assert 0.0 <= share <= 1.0 and (line["start"] == "classical") == (share == 0.0)
     cli_files, ray_files = _files(cli_out), _files(ray_out)
     assert sorted(cli_files) == ["run_01.bvh", "sub/kick_03.bvh", "walk_01.bvh"]
     assert ray_files == cli_files

@@ -109,6 +109,8 @@ pub struct TakeReport {
     pub diverged: bool,
     /// Where a fit's result came from ([`crate::learned::Start`]); `None` for a conversion.
     pub start: Option<String>,
+    /// Denoising: the network's share of the answer ([`crate::FitOutput::network_share`]).
+    pub network_share: Option<f32>,
     pub seconds: f64,
 }
 
@@ -152,6 +154,11 @@ pub struct TakeLine {
     /// Where a fit's result came from: `network` or `classical`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub start: Option<String>,
+    /// Denoising: the network's share of the answer (1: its own, 0:
+    /// Butterworth's, between: blended towards the filter's), to 4 decimals
+    /// (so that the report's JSON and Python's dict hold the same number).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub network_share: Option<f64>,
     /// Wall time spent on the take.
     pub seconds: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -185,6 +192,7 @@ pub fn run_take(
         fps: None,
         diverged: false,
         start: None,
+        network_share: None,
         seconds: 0.0,
         error: None,
     };
@@ -201,6 +209,9 @@ pub fn run_take(
                 line.fps = Some(rep.fps);
                 line.diverged = rep.diverged;
                 line.start = rep.start;
+                line.network_share = rep
+                    .network_share
+                    .map(|s| (s as f64 * 1e4).round() / 1e4);
             }
             Ok(Err(e)) => {
                 line.status = TakeStatus::Failed;
@@ -261,13 +272,13 @@ pub fn process_take(
     };
     let on_canonical = retarget::retarget(&original, &map, canonical::skeleton())?;
 
-    let (written, write_unit, diverged, start) = match task {
+    let (written, write_unit, diverged, start, network_share) = match task {
         TakeTask::Convert { fps } => {
             let out = match fps {
                 Some(f) => resample(&on_canonical, *f)?,
                 None => on_canonical,
             };
-            (out, 0.01, false, None)
+            (out, 0.01, false, None, None)
         }
         TakeTask::Denoise | TakeTask::Inbetween { .. } => {
             let models = models.ok_or_else(|| {
@@ -316,7 +327,13 @@ pub fn process_take(
             let diverged = fitted.diverged();
             let back = at_rate(&fitted.motion, original.fps, original.frames())?;
             let out = retarget::retarget(&back, &map.inverse(), original.skeleton.clone())?;
-            (out, unit, diverged, Some(fitted.start.name().to_string()))
+            (
+                out,
+                unit,
+                diverged,
+                Some(fitted.start.name().to_string()),
+                fitted.network_share,
+            )
         }
     };
     write_whole(output, &written, write_unit)?;
@@ -325,6 +342,7 @@ pub fn process_take(
         fps: written.fps,
         diverged,
         start,
+        network_share,
         seconds: started.elapsed().as_secs_f64(),
     })
 }

@@ -120,6 +120,9 @@ fn line_dict<'py>(py: Python<'py>, l: &TakeLine) -> PyResult<Bound<'py, PyDict>>
     if let Some(s) = &l.start {
         d.set_item("start", s)?;
     }
+    if let Some(s) = l.network_share {
+        d.set_item("network_share", s)?;
+    }
     d.set_item("seconds", l.seconds)?;
     if let Some(e) = &l.error {
         d.set_item("error", e)?;
