@@ -186,6 +186,7 @@ def test_a_diverged_fit_warns_the_user() -> None:
 
     class FakeFit:
         motion = "the motion"
+        network_share = None
         clips = [
             {"first_frame": 0, "frames": 91, "diverged": False},
             {"first_frame": 90, "frames": 91, "diverged": True},
@@ -198,6 +199,30 @@ def test_a_diverged_fit_warns_the_user() -> None:
     quiet = jobs.Reporter()
     learned.fitted(FakeFit(), quiet)  # type: ignore[arg-type]
     assert quiet.warnings == []
+
+
+def test_a_denoise_partly_the_filter_s_tells_the_user() -> None:
+    from phasemp_blender.core import learned
+
+    class FakeFit:
+        motion = "the motion"
+        clips: list[dict[str, object]] = []
+        network_share: float | None = 0.37
+
+    reporter = jobs.Reporter()
+    learned.fitted(FakeFit(), reporter)  # type: ignore[arg-type]
+    assert reporter.warnings == [
+        "the network was unsure of this motion; the result is blended 37 % network, 63 % Butterworth filter (3 Hz)"
+    ]
+    FakeFit.network_share = 0.0
+    fell_back = jobs.Reporter()
+    learned.fitted(FakeFit(), fell_back)  # type: ignore[arg-type]
+    assert fell_back.warnings == ["the network was unsure of this motion; the result is the Butterworth filter's (3 Hz)"]
+    for share in (1.0, None):
+        FakeFit.network_share = share
+        quiet = jobs.Reporter()
+        learned.fitted(FakeFit(), quiet)  # type: ignore[arg-type]
+        assert quiet.warnings == []
 
 
 def test_bone_map_problems() -> None:

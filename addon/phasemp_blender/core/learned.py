@@ -63,13 +63,31 @@ def model(use_phase: bool = True, network: str = "") -> phasemp.Model:
         return _models[key]
 
 
+def share_note(share: float | None) -> str | None:
+    """What the user is told of a learned denoise of which the network gave
+    only ``share`` (``Fit.network_share``; None: not a learned denoise): the
+    rest is the Butterworth filter's, where the network was unsure."""
+    if share is None or share >= 0.995:
+        return None
+    if share <= 0.005:
+        return "the network was unsure of this motion; the result is the Butterworth filter's (3 Hz)"
+    return (
+        f"the network was unsure of this motion; the result is blended {round(100 * share)} % network, "
+        f"{round(100 * (1 - share))} % Butterworth filter (3 Hz)"
+    )
+
+
 def fitted(fit: phasemp.Fit, progress: Callable[[float], None] | None) -> phasemp.Motion:
     """The motion of ``fit``; when a clip of it diverged (its best iterate was
-    kept), a warning for the user goes to ``progress`` (a :class:`jobs.Reporter`)."""
+    kept), or a denoise is partly the classical filter's (:func:`share_note`),
+    a warning for the user goes to ``progress`` (a :class:`jobs.Reporter`)."""
     bad = [c for c in fit.clips if c["diverged"]]
     if bad:
         spans = ", ".join(f"frames {c['first_frame']}–{c['first_frame'] + c['frames'] - 1}" for c in bad)
         jobs.warn(progress, f"the fit diverged at 30-fps {spans} (the best iterate was kept; check those frames)")
+    note = share_note(fit.network_share)
+    if note is not None:
+        jobs.warn(progress, note)
     return fit.motion
 
 

@@ -130,7 +130,14 @@ pub fn inbetween(
 }
 
 /// Denoises `motion` (≥ 2 frames). Where the network is unsure it falls
-/// back to the classical filter, and quality mode has one start.
+/// back to the classical filter, and quality mode has one start. Quality
+/// runs stage 3 only where the network is unsure (its share below 1,
+/// [`super::network::Denoised::network_share`]); where it is sure, its answer is
+/// quality's too: stage 3 from it made 167 of val's 180 jitter windows
+/// worse (whole val 11.19 → 13.36 mm, `phasemp eval denoise --variant
+/// jitter --method completion,quality --iterations 35`, network e73d547),
+/// and the 13 it improved are the unseen style's, where the network blends
+/// towards the filter.
 pub fn denoise(
     models: &Models,
     network: &Network,
@@ -143,7 +150,7 @@ pub fn denoise(
     control.tick(0, 1)?;
     let learned = network.denoise(motion)?;
     let share = Some(learned.network_share);
-    if mode == Mode::Fast {
+    if mode == Mode::Fast || learned.network_share >= 1.0 {
         let fell_back = learned.fell_back();
         let mut out = fast_output(learned.motion, control)?;
         if fell_back {
