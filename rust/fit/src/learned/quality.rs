@@ -13,6 +13,7 @@
 
 use phasemp_completion::contact::{contacts, plant_feet, PlantConfig};
 use phasemp_eval::baselines::butterworth_motion;
+use phasemp_motion::blend::blend_global;
 use phasemp_motion::Motion;
 
 use super::network::Network;
@@ -183,6 +184,10 @@ pub fn denoise(
         out.motion =
             butterworth_motion(&out.motion, hz, 4).map_err(|e| FitError::Input(e.to_string()))?;
     }
+    // Stage 3 takes the filter's part of the fast answer: as much of the
+    // network's answer is kept as the network is sure of.
+    out.motion = blend_global(&learned.motion, &out.motion, 1.0 - learned.network_share)
+        .map_err(|e| FitError::Input(e.to_string()))?;
     Ok(out)
 }
 
