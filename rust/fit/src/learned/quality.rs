@@ -133,12 +133,15 @@ pub fn inbetween(
 /// Denoises `motion` (≥ 2 frames). Where the network is unsure it falls
 /// back to the classical filter, and quality mode has one start. Quality
 /// runs stage 3 only where the network is unsure (its share below 1,
-/// [`super::network::Denoised::network_share`]); where it is sure, its answer is
-/// quality's too: stage 3 from it made 167 of val's 180 jitter windows
-/// worse (whole val 11.19 → 13.36 mm, `phasemp eval denoise --variant
-/// jitter --method completion,quality --iterations 35`, network e73d547),
-/// and the 13 it improved are the unseen style's, where the network blends
-/// towards the filter.
+/// [`super::network::Denoised::network_share`]), and its result takes the
+/// filter's part of the fast answer (by [`blend_global`]): where the network
+/// is sure, its answer is quality's too. Stage 3 from it made 167 of val's
+/// 180 jitter windows worse (whole val 11.19 → 13.36 mm, network e73d547,
+/// `phasemp eval denoise --variant jitter --method completion,quality
+/// --iterations 35`); with both rules whole val jitter / spikes 11.14 /
+/// 15.12 mm (fast 11.19 / 15.15), the unseen style (dataset-1) 14.55 /
+/// 22.19 (fast 15.30 / 23.22; stage 3 on unsure windows alone, kept whole,
+/// 11.65 / 16.09 and 14.70 / 22.65).
 pub fn denoise(
     models: &Models,
     network: &Network,
