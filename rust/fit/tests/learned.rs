@@ -286,3 +286,46 @@ fn fast_denoising_of_the_unseen_style_is_no_worse_than_butterworth() {
         "network {ours} m, Butterworth {filter} m"
     );
 }
+
+/// Quality's denoise runs stage 3 only where the network is unsure: where it
+/// is sure (a share of 1) quality's answer is fast's bit for bit, with no
+/// candidates; where it falls back, stage 3 refines the filter's answer.
+#[test]
+fn quality_denoising_refines_only_where_the_network_is_unsure() {
+    use phasemp_eval::corruption::jitter;
+    use phasemp_fit::DenoiseConfig;
+    use rand::SeedableRng;
+    let motion = sample(0, 120);
+    let noisy = jitter(&motion, &mut rand_chacha::ChaCha8Rng::seed_from_u64(0));
+    let mut config = DenoiseConfig::default();
+    config.stage3.schedule.warm_iterations = 4;
+    config.stage3.schedule.latent_iterations = 5;
+    config.stage3.schedule.joint_iterations = 4;
+    let mut models = Models::embedded(Shipped::Phase).unwrap();
+    let run = |models: &Models, mode: Mode| {
+        quality::denoise(models, &models.network, &noisy, mode, &config, &mut Control::none())
+            .unwrap()
+    };
+    // Sure: no fall-back at all.
+    models.network.config.fallback_ratio = None;
+    let fast = run(&models, Mode::Fast);
+    let sure = run(&models, Mode::Quality);
+    assert_eq!(fast.network_share, Some(1.0));
+    assert_eq!(sure.network_share, Some(1.0));
+    assert_eq!(sure.motion.rotations, fast.motion.rotations);
+    assert_eq!(sure.motion.translations, fast.motion.translations);
+    assert!(sure.candidates.is_empty() && sure.clips.is_empty());
+    // Unsure of anything: the filter's answer, refined by stage 3.
+    models.network.config.fallback_ratio = Some(0.0);
+    models.network.config.blend_ratio = None;
+    let unsure = run(&models, Mode::Quality);
+    assert_eq!(unsure.network_share, Some(0.0));
+    assert_eq!(unsure.start, Start::Classical);
+    assert_eq!(unsure.candidates.len(), 1);
+    assert!(!unsure.clips.is_empty());
+    let (got, noise) = (
+        mean_joint_error(&unsure.motion, &motion),
+        mean_joint_error(&noisy, &motion),
+    );
+    assert!(got < 0.8 * noise, "refined {got} m, noisy input {noise} m");
+}
