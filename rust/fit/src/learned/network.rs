@@ -66,6 +66,11 @@ pub struct NetworkConfig {
     /// and poses of every frame) with this weight, relative to an
     /// observation's 1 (0: not at all).
     pub anchor_weight: f32,
+    /// Quality mode's in-betweens and fills of noisy 3D positions (occlusion,
+    /// gaps) keep this share of the network's answer, blended ([`blend_global`])
+    /// with stage 3's result (0: stage 3's result as it is); trackers and
+    /// keypoints keep stage 3's result (see [`QUALITY_KEEP`]).
+    pub quality_keep: f32,
     /// In-betweens and denoising average the network's completion with that
     /// of the observation's mirror image ([`Completer::complete_mirror_averaged`];
     /// on whole val with network 2678c32: keys K = 15 / 30 13.71 → 13.31 /
@@ -110,6 +115,15 @@ pub const REFINE_NOISY_WEIGHT: f32 = 0.1;
 /// The default of [`NetworkConfig::refine_rate`], radians.
 pub const REFINE_RATE: f32 = 0.01;
 
+/// The default of [`NetworkConfig::quality_keep`]. Stage 3 from the
+/// network's start moves each window by 1–3 % either way, and the two answers'
+/// errors are not the same: on the dumps of whole val (network e73d547, 35
+/// iterations) the position mean of the two at stage 3's share 0 / 0.3 / 0.5 /
+/// 0.7 / 1 gives keys K = 30 21.06 / 20.95 / 20.92 / 20.94 / 21.06 mm, the
+/// lower body (all joints) 14.74 / 14.63 / 14.62 / 14.64 / 14.81; sparse
+/// trackers 13.59 / 13.27 / 13.12 / 13.03 / 12.99 (stage 3's whole is best).
+pub const QUALITY_KEEP: f32 = 0.5;
+
 /// The default of [`NetworkConfig::anchor_weight`] (keys K = 30, val's first
 /// 20 windows, 35 iterations: MPJPE 45.40 / 44.56 / 44.55 / 45.49 / 46.40 /
 /// 46.18 mm at 0.01 / 0.02 / 0.03 / 0.1 / 0.3 / 1, the network alone 46.58).
@@ -129,6 +143,7 @@ impl Default for NetworkConfig {
             refine_rate: REFINE_RATE,
             plant: Some(PlantConfig::default()),
             anchor_weight: ANCHOR_WEIGHT,
+            quality_keep: QUALITY_KEEP,
             mirror_average: true,
         }
     }
@@ -222,13 +237,7 @@ impl Network {
         if let Some(plant) = &self.config.plant {
             plant_feet(&mut out, known, plant);
         }
-        let n = out.joints();
-        for (k, _) in known.iter().enumerate().filter(|(_, k)| **k) {
-            out.translations[k * n..(k + 1) * n]
-                .copy_from_slice(&motion.translations[k * n..(k + 1) * n]);
-            out.rotations[k * n..(k + 1) * n]
-                .copy_from_slice(&motion.rotations[k * n..(k + 1) * n]);
-        }
+        put_keys(&mut out, motion, known);
         Ok(out)
     }
 
@@ -383,6 +392,17 @@ pub fn network_share(ratio: f32, blend_from: Option<f32>, fall_back: f32) -> f32
                 1.0
             }
         }
+    }
+}
+
+/// The frames of `motion` where `known` is set copied into `out` bit for bit
+/// (the same skeleton and frames).
+pub(crate) fn put_keys(out: &mut Motion, motion: &Motion, known: &[bool]) {
+    let n = out.joints();
+    for (k, _) in known.iter().enumerate().filter(|(_, k)| **k) {
+        out.translations[k * n..(k + 1) * n]
+            .copy_from_slice(&motion.translations[k * n..(k + 1) * n]);
+        out.rotations[k * n..(k + 1) * n].copy_from_slice(&motion.rotations[k * n..(k + 1) * n]);
     }
 }
 

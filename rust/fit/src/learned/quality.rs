@@ -16,7 +16,7 @@ use phasemp_eval::baselines::butterworth_motion;
 use phasemp_motion::blend::blend_global;
 use phasemp_motion::Motion;
 
-use super::network::Network;
+use super::network::{put_keys, Network};
 use super::{Mode, Start};
 use crate::control::Control;
 use crate::energy::Observations;
@@ -51,6 +51,16 @@ fn fast_output(motion: Motion, control: &mut Control) -> Result<FitOutput> {
         candidates: vec![],
         network_share: None,
     })
+}
+
+/// Stage 3's `refined` result keeping the share `keep` of the network's
+/// `answer` ([`super::NetworkConfig::quality_keep`]); keys come back only to
+/// rounding (the caller puts them back).
+fn keep_network(answer: &Motion, refined: &Motion, keep: f32) -> Result<Motion> {
+    if keep <= 0.0 {
+        return Ok(refined.clone());
+    }
+    blend_global(refined, answer, keep).map_err(|e| FitError::Input(e.to_string()))
 }
 
 /// Runs `fit` from each start, `control` reporting over all of them, and
@@ -123,6 +133,8 @@ pub fn inbetween(
         control,
         |start, c| inbetween_from(models, motion, keys, start, anchor, config, c),
     )?;
+    out.motion = keep_network(&learned, &out.motion, network.config.quality_keep)?;
+    put_keys(&mut out.motion, motion, &known);
     if let Some(plant) = &network.config.plant {
         // Stage 3 lets planted feet drift again; the keys stay as they are.
         plant_feet(&mut out.motion, &known, plant);
@@ -226,6 +238,9 @@ pub fn fit_observed(
         control,
         |start, c| fit_observed_from(models, obs, fps, start, anchor, config, c),
     )?;
+    if noisy && obs.keypoints.is_none() {
+        out.motion = keep_network(&learned, &out.motion, network.config.quality_keep)?;
+    }
     // The network's own last pass: stage 3 meets what is observed less closely
     // than stage 1's energy does.
     out.motion = network.refined(out.motion, obs, noisy)?;
