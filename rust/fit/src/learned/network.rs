@@ -68,8 +68,8 @@ pub struct NetworkConfig {
     pub anchor_weight: f32,
     /// Quality mode's in-betweens and fills of noisy 3D positions (occlusion,
     /// gaps) keep this share of the network's answer, blended ([`blend_global`])
-    /// with stage 3's result (0: stage 3's result as it is); trackers and
-    /// keypoints keep stage 3's result (see [`QUALITY_KEEP`]).
+    /// with stage 3's result (0: stage 3's result as it is, the default);
+    /// trackers and keypoints keep stage 3's result (see [`QUALITY_KEEP`]).
     pub quality_keep: f32,
     /// In-betweens and denoising average the network's completion with that
     /// of the observation's mirror image ([`Completer::complete_mirror_averaged`];
@@ -115,14 +115,17 @@ pub const REFINE_NOISY_WEIGHT: f32 = 0.1;
 /// The default of [`NetworkConfig::refine_rate`], radians.
 pub const REFINE_RATE: f32 = 0.01;
 
-/// The default of [`NetworkConfig::quality_keep`]. Stage 3 from the
-/// network's start moves each window by 1–3 % either way, and the two answers'
-/// errors are not the same: on the dumps of whole val (network e73d547, 35
-/// iterations) the position mean of the two at stage 3's share 0 / 0.3 / 0.5 /
-/// 0.7 / 1 gives keys K = 30 21.06 / 20.95 / 20.92 / 20.94 / 21.06 mm, the
-/// lower body (all joints) 14.74 / 14.63 / 14.62 / 14.64 / 14.81; sparse
-/// trackers 13.59 / 13.27 / 13.12 / 13.03 / 12.99 (stage 3's whole is best).
-pub const QUALITY_KEEP: f32 = 0.5;
+/// The default of [`NetworkConfig::quality_keep`]: none yet. Stage 3 from
+/// the network's start moves each window by 1–3 % either way; on the dumps of
+/// whole val (network e73d547, 35 iterations) the position mean of the two at
+/// stage 3's share 0 / 0.3 / 0.5 / 0.7 / 1 gives keys K = 30 21.06 / 20.95 /
+/// 20.92 / 20.94 / 21.06 mm. Measured with `phasemp eval --method quality
+/// --quality-keep 0.5` (against 0 and the network alone): keys K = 30 whole
+/// val 20.93 (21.06, 21.06), dataset-1 45.98 (45.39, 47.94); lower body,
+/// occluded joints, 29.32 (29.59, 28.81). Half the unseen style's gain for a
+/// 0.6 % one on the rest, and the occluded joints still behind the network:
+/// not the default until every task is measured with it.
+pub const QUALITY_KEEP: f32 = 0.0;
 
 /// The default of [`NetworkConfig::anchor_weight`] (keys K = 30, val's first
 /// 20 windows, 35 iterations: MPJPE 45.40 / 44.56 / 44.55 / 45.49 / 46.40 /
