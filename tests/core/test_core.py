@@ -218,6 +218,12 @@ def test_a_denoise_partly_the_filter_s_tells_the_user() -> None:
     fell_back = jobs.Reporter()
     learned.fitted(FakeFit(), fell_back)  # type: ignore[arg-type]
     assert fell_back.warnings == ["the network was unsure of this motion; the result is the Butterworth filter's (3 Hz)"]
+    FakeFit.network_share = 0.61
+    refined = jobs.Reporter()
+    learned.fitted(FakeFit(), refined, "quality")  # type: ignore[arg-type]
+    assert refined.warnings == [
+        "the network was unsure of this motion (61 % of the result is its own); PhaseMP's optimisation refined the rest"
+    ]
     for share in (1.0, None):
         FakeFit.network_share = share
         quiet = jobs.Reporter()

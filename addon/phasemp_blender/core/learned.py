@@ -63,12 +63,18 @@ def model(use_phase: bool = True, network: str = "") -> phasemp.Model:
         return _models[key]
 
 
-def share_note(share: float | None) -> str | None:
+def share_note(share: float | None, mode: str = "fast") -> str | None:
     """What the user is told of a learned denoise of which the network gave
-    only ``share`` (``Fit.network_share``; None: not a learned denoise): the
-    rest is the Butterworth filter's, where the network was unsure."""
+    only ``share`` (``Fit.network_share``; None: not a learned denoise): in
+    fast mode the rest is the Butterworth filter's, in quality mode PhaseMP's
+    optimisation refines it."""
     if share is None or share >= 0.995:
         return None
+    if mode == "quality":
+        return (
+            f"the network was unsure of this motion ({round(100 * share)} % of the result is its own); "
+            "PhaseMP's optimisation refined the rest"
+        )
     if share <= 0.005:
         return "the network was unsure of this motion; the result is the Butterworth filter's (3 Hz)"
     return (
@@ -77,7 +83,7 @@ def share_note(share: float | None) -> str | None:
     )
 
 
-def fitted(fit: phasemp.Fit, progress: Callable[[float], None] | None) -> phasemp.Motion:
+def fitted(fit: phasemp.Fit, progress: Callable[[float], None] | None, mode: str = "fast") -> phasemp.Motion:
     """The motion of ``fit``; when a clip of it diverged (its best iterate was
     kept), or a denoise is partly the classical filter's (:func:`share_note`),
     a warning for the user goes to ``progress`` (a :class:`jobs.Reporter`)."""
@@ -85,7 +91,7 @@ def fitted(fit: phasemp.Fit, progress: Callable[[float], None] | None) -> phasem
     if bad:
         spans = ", ".join(f"frames {c['first_frame']}–{c['first_frame'] + c['frames'] - 1}" for c in bad)
         jobs.warn(progress, f"the fit diverged at 30-fps {spans} (the best iterate was kept; check those frames)")
-    note = share_note(fit.network_share)
+    note = share_note(fit.network_share, mode)
     if note is not None:
         jobs.warn(progress, note)
     return fit.motion
@@ -138,7 +144,7 @@ def denoise(
                 m, mode=how.mode, model=model(how.use_phase, how.network), iterations=how.iterations,
                 progress=progress, cancel=cancel,
             ),
-            progress,
+            progress, how.mode,
         ),
     )
 
