@@ -121,8 +121,9 @@ pub const REFINE_RATE: f32 = 0.01;
 /// stage 3's share 0 / 0.3 / 0.5 / 0.7 / 1 gives keys K = 30 21.06 / 20.95 /
 /// 20.92 / 20.94 / 21.06 mm. Measured with `phasemp eval --method quality
 /// --quality-keep 0.5` (against 0 and the network alone): keys K = 30 whole
-/// val 20.93 (21.06, 21.06), dataset-1 45.98 (45.39, 47.94); lower body,
-/// occluded joints, 29.32 (29.59, 28.81). Half the unseen style's gain for a
+/// val 20.93 (21.06, 21.06), dataset-1 45.98 (45.39, 47.94); K = 15 12.78
+/// (13.00, 12.82); lower body, occluded joints, 29.32 (29.59, 28.81); gap 30
+/// 28.96 (29.08, 28.40). Half the unseen style's gain for a
 /// 0.6 % one on the rest, and the occluded joints still behind the network:
 /// not the default until every task is measured with it.
 pub const QUALITY_KEEP: f32 = 0.0;
