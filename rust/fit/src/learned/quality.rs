@@ -56,11 +56,11 @@ fn fast_output(motion: Motion, control: &mut Control) -> Result<FitOutput> {
 /// Stage 3's `refined` result keeping the share `keep` of the network's
 /// `answer` ([`super::NetworkConfig::quality_keep`]); keys come back only to
 /// rounding (the caller puts them back).
-fn keep_network(answer: &Motion, refined: &Motion, keep: f32) -> Result<Motion> {
+fn keep_network(answer: &Motion, refined: Motion, keep: f32) -> Result<Motion> {
     if keep <= 0.0 {
-        return Ok(refined.clone());
+        return Ok(refined);
     }
-    blend_global(refined, answer, keep).map_err(|e| FitError::Input(e.to_string()))
+    Ok(blend_global(&refined, answer, keep)?)
 }
 
 /// Runs `fit` from each start, `control` reporting over all of them, and
@@ -133,7 +133,7 @@ pub fn inbetween(
         control,
         |start, c| inbetween_from(models, motion, keys, start, anchor, config, c),
     )?;
-    out.motion = keep_network(&learned, &out.motion, network.config.quality_keep)?;
+    out.motion = keep_network(&learned, out.motion, network.config.quality_keep)?;
     put_keys(&mut out.motion, motion, &known);
     if let Some(plant) = &network.config.plant {
         // Stage 3 lets planted feet drift again; the keys stay as they are.
@@ -201,8 +201,7 @@ pub fn denoise(
     }
     // Stage 3 takes the filter's part of the fast answer: as much of the
     // network's answer is kept as the network is sure of.
-    out.motion = blend_global(&learned.motion, &out.motion, 1.0 - learned.network_share)
-        .map_err(|e| FitError::Input(e.to_string()))?;
+    out.motion = blend_global(&learned.motion, &out.motion, 1.0 - learned.network_share)?;
     Ok(out)
 }
 
@@ -239,7 +238,7 @@ pub fn fit_observed(
         |start, c| fit_observed_from(models, obs, fps, start, anchor, config, c),
     )?;
     if noisy && obs.keypoints.is_none() {
-        out.motion = keep_network(&learned, &out.motion, network.config.quality_keep)?;
+        out.motion = keep_network(&learned, out.motion, network.config.quality_keep)?;
     }
     // The network's own last pass: stage 3 meets what is observed less closely
     // than stage 1's energy does.
