@@ -256,6 +256,61 @@ fn quality_on_sparse_trackers_meets_them_and_is_nearer_the_capture_than_stage_1(
     );
 }
 
+/// Quality's fills of noisy markers are the network's answer by default (no
+/// stage 3); with a share below 1 stage 3 runs from both starts and its result
+/// is blended in.
+#[test]
+fn quality_fills_of_noisy_markers_keep_the_network_s_share() {
+    let models = Models::embedded(Shipped::Phase).unwrap();
+    let motion = sample(30, 64);
+    let n = motion.joints();
+    let legs = 13..21;
+    let truth = motion.global_positions();
+    let mut obs = Observations::empty(motion.frames());
+    for (k, p) in truth.iter().enumerate() {
+        if !legs.contains(&(k % n)) {
+            let wobble = 0.004 * ((k * 7919 % 13) as f32 / 6.0 - 1.0);
+            obs.positions[k] = *p + glam::Vec3::splat(wobble);
+            obs.weights[k] = 1.0;
+        }
+    }
+    let mut config = ObservedConfig::for_task(ObservedTask::Fill);
+    config.stage3.schedule.warm_iterations = 3;
+    config.stage3.schedule.latent_iterations = 3;
+    config.stage3.schedule.joint_iterations = 3;
+    let run = |network: &learned::Network, mode| {
+        learned::fit_observed(
+            &models,
+            network,
+            &obs,
+            30.0,
+            true,
+            mode,
+            &config,
+            &mut Control::none(),
+        )
+        .unwrap()
+    };
+    let fast = run(&models.network, Mode::Fast);
+    let quality = run(&models.network, Mode::Quality);
+    assert_eq!(quality.motion.rotations, fast.motion.rotations);
+    assert_eq!(quality.motion.translations, fast.motion.translations);
+    assert!(quality.candidates.is_empty() && quality.clips.is_empty());
+
+    let mut stage3 = models.network.clone();
+    stage3.config.quality_keep_fills = 0.0;
+    let alone = run(&stage3, Mode::Quality);
+    assert_eq!(alone.candidates.len(), 2);
+    let mut half = models.network.clone();
+    half.config.quality_keep_fills = 0.5;
+    let blended = run(&half, Mode::Quality);
+    // Half of each: nearer to each of the two than they are to each other.
+    let apart = mean_joint_error(&alone.motion, &fast.motion);
+    assert!(apart > 1e-4, "stage 3 moved the answer by {apart} m");
+    assert!(mean_joint_error(&blended.motion, &fast.motion) < 0.75 * apart);
+    assert!(mean_joint_error(&blended.motion, &alone.motion) < 0.75 * apart);
+}
+
 #[test]
 fn modes_parse_and_unknown_ones_are_typed_errors() {
     assert_eq!("fast".parse::<Mode>().unwrap(), Mode::Fast);

@@ -66,11 +66,16 @@ pub struct NetworkConfig {
     /// and poses of every frame) with this weight, relative to an
     /// observation's 1 (0: not at all).
     pub anchor_weight: f32,
-    /// Quality mode's in-betweens and fills of noisy 3D positions (occlusion,
-    /// gaps) keep this share of the network's answer, blended ([`blend_global`])
-    /// with stage 3's result (0: stage 3's result as it is, the default);
-    /// trackers and keypoints keep stage 3's result (see [`QUALITY_KEEP`]).
+    /// Quality mode's in-betweens keep this share of the network's answer,
+    /// blended ([`blend_global`]) with stage 3's result (0: stage 3's result
+    /// as it is; see [`QUALITY_KEEP`]).
     pub quality_keep: f32,
+    /// The same for quality mode's fills of noisy 3D positions (occlusion,
+    /// gaps): stage 3's result, refined towards the markers, blended with the
+    /// network's answer (1, the default: the network's answer, no stage 3;
+    /// see [`QUALITY_KEEP_FILLS`]). Trackers and keypoints keep stage 3's
+    /// result.
+    pub quality_keep_fills: f32,
     /// In-betweens and denoising average the network's completion with that
     /// of the observation's mirror image ([`Completer::complete_mirror_averaged`];
     /// on whole val with network 2678c32: keys K = 15 / 30 13.71 → 13.31 /
@@ -115,18 +120,24 @@ pub const REFINE_NOISY_WEIGHT: f32 = 0.1;
 /// The default of [`NetworkConfig::refine_rate`], radians.
 pub const REFINE_RATE: f32 = 0.01;
 
-/// The default of [`NetworkConfig::quality_keep`]: none yet. Stage 3 from
-/// the network's start moves each window by 1–3 % either way; on the dumps of
+/// The default of [`NetworkConfig::quality_keep`]. Stage 3 from the
+/// network's start moves each window by 1–3 % either way; on the dumps of
 /// whole val (network e73d547, 35 iterations) the position mean of the two at
 /// stage 3's share 0 / 0.3 / 0.5 / 0.7 / 1 gives keys K = 30 21.06 / 20.95 /
 /// 20.92 / 20.94 / 21.06 mm. Measured with `phasemp eval --method quality
 /// --quality-keep 0.5` (against 0 and the network alone): keys K = 30 whole
 /// val 20.93 (21.06, 21.06), dataset-1 45.98 (45.39, 47.94); K = 15 12.78
-/// (13.00, 12.82); lower body, occluded joints, 29.32 (29.59, 28.81); gap 30
-/// 28.96 (29.08, 28.40). Half the unseen style's gain for a
-/// 0.6 % one on the rest, and the occluded joints still behind the network:
-/// not the default until every task is measured with it.
-pub const QUALITY_KEEP: f32 = 0.0;
+/// (13.00, 12.82); transition T = 30 L2P 1.12 (1.14, 1.12).
+pub const QUALITY_KEEP: f32 = 0.5;
+
+/// The default of [`NetworkConfig::quality_keep_fills`]: the network's
+/// answer. On the dumps of whole val's lower body (network e73d547), the
+/// occluded joints' error of the mean of the network's answer and quality's
+/// rises with stage 3's share, 28.81 / 28.87 / 28.99 / 29.17 / 29.57 mm at 0 /
+/// 0.3 / 0.5 / 0.7 / 1 (picking the better per window, an oracle, 28.74);
+/// quality on val's dataset-1 lower body 91.13 against 90.88, gap 30 29.08
+/// against 28.40.
+pub const QUALITY_KEEP_FILLS: f32 = 1.0;
 
 /// The default of [`NetworkConfig::anchor_weight`] (keys K = 30, val's first
 /// 20 windows, 35 iterations: MPJPE 45.40 / 44.56 / 44.55 / 45.49 / 46.40 /
@@ -148,6 +159,7 @@ impl Default for NetworkConfig {
             plant: Some(PlantConfig::default()),
             anchor_weight: ANCHOR_WEIGHT,
             quality_keep: QUALITY_KEEP,
+            quality_keep_fills: QUALITY_KEEP_FILLS,
             mirror_average: true,
         }
     }

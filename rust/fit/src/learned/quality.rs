@@ -54,7 +54,8 @@ fn fast_output(motion: Motion, control: &mut Control) -> Result<FitOutput> {
 }
 
 /// Stage 3's `refined` result keeping the share `keep` of the network's
-/// `answer` ([`super::NetworkConfig::quality_keep`]); keys come back only to
+/// `answer` ([`super::NetworkConfig::quality_keep`],
+/// [`super::NetworkConfig::quality_keep_fills`]); keys come back only to
 /// rounding (the caller puts them back).
 fn keep_network(answer: &Motion, refined: Motion, keep: f32) -> Result<Motion> {
     if keep <= 0.0 {
@@ -219,7 +220,13 @@ pub fn fit_observed(
 ) -> Result<FitOutput> {
     check_fit_observed(models, obs, fps)?;
     control.tick(0, 1)?;
-    if mode == Mode::Fast {
+    // Fills of noisy markers keep this share of the network's answer.
+    let keep = if noisy && obs.keypoints.is_none() {
+        network.config.quality_keep_fills
+    } else {
+        0.0
+    };
+    if mode == Mode::Fast || keep >= 1.0 {
         let learned = network.observed(obs, fps, noisy)?;
         return fast_output(learned, control);
     }
@@ -237,11 +244,9 @@ pub fn fit_observed(
         control,
         |start, c| fit_observed_from(models, obs, fps, start, anchor, config, c),
     )?;
-    if noisy && obs.keypoints.is_none() {
-        out.motion = keep_network(&learned, out.motion, network.config.quality_keep)?;
-    }
     // The network's own last pass: stage 3 meets what is observed less closely
-    // than stage 1's energy does.
+    // than stage 1's energy does. The network's answer had it already.
     out.motion = network.refined(out.motion, obs, noisy)?;
+    out.motion = keep_network(&learned, out.motion, keep)?;
     Ok(out)
 }

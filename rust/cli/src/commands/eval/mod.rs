@@ -130,10 +130,14 @@ pub struct Args {
     /// answer, relative to an observation's 1 (0: not at all).
     #[arg(long, value_name = "W", default_value_t = phasemp_fit::learned::network::ANCHOR_WEIGHT)]
     pub quality_anchor: f32,
-    /// `quality`: the share of the network's answer its in-betweens and fills
-    /// of noisy positions keep beside stage 3's result (0: stage 3's alone).
+    /// `quality`: the share of the network's answer its in-betweens keep
+    /// beside stage 3's result (0: stage 3's alone).
     #[arg(long, value_name = "SHARE", default_value_t = phasemp_fit::learned::network::QUALITY_KEEP)]
     pub quality_keep: f32,
+    /// `quality`: the same for its fills of noisy positions (occlusion, gaps;
+    /// 1: the network's answer, no stage 3).
+    #[arg(long, value_name = "SHARE", default_value_t = phasemp_fit::learned::network::QUALITY_KEEP_FILLS)]
+    pub quality_keep_fills: f32,
     /// The completion methods' in-betweens and denoising average the network's
     /// completion with that of its mirror image (`false`: one completion).
     #[arg(long, value_name = "BOOL", default_value_t = phasemp_fit::learned::network::NetworkConfig::default().mirror_average, action = clap::ArgAction::Set)]
@@ -289,6 +293,7 @@ pub fn run(a: Args) -> Result<()> {
             completion_plant_speed: a.completion_plant_speed,
             quality_anchor: a.quality_anchor,
             quality_keep: a.quality_keep,
+            quality_keep_fills: a.quality_keep_fills,
             completion_mirror: a.completion_mirror,
             data: &a.data,
             train_list: &a.train_list,
