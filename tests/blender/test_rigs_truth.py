@@ -13,7 +13,7 @@ clean clip's, in centimetres:
   the run);
 * 2° of jitter on every rotation and 1 cm on the hips: the learned smooth
   must come within 0.9 × the add-on's Butterworth in fast mode and 0.85 × in
-  quality mode (measured 0.83 × in both; the walk is of the style the
+  quality mode (measured 0.83 × and 0.81 ×; the walk is of the style the
   network did not see in training, and the issue's aim of 0.7 × is not
   reached).
 
