@@ -73,9 +73,11 @@ pub struct NetworkConfig {
     /// The same for quality mode's fills of noisy 3D positions (occlusion,
     /// gaps): stage 3's result, refined towards the markers, blended with the
     /// network's answer (1, the default: the network's answer, no stage 3;
-    /// see [`QUALITY_KEEP_FILLS`]). Trackers and keypoints keep stage 3's
-    /// result.
+    /// see [`QUALITY_KEEP_FILLS`]). Trackers keep stage 3's result.
     pub quality_keep_fills: f32,
+    /// The same for quality mode's lift of 2D keypoints (video; see
+    /// [`QUALITY_KEEP_LIFT`]).
+    pub quality_keep_lift: f32,
     /// In-betweens and denoising average the network's completion with that
     /// of the observation's mirror image ([`Completer::complete_mirror_averaged`];
     /// on whole val with network 2678c32: keys K = 15 / 30 13.71 → 13.31 /
@@ -139,6 +141,17 @@ pub const QUALITY_KEEP: f32 = 0.5;
 /// against 28.40.
 pub const QUALITY_KEEP_FILLS: f32 = 1.0;
 
+/// The default of [`NetworkConfig::quality_keep_lift`]. On the dumps of val's
+/// video protocol (shipped network, 35 iterations) the root-relative error
+/// of the mean of the network's answer and quality's at stage 3's share 0 /
+/// 0.2 / 0.3 / 0.4 / 0.5 / 1: whole val 59.71 / 58.89 / 58.53 / 58.20 / 57.91 /
+/// 56.94 mm, its dataset-1 part (the unseen style) 67.91 / 67.67 / 67.74 /
+/// 67.93 / 68.25 / 71.00. Measured (`phasemp eval video --method quality
+/// --quality-keep-lift S --part dataset-1`, the blend of rotations): 68.01 /
+/// 67.86 / 67.81 at S = 0.7 / 0.8 / 0.9 against the network's 67.91; 0.8 is
+/// the smallest share measured that leaves the unseen style no worse.
+pub const QUALITY_KEEP_LIFT: f32 = 0.8;
+
 /// The default of [`NetworkConfig::anchor_weight`] (keys K = 30, val's first
 /// 20 windows, 35 iterations: MPJPE 45.40 / 44.56 / 44.55 / 45.49 / 46.40 /
 /// 46.18 mm at 0.01 / 0.02 / 0.03 / 0.1 / 0.3 / 1, the network alone 46.58).
@@ -160,6 +173,7 @@ impl Default for NetworkConfig {
             anchor_weight: ANCHOR_WEIGHT,
             quality_keep: QUALITY_KEEP,
             quality_keep_fills: QUALITY_KEEP_FILLS,
+            quality_keep_lift: QUALITY_KEEP_LIFT,
             mirror_average: true,
         }
     }

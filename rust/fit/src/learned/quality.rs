@@ -55,7 +55,8 @@ fn fast_output(motion: Motion, control: &mut Control) -> Result<FitOutput> {
 
 /// Stage 3's `refined` result keeping the share `keep` of the network's
 /// `answer` ([`super::NetworkConfig::quality_keep`],
-/// [`super::NetworkConfig::quality_keep_fills`]); keys come back only to
+/// [`super::NetworkConfig::quality_keep_fills`],
+/// [`super::NetworkConfig::quality_keep_lift`]); keys come back only to
 /// rounding (the caller puts them back).
 fn keep_network(answer: &Motion, refined: Motion, keep: f32) -> Result<Motion> {
     if keep <= 0.0 {
@@ -220,8 +221,11 @@ pub fn fit_observed(
 ) -> Result<FitOutput> {
     check_fit_observed(models, obs, fps)?;
     control.tick(0, 1)?;
-    // Fills of noisy markers keep this share of the network's answer.
-    let keep = if noisy && obs.keypoints.is_none() {
+    // The share of the network's answer kept: fills of noisy markers and
+    // lifts of keypoints keep some; trackers none.
+    let keep = if obs.keypoints.is_some() {
+        network.config.quality_keep_lift
+    } else if noisy {
         network.config.quality_keep_fills
     } else {
         0.0

@@ -65,6 +65,7 @@ pub(super) struct FitTuning<'a> {
     pub(super) quality_anchor: f32,
     pub(super) quality_keep: f32,
     pub(super) quality_keep_fills: f32,
+    pub(super) quality_keep_lift: f32,
     pub(super) completion_mirror: bool,
     /// The matching database's clips (`match`): the training split.
     pub(super) data: &'a Path,
@@ -217,6 +218,7 @@ fn network(name: &str, tuning: FitTuning<'_>) -> Result<Network> {
     c.anchor_weight = tuning.quality_anchor;
     c.quality_keep = tuning.quality_keep.clamp(0.0, 1.0);
     c.quality_keep_fills = tuning.quality_keep_fills.clamp(0.0, 1.0);
+    c.quality_keep_lift = tuning.quality_keep_lift.clamp(0.0, 1.0);
     c.mirror_average = tuning.completion_mirror;
     Ok(network)
 }

@@ -138,6 +138,9 @@ pub struct Args {
     /// 1: the network's answer, no stage 3).
     #[arg(long, value_name = "SHARE", default_value_t = phasemp_fit::learned::network::QUALITY_KEEP_FILLS)]
     pub quality_keep_fills: f32,
+    /// `quality`: the same for its lifts of 2D keypoints (video).
+    #[arg(long, value_name = "SHARE", default_value_t = phasemp_fit::learned::network::QUALITY_KEEP_LIFT)]
+    pub quality_keep_lift: f32,
     /// The completion methods' in-betweens and denoising average the network's
     /// completion with that of its mirror image (`false`: one completion).
     #[arg(long, value_name = "BOOL", default_value_t = phasemp_fit::learned::network::NetworkConfig::default().mirror_average, action = clap::ArgAction::Set)]
@@ -294,6 +297,7 @@ pub fn run(a: Args) -> Result<()> {
             quality_anchor: a.quality_anchor,
             quality_keep: a.quality_keep,
             quality_keep_fills: a.quality_keep_fills,
+            quality_keep_lift: a.quality_keep_lift,
             completion_mirror: a.completion_mirror,
             data: &a.data,
             train_list: &a.train_list,
