@@ -68,7 +68,7 @@ pub struct NetworkConfig {
     pub anchor_weight: f32,
     /// Quality mode's in-betweens keep this share of the network's answer,
     /// blended ([`blend_global`]) with stage 3's result (0: stage 3's result
-    /// as it is; see [`QUALITY_KEEP`]).
+    /// as it is; 1: the network's answer, no stage 3; see [`QUALITY_KEEP`]).
     pub quality_keep: f32,
     /// The same for quality mode's fills of noisy 3D positions (occlusion,
     /// gaps): stage 3's result, refined towards the markers, blended with the

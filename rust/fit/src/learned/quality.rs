@@ -125,7 +125,8 @@ pub fn inbetween(
     let known = check_inbetween(models, motion, keys)?;
     control.tick(0, 1)?;
     let learned = network.inbetween(motion, &known)?;
-    if mode == Mode::Fast {
+    // Keeping all of the network's answer leaves nothing for stage 3 to do.
+    if mode == Mode::Fast || network.config.quality_keep >= 1.0 {
         return fast_output(learned, control);
     }
     let curve = key_curve(motion, &known, config.stage1)?;

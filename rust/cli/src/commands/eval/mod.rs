@@ -131,7 +131,7 @@ pub struct Args {
     #[arg(long, value_name = "W", default_value_t = phasemp_fit::learned::network::ANCHOR_WEIGHT)]
     pub quality_anchor: f32,
     /// `quality`: the share of the network's answer its in-betweens keep
-    /// beside stage 3's result (0: stage 3's alone).
+    /// beside stage 3's result (0: stage 3's alone; 1: the network's answer, no stage 3).
     #[arg(long, value_name = "SHARE", default_value_t = phasemp_fit::learned::network::QUALITY_KEEP)]
     pub quality_keep: f32,
     /// `quality`: the same for its fills of noisy positions (occlusion, gaps;
