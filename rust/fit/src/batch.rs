@@ -209,9 +209,7 @@ pub fn run_take(
                 line.fps = Some(rep.fps);
                 line.diverged = rep.diverged;
                 line.start = rep.start;
-                line.network_share = rep
-                    .network_share
-                    .map(|s| (s as f64 * 1e4).round() / 1e4);
+                line.network_share = rep.network_share.map(|s| (s as f64 * 1e4).round() / 1e4);
             }
             Ok(Err(e)) => {
                 line.status = TakeStatus::Failed;

@@ -358,8 +358,15 @@ fn quality_denoising_refines_only_where_the_network_is_unsure() {
     config.stage3.schedule.joint_iterations = 4;
     let mut models = Models::embedded(Shipped::Phase).unwrap();
     let run = |models: &Models, mode: Mode| {
-        quality::denoise(models, &models.network, &noisy, mode, &config, &mut Control::none())
-            .unwrap()
+        quality::denoise(
+            models,
+            &models.network,
+            &noisy,
+            mode,
+            &config,
+            &mut Control::none(),
+        )
+        .unwrap()
     };
     // Sure: no fall-back at all.
     models.network.config.fallback_ratio = None;
