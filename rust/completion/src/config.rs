@@ -138,6 +138,10 @@ pub struct TrainingConfig {
     /// window (a new way of carrying the body: styles the data lacks). 0: none.
     #[serde(default)]
     pub posture_sigma: f32,
+    /// Share of each batch's windows drawn from the replay data
+    /// ([`crate::driver::TrainRequest::replay_data`]; 0: none).
+    #[serde(default)]
+    pub replay_share: f32,
     /// Val windows per part (dataset-1, dataset-2) and task family.
     pub val_windows: usize,
     pub seed: u64,
@@ -162,6 +166,7 @@ impl TrainingConfig {
             rotation_weight: 10.0,
             contact_weight: 0.0,
             posture_sigma: 0.0,
+            replay_share: 0.0,
             val_windows: 24,
             seed: 0,
         }
@@ -186,6 +191,9 @@ impl TrainingConfig {
         }
         if !(self.posture_sigma >= 0.0 && self.posture_sigma < 1.0) {
             return bad("the posture augmentation's σ must lie in [0, 1) radians".into());
+        }
+        if !(0.0..1.0).contains(&self.replay_share) {
+            return bad("the replay share must lie in [0, 1)".into());
         }
         if !(self.max_speed_factor >= 1.0) {
             return bad("the speed factor must be at least 1".into());

@@ -26,6 +26,18 @@ pub const MIN_CLIP_FRAMES: usize = 67;
 pub struct ClipSet {
     pub names: Vec<String>,
     pub motions: Vec<Motion>,
+    /// Windows drawn from a second set beside these clips ([`ClipSet::with_replay`]).
+    pub replay: Option<Box<Replay>>,
+}
+
+/// A second set of clips a share of the training windows comes from: the
+/// data a network was first trained on, kept in the batches of a fine-tune
+/// on a library so that what it knew is not forgotten.
+#[derive(Clone, Debug)]
+pub struct Replay {
+    pub clips: ClipSet,
+    /// Share of the windows drawn from `clips`, in `[0, 1)`.
+    pub share: f32,
 }
 
 impl ClipSet {
@@ -60,6 +72,26 @@ impl ClipSet {
         Ok(set)
     }
 
+    /// These clips with a `share` of every batch's windows drawn from `replay`.
+    pub fn with_replay(mut self, replay: ClipSet, share: f32) -> Result<ClipSet> {
+        if !(0.0..1.0).contains(&share) {
+            return Err(CompletionError::Invalid(format!(
+                "the replay share must lie in [0, 1), got {share}"
+            )));
+        }
+        if replay.is_empty() {
+            return Err(CompletionError::Data(
+                "the replay data has no clip long enough to train on".into(),
+            ));
+        }
+        self.replay = Some(Box::new(Replay {
+            clips: replay,
+            share,
+        }));
+        Ok(self)
+    }
+
+    /// Frames of these clips (not counting the replay's).
     pub fn total_frames(&self) -> usize {
         self.motions.iter().map(|m| m.frames()).sum()
     }
@@ -69,8 +101,14 @@ impl ClipSet {
     }
 
     /// A random window of `frames` frames at a random speed in `[1/s, s]`
-    /// (the clip is resampled), on the canonical skeleton at the clip's rate.
+    /// (the clip is resampled), on the canonical skeleton at the clip's rate;
+    /// from the replay's clips with its share of the draws.
     pub fn random_window(&self, frames: usize, max_speed: f32, rng: &mut impl Rng) -> Motion {
+        if let Some(r) = &self.replay {
+            if rng.random_bool(r.share as f64) {
+                return r.clips.random_window(frames, max_speed, rng);
+            }
+        }
         loop {
             // Clips weighted by length.
             let total = self.total_frames();
@@ -298,5 +336,30 @@ mod tests {
         let mut w = m.clone();
         turn_posture(&mut w, 0.0, &mut ChaCha8Rng::seed_from_u64(0));
         assert_eq!(w.rotations, m.rotations);
+    }
+
+    #[test]
+    fn a_replay_gives_its_share_of_the_windows() {
+        let set = |x: f32| ClipSet {
+            names: vec!["clip".into()],
+            motions: vec![{
+                let mut m = Motion::rest(canonical::skeleton(), 30.0, 80);
+                let n = m.joints();
+                for t in m.translations.iter_mut().step_by(n) {
+                    t.x = x;
+                }
+                m
+            }],
+            replay: None,
+        };
+        let mixed = set(0.0).with_replay(set(5.0), 0.25).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let from_replay = (0..400)
+            .filter(|_| mixed.random_window(70, 1.0, &mut rng).translations[0].x > 1.0)
+            .count();
+        assert!((70..=130).contains(&from_replay), "{from_replay} of 400");
+        assert_eq!(mixed.total_frames(), 80);
+        assert!(set(0.0).with_replay(set(5.0), 1.0).is_err());
+        assert!(set(0.0).with_replay(ClipSet::default(), 0.2).is_err());
     }
 }

@@ -41,6 +41,10 @@ pub struct TrainRequest {
     /// a network that reads no positions is widened to read them when
     /// `config` does, see [`crate::CompletionNet::widened`]).
     pub init: Option<InitFrom>,
+    /// A data folder (its `train.txt`) whose windows join every batch at
+    /// `config.replay_share`: the shipped network's training data kept in a
+    /// fine-tune on a library, so that the network does not forget it.
+    pub replay_data: Option<PathBuf>,
     /// The command line, for the model card.
     pub command: String,
 }
@@ -55,6 +59,7 @@ impl TrainRequest {
             max_epochs: None,
             limit_clips: None,
             init: None,
+            replay_data: None,
             command: String::new(),
         }
     }
@@ -137,7 +142,7 @@ pub fn run(
         val_clips.truncate(n.div_ceil(8).max(1));
     }
     let fps = config.model.fps;
-    let train_set = ClipSet::from_clips(&train_clips, fps, config.mirror)?;
+    let mut train_set = ClipSet::from_clips(&train_clips, fps, config.mirror)?;
     let val_set = ClipSet::from_clips(&val_clips, fps, false)?;
     drop((train_clips, val_clips));
     if train_set.is_empty() {
@@ -155,6 +160,31 @@ pub fn run(
         val_set.total_frames(),
         t0.elapsed().as_secs_f64()
     ));
+    match (&req.replay_data, config.replay_share > 0.0) {
+        (Some(dir), true) => {
+            let clips = load_clips(dir, &dir.join("train.txt"), &opts)?;
+            let replay = ClipSet::from_clips(&clips, fps, config.mirror)?;
+            log(&format!(
+                "replay: {:.0} % of the windows from {}/train.txt ({} clips, {} frames)",
+                100.0 * config.replay_share,
+                dir.display(),
+                replay.motions.len(),
+                replay.total_frames()
+            ));
+            train_set = train_set.with_replay(replay, config.replay_share)?;
+        }
+        (None, true) => {
+            return Err(CompletionError::Invalid(
+                "a replay share needs replay data (a folder with train.txt)".into(),
+            ))
+        }
+        (Some(_), false) => {
+            return Err(CompletionError::Invalid(
+                "replay data needs a replay share above 0".into(),
+            ))
+        }
+        (None, false) => {}
+    }
     let pae = if config.model.uses_phase() {
         Some(phasemp_pae::embedded::default_model()?)
     } else {
@@ -240,6 +270,10 @@ pub fn run(
             "val": format!("{}/val.txt", req.data.display()),
             "train_frames_with_mirrored": train_set.total_frames(),
             "val_frames": val_set.total_frames(),
+            "replay": req.replay_data.as_ref().map(|d| serde_json::json!({
+                "train": format!("{}/train.txt", d.display()),
+                "share": config.replay_share,
+            })),
             "processing": "canonical skeleton, 30 fps, clips of at least 67 frames, mirrored copies, random windows of 65/91/121 frames at speeds 0.8-1.25x, observations drawn from every task family",
         },
         "licence": "CC BY-NC 4.0 when trained on the Bandai Namco Research Motion datasets (non-commercial use, attribution required)",

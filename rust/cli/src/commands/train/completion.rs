@@ -64,6 +64,14 @@ pub struct Args {
     /// at each joint of the spine, neck, head and arms (0: none).
     #[arg(long, default_value_t = defaults().posture_sigma)]
     pub posture: f32,
+    /// Keep a share of every batch from another prepared data folder (its
+    /// train.txt), e.g. the shipped network's training data while fine-tuning
+    /// on a library, so that the network does not forget what it knew.
+    #[arg(long, value_name = "DIR")]
+    pub replay_data: Option<PathBuf>,
+    /// Share of the windows drawn from --replay-data.
+    #[arg(long, default_value_t = 0.25, value_name = "S")]
+    pub replay_share: f32,
     /// Seed of the weights, the windows and the observations.
     #[arg(long, default_value_t = defaults().seed)]
     pub seed: u64,
@@ -94,6 +102,9 @@ impl Args {
         c.contact_weight = self.contact_weight;
         c.posture_sigma = self.posture;
         c.val_windows = self.val_windows;
+        if self.replay_data.is_some() {
+            c.replay_share = self.replay_share;
+        }
         c.model.width = self.width;
         c.model.hidden = self.hidden;
         if self.no_phase {
@@ -109,6 +120,7 @@ impl Args {
                 InitFrom::Folder(PathBuf::from(s))
             }
         });
+        req.replay_data = self.replay_data.clone();
         req.resume = self.resume;
         req.max_epochs = self.max_epochs;
         req.limit_clips = self.limit_clips;
