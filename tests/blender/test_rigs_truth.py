@@ -13,7 +13,7 @@ clean clip's, in centimetres:
   the run);
 * 2° of jitter on every rotation and 1 cm on the hips: the learned smooth
   must come within 0.9 × the add-on's Butterworth in fast mode and 0.85 × in
-  quality mode (measured 0.83 × and 0.81 ×; the walk is of the style the
+  quality mode (measured 0.81 × and 0.79–0.81 ×; the walk is of the style the
   network did not see in training, and the issue's aim of 0.7 × is not
   reached).
 
@@ -65,8 +65,8 @@ def test_learned_inbetween_beats_blenders_bezier(folder: Path, extension: Any, s
 @pytest.mark.parametrize("setup", [s.name for s in truth.SETUPS])
 def test_learned_smooth_beats_butterworth(folder: Path, extension: Any, setup: str) -> None:
     e = _errors(folder, setup)
-    assert e.learned_smooth <= 0.9 * e.butterworth, e  # fast (measured 0.84 ×)
-    assert e.learned_smooth_quality <= 0.85 * e.butterworth, e  # quality (measured 0.79 ×)
+    assert e.learned_smooth <= 0.9 * e.butterworth, e  # fast (measured 0.81 ×)
+    assert e.learned_smooth_quality <= 0.85 * e.butterworth, e  # quality (measured 0.79–0.81 ×)
     assert e.butterworth < 10.0, e
 
 
