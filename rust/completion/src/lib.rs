@@ -39,6 +39,8 @@ pub mod fill;
 pub mod fk;
 pub mod ik;
 pub mod infer;
+#[cfg(feature = "flex")]
+pub mod kernels;
 pub mod masks;
 pub mod matching;
 pub mod mirror_average;

@@ -9,13 +9,25 @@
 use burn::module::Param;
 use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
 use burn::prelude::*;
-use burn::tensor::activation::gelu;
 use burn::tensor::ops::PadMode;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::CompletionConfig;
 use crate::error::{CompletionError, Result};
+#[cfg(feature = "flex")]
+use crate::kernels::{gelu::gelu, layer_norm::layer_norm};
+#[cfg(not(feature = "flex"))]
+use burn::tensor::activation::gelu;
+
+/// burn's LayerNorm where the fused kernels are not built.
+#[cfg(not(feature = "flex"))]
+fn layer_norm<const D: usize>(norm: &LayerNorm, x: Tensor<D>, _epsilon: f64) -> Tensor<D> {
+    norm.forward(x)
+}
+
+/// `ε` of every LayerNorm (burn's default), which the fused kernel is given.
+const LAYER_NORM_EPSILON: f64 = 1e-5;
 
 /// One residual temporal block.
 #[derive(Module, Debug)]
@@ -31,7 +43,7 @@ impl TemporalBlock {
     /// `h`: `[B, F, width]` → `[B, F, width]`.
     pub fn forward(&self, h: Tensor<3>) -> Tensor<3> {
         let [_, frames, _] = h.dims();
-        let x = self.norm.forward(h.clone());
+        let x = layer_norm(&self.norm, h.clone(), LAYER_NORM_EPSILON);
         let d = self.dilation;
         let padded = x
             .clone()
@@ -80,7 +92,9 @@ impl CompletionConfig {
             .dilations
             .iter()
             .map(|&dilation| TemporalBlock {
-                norm: LayerNormConfig::new(w).init(device),
+                norm: LayerNormConfig::new(w)
+                    .with_epsilon(LAYER_NORM_EPSILON)
+                    .init(device),
                 mix: linear(3 * w, self.hidden, 6f32.sqrt()),
                 // Small so that the residual stream starts near the embedding.
                 project: linear(self.hidden, w, 0.5),
@@ -95,7 +109,9 @@ impl CompletionConfig {
         CompletionNet {
             embed,
             blocks,
-            norm: LayerNormConfig::new(w).init(device),
+            norm: LayerNormConfig::new(w)
+                .with_epsilon(LAYER_NORM_EPSILON)
+                .init(device),
             output,
             signature: Param::from_tensor(Tensor::from_data(
                 TensorData::new(self.signature(), [self.signature().len()]),
@@ -114,7 +130,8 @@ impl CompletionNet {
         for block in &self.blocks {
             h = block.forward(h);
         }
-        self.output.forward(self.norm.forward(h))
+        self.output
+            .forward(layer_norm(&self.norm, h, LAYER_NORM_EPSILON))
     }
 
     /// This network reading `config`'s wider input (observed positions added

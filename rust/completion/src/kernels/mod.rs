@@ -1,0 +1,27 @@
+//! Fused kernels of the network's element-wise and row-wise operations on
+//! the CPU backend (flex), each a burn backend extension with a hand-written
+//! backward pass, so that autodiff records one node where burn's own
+//! composition records many:
+//!
+//! * [`gelu`] — GELU, where flex calls libm's scalar `erff`/`expf`;
+//! * [`layer_norm`] — LayerNorm over the last axis, which autodiff records as
+//!   nine operations.
+//!
+//! Other backends (wgpu, cuda) take burn's own operations.
+
+pub mod gelu;
+pub mod layer_norm;
+
+use burn::backend::DispatchDevice;
+use burn::prelude::*;
+
+/// Elements per parallel chunk (below it one thread does the whole tensor).
+pub(crate) const CHUNK: usize = 1 << 15;
+
+/// Whether `device` is flex's (with or without autodiff).
+pub(crate) fn on_flex(device: &Device) -> bool {
+    matches!(
+        device.clone().inner().as_dispatch(),
+        DispatchDevice::Flex(_)
+    )
+}
