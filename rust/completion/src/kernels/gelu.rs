@@ -245,10 +245,13 @@ mod tests {
             let slope = (exact_gelu(x + h) - exact_gelu(x - h)) / (2.0 * h);
             let d = gelu_grad_scalar(x as f32, 1.0) as f64;
             worst.1 = worst.1.max((d - slope).abs());
-            let e = exp_nonpositive(-(x * x) as f32) as f64;
-            worst.2 = worst
-                .2
-                .max((e - (-(x * x)).exp()).abs() / (-(x * x)).exp().max(1e-30));
+            // Against the exponential of the same f32 argument, down to −87 (below: 0).
+            let y = -(x * x) as f32;
+            if y >= -87.0 {
+                let reference = (y as f64).exp();
+                let e = exp_nonpositive(y) as f64;
+                worst.2 = worst.2.max((e - reference).abs() / reference);
+            }
         }
         assert!(worst.0 < 2e-6, "GELU error {}", worst.0);
         assert!(worst.1 < 2e-6, "GELU′ error {}", worst.1);
@@ -258,6 +261,7 @@ mod tests {
     #[test]
     fn the_fused_op_gives_burns_values_and_gradients() {
         let device = Device::flex().autodiff();
+        assert!(on_flex(&device), "the fused path is the one under test");
         let values: Vec<f32> = (0..70_000)
             .map(|i| ((i * 37 % 1001) as f32 - 500.0) / 80.0)
             .collect();

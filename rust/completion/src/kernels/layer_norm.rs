@@ -281,6 +281,7 @@ mod tests {
     #[test]
     fn the_fused_layer_norm_gives_burns_values_and_gradients() {
         let device = Device::flex().autodiff();
+        assert!(on_flex(&device), "the fused path is the one under test");
         let c = 128;
         let rows = 300; // 38,400 values: the parallel path
         let values: Vec<f32> = (0..rows * c)
