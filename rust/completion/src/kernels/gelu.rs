@@ -23,7 +23,7 @@ use burn::prelude::*;
 use burn::tensor::activation;
 use rayon::prelude::*;
 
-use super::{on_flex, CHUNK};
+use super::{contiguous_f32, on_flex, values, CHUNK};
 
 /// The fused GELU as a backend extension: flex's kernels here, autodiff's
 /// backward by [`GeluOps::fused_gelu_backward`].
@@ -125,32 +125,23 @@ fn zip_into(out: &mut [f32], x: &[f32], g: &[f32], f: impl Fn(f32, f32) -> f32 +
     }
 }
 
-/// A contiguous `f32` copy of a flex tensor's values, `None` for other dtypes.
-fn contiguous_f32(t: &FlexTensor) -> Option<FlexTensor> {
-    let t = t.to_contiguous();
-    t.as_slice::<f32>().is_some().then_some(t)
-}
-
 impl GeluOps for Flex {
     fn fused_gelu(x: FlexTensor) -> FlexTensor {
-        let Some(xc) = contiguous_f32(&x) else {
+        let Some([xc]) = contiguous_f32([&x]) else {
             return Flex::gelu(x);
         };
-        let values = xc.as_slice::<f32>().expect("contiguous f32");
-        let mut out = vec![0f32; values.len()];
-        map_into(&mut out, values, gelu_scalar);
+        let mut out = vec![0f32; values(&xc).len()];
+        map_into(&mut out, values(&xc), gelu_scalar);
         FlexTensor::from_data(TensorData::new(out, x.shape()))
     }
 
     fn fused_gelu_backward(x: FlexTensor, grad: FlexTensor) -> FlexTensor {
-        let (Some(xc), Some(gc)) = (contiguous_f32(&x), contiguous_f32(&grad)) else {
+        let Some([xc, gc]) = contiguous_f32([&x, &grad]) else {
             return Flex::gelu_backward(x, grad);
         };
-        let values = xc.as_slice::<f32>().expect("contiguous f32");
-        let grads = gc.as_slice::<f32>().expect("contiguous f32");
-        debug_assert_eq!(values.len(), grads.len());
-        let mut out = vec![0f32; values.len()];
-        zip_into(&mut out, values, grads, gelu_grad_scalar);
+        debug_assert_eq!(values(&xc).len(), values(&gc).len());
+        let mut out = vec![0f32; values(&xc).len()];
+        zip_into(&mut out, values(&xc), values(&gc), gelu_grad_scalar);
         FlexTensor::from_data(TensorData::new(out, x.shape()))
     }
 }

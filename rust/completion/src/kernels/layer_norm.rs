@@ -21,7 +21,7 @@ use burn::nn::LayerNorm;
 use burn::prelude::*;
 use rayon::prelude::*;
 
-use super::{on_flex, CHUNK};
+use super::{contiguous_f32, on_flex, values, CHUNK};
 
 /// The fused LayerNorm as a backend extension.
 #[backend_extension(Flex, Autodiff)]
@@ -141,18 +141,6 @@ fn backward_rows(
             .map(|(d, (x, g))| chunk(d, x, g))
             .reduce(|| (vec![0f32; c], vec![0f32; c]), add)
     }
-}
-
-/// Contiguous `f32` copies of flex tensors, `None` if any is of another dtype.
-fn contiguous_f32<const N: usize>(tensors: [&FlexTensor; N]) -> Option<[FlexTensor; N]> {
-    let out = tensors.map(|t| t.to_contiguous());
-    out.iter()
-        .all(|t| t.as_slice::<f32>().is_some())
-        .then_some(out)
-}
-
-fn values(t: &FlexTensor) -> &[f32] {
-    t.as_slice::<f32>().expect("a contiguous f32 tensor")
 }
 
 impl LayerNormOps for Flex {

@@ -12,6 +12,7 @@
 pub mod gelu;
 pub mod layer_norm;
 
+use burn::backend::flex::FlexTensor;
 use burn::backend::DispatchDevice;
 use burn::prelude::*;
 
@@ -24,4 +25,17 @@ pub(crate) fn on_flex(device: &Device) -> bool {
         device.clone().inner().as_dispatch(),
         DispatchDevice::Flex(_)
     )
+}
+
+/// Contiguous `f32` copies of flex tensors, `None` if any is of another dtype.
+pub(crate) fn contiguous_f32<const N: usize>(tensors: [&FlexTensor; N]) -> Option<[FlexTensor; N]> {
+    let out = tensors.map(|t| t.to_contiguous());
+    out.iter()
+        .all(|t| t.as_slice::<f32>().is_some())
+        .then_some(out)
+}
+
+/// The values of a tensor from [`contiguous_f32`].
+pub(crate) fn values(t: &FlexTensor) -> &[f32] {
+    t.as_slice::<f32>().expect("a contiguous f32 tensor")
 }
