@@ -39,7 +39,8 @@ pub struct TrainRequest {
     pub limit_clips: Option<usize>,
     /// Fine-tune from this network (its config and input statistics are kept;
     /// a network that reads no positions is widened to read them when
-    /// `config` does, see [`crate::CompletionNet::widened`]).
+    /// `config` does, and one with a narrower hidden layer to `config`'s,
+    /// see [`crate::CompletionNet::widened`]).
     pub init: Option<InitFrom>,
     /// A data folder (its `train.txt`) whose windows join every batch at
     /// `config.replay_share`: the shipped network's training data kept in a
@@ -129,9 +130,11 @@ pub fn run(
         Some(InitFrom::Folder(dir)) => Some(Completer::load(dir)?),
     };
     let wants_positions = config.model.observed_positions;
+    let wants_hidden = config.model.hidden;
     if let Some(c) = &init {
         config.model = c.meta().config.clone();
         config.model.observed_positions |= wants_positions;
+        config.model.hidden = config.model.hidden.max(wants_hidden);
     }
     config.validate()?;
     let opts = LoadOptions::default();
@@ -203,16 +206,24 @@ pub fn run(
             (Some(c.into_net()), stats)
         }
         Some(c) => {
-            // Widened to read positions: the old inputs keep their statistics.
+            // Widened (to read positions, or a wider hidden layer): the old
+            // inputs keep their statistics.
             let from = c.meta().config.clone();
             let old = c.meta().stats.clone();
-            let mut stats = input_stats(&train_set, &config, pae_ref, 16)?;
-            stats.mean[..old.width()].copy_from_slice(&old.mean);
-            stats.std[..old.width()].copy_from_slice(&old.std);
+            let stats = if from.input() == config.model.input() {
+                old
+            } else {
+                let mut stats = input_stats(&train_set, &config, pae_ref, 16)?;
+                stats.mean[..old.width()].copy_from_slice(&old.mean);
+                stats.std[..old.width()].copy_from_slice(&old.std);
+                stats
+            };
             log(&format!(
-                "widened the starting network from {} to {} inputs (observed positions)",
+                "widened the starting network from {} inputs and hidden {} to {} inputs and hidden {}",
                 from.input(),
-                config.model.input()
+                from.hidden,
+                config.model.input(),
+                config.model.hidden
             ));
             (Some(c.into_net().widened(&from, &config.model)?), stats)
         }

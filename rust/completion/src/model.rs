@@ -134,11 +134,13 @@ impl CompletionNet {
             .forward(layer_norm(&self.norm, h, LAYER_NORM_EPSILON))
     }
 
-    /// This network reading `config`'s wider input (observed positions added
-    /// after the inputs it reads): the new inputs' weights are zero, so the
-    /// widened network computes what this one does until it is trained.
+    /// This network grown to `config`'s shape, computing what it computed
+    /// until it is trained: observed positions read after the inputs it
+    /// reads (their embedding weights zero) and/or each block's hidden layer
+    /// widened (the new units' incoming weights seeded as
+    /// [`CompletionConfig::init_seeded`] would, their outgoing weights zero).
     /// `config` must equal this network's but for
-    /// [`CompletionConfig::observed_positions`].
+    /// [`CompletionConfig::observed_positions`] and a hidden width no smaller.
     pub fn widened(
         self,
         from: &CompletionConfig,
@@ -146,9 +148,11 @@ impl CompletionNet {
     ) -> Result<CompletionNet> {
         let mut same = config.clone();
         same.observed_positions = from.observed_positions;
-        if &same != from || config.input() < from.input() {
+        same.hidden = from.hidden;
+        if &same != from || config.input() < from.input() || config.hidden < from.hidden {
             return Err(CompletionError::ConfigMismatch(
-                "a network can only be widened to read observed positions besides what it reads"
+                "a network can only be widened to read observed positions besides what it reads \
+                 or to a wider hidden layer, its other settings kept"
                     .into(),
             ));
         }
@@ -160,12 +164,42 @@ impl CompletionNet {
             )));
         }
         let device = self.embed.weight.device();
-        let added = Tensor::<2>::zeros([config.input() - rows, width], &device);
-        let weight = Tensor::cat(vec![self.embed.weight.val(), added], 0);
         let mut out = config.init_seeded(&device, 0);
-        out.embed.weight = Param::from_tensor(weight);
+        let added = Tensor::<2>::zeros([config.input() - rows, width], &device);
+        out.embed.weight = Param::from_tensor(Tensor::cat(vec![self.embed.weight.val(), added], 0));
         out.embed.bias = self.embed.bias;
-        out.blocks = self.blocks;
+        let extra = config.hidden - from.hidden;
+        let blocks = std::mem::take(&mut out.blocks);
+        out.blocks = self
+            .blocks
+            .into_iter()
+            .zip(blocks)
+            .map(|(old, mut new)| {
+                if extra > 0 {
+                    let fresh = new.mix.weight.val().narrow(1, from.hidden, extra);
+                    new.mix.weight =
+                        Param::from_tensor(Tensor::cat(vec![old.mix.weight.val(), fresh], 1));
+                    new.mix.bias = old.mix.bias.map(|b| {
+                        Param::from_tensor(Tensor::cat(
+                            vec![b.val(), Tensor::zeros([extra], &device)],
+                            0,
+                        ))
+                    });
+                    new.project.weight = Param::from_tensor(Tensor::cat(
+                        vec![
+                            old.project.weight.val(),
+                            Tensor::zeros([extra, width], &device),
+                        ],
+                        0,
+                    ));
+                    new.project.bias = old.project.bias;
+                    new.norm = old.norm;
+                    new
+                } else {
+                    old
+                }
+            })
+            .collect();
         out.norm = self.norm;
         out.output = self.output;
         Ok(out)

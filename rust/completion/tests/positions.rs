@@ -1,6 +1,7 @@
 //! Windows observed as 3D joint positions: the classical fill read off them
-//! by swing IK, a widened network that computes what it did before it
-//! learned to read positions, and typed errors for bad positions.
+//! by swing IK, a widened network (reading positions, or with a wider
+//! hidden layer) that computes what it did before it is trained, and typed
+//! errors for bad positions.
 
 mod common;
 
@@ -99,6 +100,63 @@ fn a_widened_network_reads_positions_and_computes_what_it_did() {
     let other = narrow.clone().with_width(32).with_observed_positions(true);
     assert!(matches!(
         narrow.init(&device).widened(&narrow, &other),
+        Err(CompletionError::ConfigMismatch(_))
+    ));
+}
+
+#[test]
+fn a_wider_hidden_layer_computes_what_the_network_did() {
+    let device = phasemp_pae::default_device();
+    let narrow = CompletionConfig::no_phase()
+        .with_width(16)
+        .with_hidden(16)
+        .with_observed_positions(true);
+    let wide = narrow.clone().with_hidden(40);
+    let mut net = narrow.init_seeded(&device, 5);
+    let [i, o] = net.output.weight.dims();
+    let w: Vec<f32> = (0..i * o).map(|k| ((k % 5) as f32 - 2.0) * 0.02).collect();
+    net.output.weight = burn::module::Param::from_data(TensorData::new(w, [i, o]), &device);
+    let m = walk(65);
+    let known: Vec<bool> = (0..65).map(|f| f % 16 == 0).collect();
+    let input = window_arrays(&Observed::keys(m, &known), None, true)
+        .unwrap()
+        .input;
+    let run = |net: &phasemp_completion::CompletionNet| -> Vec<f32> {
+        net.forward(Tensor::<3>::from_data(
+            TensorData::new(input.clone(), [1, 65, narrow.input()]),
+            &device,
+        ))
+        .into_data()
+        .try_into_vec::<f32>()
+        .unwrap()
+    };
+    let before = run(&net);
+    let widened = net.widened(&narrow, &wide).unwrap();
+    widened.check_signature(&wide).unwrap();
+    assert_eq!(widened.blocks[0].mix.weight.dims()[1], 40);
+    assert_eq!(widened.blocks[0].project.weight.dims()[0], 40);
+    let after = run(&widened);
+    let diff = before
+        .iter()
+        .zip(&after)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0f32, f32::max);
+    assert!(before.iter().any(|&x| x.abs() > 1e-4));
+    assert!(diff < 1e-5, "{diff}");
+    // The new units are live: their incoming weights are seeded, not zero
+    // (only their outgoing weights start at zero).
+    let fresh: f32 = widened.blocks[0]
+        .mix
+        .weight
+        .val()
+        .narrow(1, 16, 24)
+        .abs()
+        .sum()
+        .into_scalar();
+    assert!(fresh > 0.0);
+    // A narrower hidden layer is refused.
+    assert!(matches!(
+        wide.init(&device).widened(&wide, &narrow),
         Err(CompletionError::ConfigMismatch(_))
     ));
 }

@@ -51,10 +51,12 @@ pub struct Args {
     /// Peak learning rate of AdamW (linear warm-up, then cosine decay).
     #[arg(long, default_value_t = defaults().learning_rate)]
     pub lr: f64,
-    /// Width of the per-frame features between blocks.
+    /// Width of the per-frame features between blocks (with --init: the
+    /// starting network's).
     #[arg(long, default_value_t = defaults().model.width)]
     pub width: usize,
-    /// Hidden width of each block's MLP.
+    /// Hidden width of each block's MLP (with --init: a value above the
+    /// starting network's widens its blocks, computing what it did until trained).
     #[arg(long, default_value_t = defaults().model.hidden)]
     pub hidden: usize,
     /// Loss weight of the feet's velocity error where the capture's foot is planted.
