@@ -89,13 +89,7 @@ fn a_widened_network_reads_positions_and_computes_what_it_did() {
         }
     }
     let after = run(&widened, input, wide.input());
-    let diff = before
-        .iter()
-        .zip(&after)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0f32, f32::max);
-    assert!(before.iter().any(|&x| x.abs() > 1e-4));
-    assert!(diff < 1e-5, "{diff}");
+    assert_same_output(&before, &after);
     // Widening to another shape is refused.
     let other = narrow.clone().with_width(32).with_observed_positions(true);
     assert!(matches!(
@@ -136,13 +130,7 @@ fn a_wider_hidden_layer_computes_what_the_network_did() {
     assert_eq!(widened.blocks[0].mix.weight.dims()[1], 40);
     assert_eq!(widened.blocks[0].project.weight.dims()[0], 40);
     let after = run(&widened);
-    let diff = before
-        .iter()
-        .zip(&after)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0f32, f32::max);
-    assert!(before.iter().any(|&x| x.abs() > 1e-4));
-    assert!(diff < 1e-5, "{diff}");
+    assert_same_output(&before, &after);
     // The new units are live: their incoming weights are seeded, not zero
     // (only their outgoing weights start at zero).
     let fresh: f32 = widened.blocks[0]
@@ -159,6 +147,17 @@ fn a_wider_hidden_layer_computes_what_the_network_did() {
         wide.init(&device).widened(&wide, &narrow),
         Err(CompletionError::ConfigMismatch(_))
     ));
+}
+
+/// The two outputs are equal (≤ 1e-5) and not trivially zero.
+fn assert_same_output(before: &[f32], after: &[f32]) {
+    let diff = before
+        .iter()
+        .zip(after)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0f32, f32::max);
+    assert!(before.iter().any(|&x| x.abs() > 1e-4));
+    assert!(diff < 1e-5, "{diff}");
 }
 
 #[test]
