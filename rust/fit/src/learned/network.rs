@@ -62,6 +62,12 @@ pub struct NetworkConfig {
     /// In-betweens: planted feet held still ([`plant_feet`]); `None`: the
     /// network's feet as they are.
     pub plant: Option<PlantConfig>,
+    /// Denoising: planted feet held still in the network's (or the blended)
+    /// answer, not in Butterworth's fall-back; `None`: as they are. Whole val
+    /// jitter MPJPE 10.86 → 10.17 mm at 2 cm per frame (1 / 3 cm: 10.20 /
+    /// 10.20), val's dataset-1 part 15.00 → 14.30 (14.61 / 14.38), foot
+    /// skating 3.55 → 0.46 mm per frame (the capture's 0.64).
+    pub plant_denoised: Option<PlantConfig>,
     /// Quality mode: stage 3 also observes the network's answer (positions
     /// and poses of every frame) with this weight, relative to an
     /// observation's 1 (0: not at all).
@@ -157,6 +163,10 @@ pub const QUALITY_KEEP_LIFT: f32 = 0.8;
 /// 46.18 mm at 0.01 / 0.02 / 0.03 / 0.1 / 0.3 / 1, the network alone 46.58).
 pub const ANCHOR_WEIGHT: f32 = 0.03;
 
+/// [`NetworkConfig::plant_denoised`]'s toe speed below which a foot is
+/// planted, metres per frame.
+pub const PLANT_DENOISED_SPEED: f32 = 0.02;
+
 impl Default for NetworkConfig {
     fn default() -> NetworkConfig {
         NetworkConfig {
@@ -170,6 +180,10 @@ impl Default for NetworkConfig {
             refine_noisy_weight: REFINE_NOISY_WEIGHT,
             refine_rate: REFINE_RATE,
             plant: Some(PlantConfig::default()),
+            plant_denoised: Some(PlantConfig {
+                speed: PLANT_DENOISED_SPEED,
+                ..PlantConfig::default()
+            }),
             anchor_weight: ANCHOR_WEIGHT,
             quality_keep: QUALITY_KEEP,
             quality_keep_fills: QUALITY_KEEP_FILLS,
@@ -312,6 +326,10 @@ impl Network {
         let mut motion = out;
         if share < 1.0 {
             motion = blend_global(&motion, &filtered, 1.0 - share)?;
+        }
+        if let Some(plant) = &self.config.plant_denoised {
+            let free = vec![false; motion.frames()];
+            plant_feet(&mut motion, &free, plant);
         }
         Ok(Denoised {
             motion,

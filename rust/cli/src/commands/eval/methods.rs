@@ -62,6 +62,7 @@ pub(super) struct FitTuning<'a> {
     pub(super) completion_refine_noisy: f32,
     pub(super) completion_refine_rate: f32,
     pub(super) completion_plant_speed: f32,
+    pub(super) completion_plant_denoised_speed: f32,
     pub(super) quality_anchor: f32,
     pub(super) quality_keep: f32,
     pub(super) quality_keep_fills: f32,
@@ -215,6 +216,12 @@ fn network(name: &str, tuning: FitTuning<'_>) -> Result<Network> {
             speed: tuning.completion_plant_speed,
             ..Default::default()
         });
+    c.plant_denoised = (tuning.completion_plant_denoised_speed > 0.0).then(|| {
+        phasemp_completion::contact::PlantConfig {
+            speed: tuning.completion_plant_denoised_speed,
+            ..Default::default()
+        }
+    });
     c.anchor_weight = tuning.quality_anchor;
     c.quality_keep = tuning.quality_keep.clamp(0.0, 1.0);
     c.quality_keep_fills = tuning.quality_keep_fills.clamp(0.0, 1.0);
