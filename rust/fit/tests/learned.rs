@@ -342,58 +342,87 @@ fn fast_denoising_of_the_unseen_style_is_no_worse_than_butterworth() {
     );
 }
 
-/// Denoising holds planted feet still: with the plant on, the feet and toes
-/// of the sample walk's denoised answer are nearer the capture than without,
-/// and slide less where the capture's toes are planted.
-#[test]
-fn denoising_holds_planted_feet_nearer_the_capture() {
-    use phasemp_eval::corruption::jitter;
-    use rand::SeedableRng;
-    const FEET: [usize; 4] = [15, 16, 19, 20]; // Foot_L, Toes_L, Foot_R, Toes_R
-    let motion = sample(0, 120);
-    let noisy = jitter(&motion, &mut rand_chacha::ChaCha8Rng::seed_from_u64(3));
-    let planted = learned::Network::embedded().unwrap();
-    let mut loose = planted.clone();
-    loose.config.plant_denoised = None;
-    let truth = motion.global_positions();
-    let n = motion.joints();
-    // Mean foot error (m) and mean toe slide (m/frame) on the capture's planted frames.
-    let feet = |out: &Motion| {
-        let p = out.global_positions();
-        let err = (0..120)
-            .flat_map(|t| FEET.map(|j| (p[t * n + j] - truth[t * n + j]).length()))
-            .sum::<f32>()
-            / (120.0 * 4.0);
-        let (mut slide, mut count) = (0.0, 0);
-        for t in 1..120 {
-            for j in [16, 20] {
-                let capture = (truth[t * n + j] - truth[(t - 1) * n + j]).with_y(0.0);
-                if capture.length() < 0.005 {
-                    slide += (p[t * n + j] - p[(t - 1) * n + j]).with_y(0.0).length();
-                    count += 1;
-                }
+/// Foot_L, Toes_L, Foot_R, Toes_R.
+const FEET: [usize; 4] = [15, 16, 19, 20];
+
+/// Mean error (m) of the feet and toes of `out` against `truth`, and the
+/// toes' mean horizontal slide (m/frame) where the capture's toes are planted.
+fn feet_error_and_slide(out: &Motion, truth: &Motion) -> (f32, f32) {
+    let (p, q) = (out.global_positions(), truth.global_positions());
+    let (n, frames) = (truth.joints(), truth.frames());
+    let err = (0..frames)
+        .flat_map(|t| FEET.map(|j| (p[t * n + j] - q[t * n + j]).length()))
+        .sum::<f32>()
+        / (frames * FEET.len()) as f32;
+    let (mut slide, mut count) = (0.0, 0);
+    for t in 1..frames {
+        for j in [16, 20] {
+            if (q[t * n + j] - q[(t - 1) * n + j]).with_y(0.0).length() < 0.005 {
+                slide += (p[t * n + j] - p[(t - 1) * n + j]).with_y(0.0).length();
+                count += 1;
             }
         }
-        assert!(count > 10, "{count} planted toe frames");
-        (err, slide / count as f32)
-    };
-    let a = planted.denoise(&noisy).unwrap();
-    let b = loose.denoise(&noisy).unwrap();
-    assert!(a.network_share > 0.0, "the network's answer is used");
-    let ((err_a, slide_a), (err_b, slide_b)) = (feet(&a.motion), feet(&b.motion));
+    }
+    assert!(count > 10, "{count} planted toe frames");
+    (err, slide / count as f32)
+}
+
+/// Planted feet (`on`) lie nearer the capture and slide less than loose ones,
+/// and the joints above the legs are the same in both.
+fn assert_planting_helps(on: &Motion, off: &Motion, truth: &Motion) {
+    let ((err_a, slide_a), (err_b, slide_b)) = (
+        feet_error_and_slide(on, truth),
+        feet_error_and_slide(off, truth),
+    );
     eprintln!("feet {err_a} / {err_b} m, slide {slide_a} / {slide_b} m/frame");
     assert!(err_a < err_b, "feet {err_a} m planted, {err_b} m not");
     assert!(
         slide_a < 0.7 * slide_b,
         "slide {slide_a} planted, {slide_b} not"
     );
-    // The rest of the body is the network's answer, untouched.
-    let (pa, pb) = (a.motion.global_positions(), b.motion.global_positions());
-    for t in 0..120 {
+    let (pa, pb) = (on.global_positions(), off.global_positions());
+    let n = truth.joints();
+    for t in 0..truth.frames() {
         for j in 0..13 {
             assert!((pa[t * n + j] - pb[t * n + j]).length() < 1e-5);
         }
     }
+}
+
+/// Denoising holds planted feet still (the sample walk with jitter).
+#[test]
+fn denoising_holds_planted_feet_nearer_the_capture() {
+    use phasemp_eval::corruption::jitter;
+    use rand::SeedableRng;
+    let motion = sample(0, 120);
+    let noisy = jitter(&motion, &mut rand_chacha::ChaCha8Rng::seed_from_u64(3));
+    let planted = learned::Network::embedded().unwrap();
+    let mut loose = planted.clone();
+    loose.config.plant_denoised = None;
+    let a = planted.denoise(&noisy).unwrap();
+    let b = loose.denoise(&noisy).unwrap();
+    assert!(a.network_share > 0.0, "the network's answer is used");
+    assert_planting_helps(&a.motion, &b.motion, &motion);
+}
+
+/// A fill of the never-seen lower body holds planted feet still.
+#[test]
+fn filling_the_lower_body_holds_planted_feet_nearer_the_capture() {
+    let motion = sample(0, 120);
+    let n = motion.joints();
+    let mut obs = Observations::empty(motion.frames());
+    for (k, p) in motion.global_positions().iter().enumerate() {
+        if k % n < 13 {
+            obs.positions[k] = *p;
+            obs.weights[k] = 1.0;
+        }
+    }
+    let planted = learned::Network::embedded().unwrap();
+    let mut loose = planted.clone();
+    loose.config.plant_fills = None;
+    let a = planted.observed(&obs, 30.0, false).unwrap();
+    let b = loose.observed(&obs, 30.0, false).unwrap();
+    assert_planting_helps(&a, &b, &motion);
 }
 
 /// Quality's denoise runs stage 3 only where the network is unsure: where it

@@ -63,6 +63,7 @@ pub(super) struct FitTuning<'a> {
     pub(super) completion_refine_rate: f32,
     pub(super) completion_plant_speed: f32,
     pub(super) completion_plant_denoised_speed: f32,
+    pub(super) completion_plant_fills_speed: f32,
     pub(super) quality_anchor: f32,
     pub(super) quality_keep: f32,
     pub(super) quality_keep_fills: f32,
@@ -216,6 +217,12 @@ fn network(name: &str, tuning: FitTuning<'_>) -> Result<Network> {
             speed: tuning.completion_plant_speed,
             ..Default::default()
         });
+    c.plant_fills = (tuning.completion_plant_fills_speed > 0.0).then(|| {
+        phasemp_completion::contact::PlantConfig {
+            speed: tuning.completion_plant_fills_speed,
+            ..Default::default()
+        }
+    });
     c.plant_denoised = (tuning.completion_plant_denoised_speed > 0.0).then(|| {
         phasemp_completion::contact::PlantConfig {
             speed: tuning.completion_plant_denoised_speed,

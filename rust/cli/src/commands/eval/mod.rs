@@ -129,6 +129,9 @@ pub struct Args {
     /// …and their denoised answers where it is slower than this (0: never).
     #[arg(long, value_name = "M_PER_FRAME", default_value_t = phasemp_fit::learned::network::PLANT_DENOISED_SPEED)]
     pub completion_plant_denoised_speed: f32,
+    /// …and their fills of 3D positions where no foot is observed (0: never).
+    #[arg(long, value_name = "M_PER_FRAME", default_value_t = phasemp_fit::learned::network::PLANT_DENOISED_SPEED)]
+    pub completion_plant_fills_speed: f32,
     /// `quality`: the weight with which stage 3 also observes the network's
     /// answer, relative to an observation's 1 (0: not at all).
     #[arg(long, value_name = "W", default_value_t = phasemp_fit::learned::network::ANCHOR_WEIGHT)]
@@ -298,6 +301,7 @@ pub fn run(a: Args) -> Result<()> {
             completion_refine_rate: a.completion_refine_rate,
             completion_plant_speed: a.completion_plant_speed,
             completion_plant_denoised_speed: a.completion_plant_denoised_speed,
+            completion_plant_fills_speed: a.completion_plant_fills_speed,
             quality_anchor: a.quality_anchor,
             quality_keep: a.quality_keep,
             quality_keep_fills: a.quality_keep_fills,
