@@ -31,8 +31,12 @@ pub struct PlantConfig {
     pub speed: f32,
     /// Frames over which the hold fades in and out around a run.
     pub blend: usize,
-    /// Runs shorter than this many frames are left as they are.
+    /// Runs shorter than this many frames are left as they are…
     pub min_frames: usize,
+    /// …and so are runs along which the toe travels farther than this
+    /// (metres, horizontally): a foot that glides that far is not planted,
+    /// and holding it at one spot moves it far from where it should step.
+    pub max_travel: f32,
 }
 
 impl Default for PlantConfig {
@@ -40,12 +44,17 @@ impl Default for PlantConfig {
         // Tuned on val (keys K = 30, full runs): 1.5 / 2.5 / 3 / 4 / 6 cm per
         // frame gave MPJPE 22.40 / 22.21 / 22.32 / 22.36 / 22.54 mm (none:
         // 22.83) and foot skating 1.41 / 0.98 / 0.88 / 0.78 / 0.74 (none:
-        // 2.92, the capture 0.56); K = 120 73.11 → 74.33 at 3 cm.
+        // 2.92, the capture 0.56); K = 120 73.11 → 74.33 at 3 cm. The travel
+        // limit (the shipped network, full val's dataset-1 part, keys K = 30 /
+        // 60 / 120): none 47.09 / 68.51 / 99.91 mm, 0.2 m 44.56 / 57.73 / –,
+        // 0.3 m 44.24 / 57.31 / 77.69, 0.5 m 43.42 / 56.88 / 76.69, 0.75 m
+        // 43.88 / 56.94 / 76.49, 1 m 44.65 / 56.94 / 76.13.
         PlantConfig {
             height: 0.03,
             speed: 0.03,
             blend: 3,
             min_frames: 3,
+            max_travel: 0.5,
         }
     }
 }
@@ -119,6 +128,12 @@ fn toe_shifts(toe: &[Vec3], fixed: &[bool], config: &PlantConfig) -> Vec<Vec3> {
     let mut weight = vec![0.0f32; frames];
     for (s, e) in runs(&planted) {
         if e - s < config.min_frames {
+            continue;
+        }
+        let travel: f32 = (s + 1..e)
+            .map(|t| horizontal(toe[t] - toe[t - 1]).length())
+            .sum();
+        if travel > config.max_travel {
             continue;
         }
         let spot = match (s..e).find(|&t| fixed[t]) {
@@ -296,5 +311,21 @@ mod tests {
                 assert_eq!(m.rotation(t, j), orig.rotation(t, j));
             }
         }
+    }
+
+    #[test]
+    fn a_toe_that_glides_far_is_not_planted() {
+        // The gliding body's slow run travels 8 cm: planted unless the limit is below that.
+        let tight = PlantConfig {
+            max_travel: 0.05,
+            ..PlantConfig::default()
+        };
+        let mut m = gliding();
+        assert_eq!(plant_feet(&mut m, &vec![false; 30], &tight), 0);
+        let loose = PlantConfig {
+            max_travel: 0.1,
+            ..PlantConfig::default()
+        };
+        assert!(plant_feet(&mut m, &vec![false; 30], &loose) > 0);
     }
 }
