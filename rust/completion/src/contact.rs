@@ -59,6 +59,16 @@ impl Default for PlantConfig {
     }
 }
 
+impl PlantConfig {
+    /// The default settings with another toe speed (metres per frame).
+    pub fn at_speed(speed: f32) -> PlantConfig {
+        PlantConfig {
+            speed,
+            ..PlantConfig::default()
+        }
+    }
+}
+
 fn horizontal(v: Vec3) -> Vec3 {
     Vec3::new(v.x, 0.0, v.z)
 }

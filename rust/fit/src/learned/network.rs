@@ -64,14 +64,15 @@ pub struct NetworkConfig {
     pub plant: Option<PlantConfig>,
     /// Denoising: planted feet held still in the network's (or the blended)
     /// answer, not in Butterworth's fall-back; `None`: as they are. Whole val
-    /// jitter MPJPE 10.86 → 10.17 mm at 2 cm per frame (1 / 3 cm: 10.20 /
-    /// 10.20), val's dataset-1 part 15.00 → 14.30 (14.61 / 14.38), foot
-    /// skating 3.55 → 0.46 mm per frame (the capture's 0.64).
+    /// jitter MPJPE 10.86 → 10.18 mm at 2 cm per frame, val's dataset-1 part
+    /// 15.00 → 14.35 (before the travel limit, 1 / 2 / 3 cm: whole val 10.20 /
+    /// 10.17 / 10.20, dataset-1 14.61 / 14.30 / 14.38), foot skating 3.55 →
+    /// 0.50 mm per frame (the capture's 0.64).
     pub plant_denoised: Option<PlantConfig>,
     /// Fills of 3D positions (occlusion, gaps; not a video's lift): planted
     /// feet held still where no foot or toe is observed; `None`: as they are.
-    /// Whole val at 2 cm per frame: lower body 27.40 → 26.22 mm, gaps 15 / 30
-    /// / 60 21.23 / 27.38 / 36.79 → 20.18 / 26.14 / 36.01.
+    /// Whole val at 2 cm per frame: lower body 27.40 → 26.29 mm, gaps 15 / 30
+    /// / 60 21.23 / 27.38 / 36.79 → 20.57 / 26.31 / 36.02.
     pub plant_fills: Option<PlantConfig>,
     /// Quality mode: stage 3 also observes the network's answer (positions
     /// and poses of every frame) with this weight, relative to an
@@ -168,9 +169,10 @@ pub const QUALITY_KEEP_LIFT: f32 = 0.8;
 /// 46.18 mm at 0.01 / 0.02 / 0.03 / 0.1 / 0.3 / 1, the network alone 46.58).
 pub const ANCHOR_WEIGHT: f32 = 0.03;
 
-/// [`NetworkConfig::plant_denoised`]'s and [`NetworkConfig::plant_fills`]'
-/// toe speed below which a foot is planted, metres per frame.
-pub const PLANT_DENOISED_SPEED: f32 = 0.02;
+/// The toe speed below which a foot is planted where no frame is a key
+/// ([`NetworkConfig::plant_denoised`], [`NetworkConfig::plant_fills`]),
+/// metres per frame.
+pub const UNKEYED_PLANT_SPEED: f32 = 0.02;
 
 /// Foot_L, Toes_L, Foot_R, Toes_R.
 const FEET: [usize; 4] = [15, 16, 19, 20];
@@ -188,14 +190,8 @@ impl Default for NetworkConfig {
             refine_noisy_weight: REFINE_NOISY_WEIGHT,
             refine_rate: REFINE_RATE,
             plant: Some(PlantConfig::default()),
-            plant_denoised: Some(PlantConfig {
-                speed: PLANT_DENOISED_SPEED,
-                ..PlantConfig::default()
-            }),
-            plant_fills: Some(PlantConfig {
-                speed: PLANT_DENOISED_SPEED,
-                ..PlantConfig::default()
-            }),
+            plant_denoised: Some(PlantConfig::at_speed(UNKEYED_PLANT_SPEED)),
+            plant_fills: Some(PlantConfig::at_speed(UNKEYED_PLANT_SPEED)),
             anchor_weight: ANCHOR_WEIGHT,
             quality_keep: QUALITY_KEEP,
             quality_keep_fills: QUALITY_KEEP_FILLS,
@@ -378,25 +374,23 @@ impl Network {
         crate::tasks::check_observations(obs)?;
         self.check_fps(fps)?;
         let reads_positions = self.completer.meta().config.observed_positions;
-        let complete_positions = |observed: Observed, plant: bool| -> Result<Motion> {
+        let complete_positions = |observed: Observed| -> Result<Motion> {
             let noisy = observed.noisy.iter().any(|&n| n);
             let out = self.completer.complete(&observed)?;
-            let mut out = self.refined(out, obs, noisy)?;
-            if let Some(plant) = self.config.plant_fills.as_ref().filter(|_| plant) {
-                // The frames where a foot or toe is observed stay as they are.
-                let seen: Vec<bool> = (0..out.frames())
-                    .map(|f| FEET.iter().any(|&j| obs.weights[f * JOINTS + j] > 0.0))
-                    .collect();
-                plant_feet(&mut out, &seen, plant);
-            }
-            Ok(out)
+            self.refined(out, obs, noisy)
         };
         if reads_positions && obs.keypoints.is_none() {
             let seen: Vec<bool> = obs.weights.iter().map(|&w| w > 0.0).collect();
-            return complete_positions(
-                Observed::positions(obs.positions.clone(), seen, fps, noisy),
-                true,
-            );
+            let mut out =
+                complete_positions(Observed::positions(obs.positions.clone(), seen, fps, noisy))?;
+            if let Some(plant) = &self.config.plant_fills {
+                // The frames where a foot or toe is observed stay as they are.
+                let feet_seen: Vec<bool> = (0..out.frames())
+                    .map(|f| FEET.iter().any(|&j| obs.weights[f * JOINTS + j] > 0.0))
+                    .collect();
+                plant_feet(&mut out, &feet_seen, plant);
+            }
+            return Ok(out);
         }
         let pose = match lift {
             Some(m) => m.clone(),
@@ -405,15 +399,12 @@ impl Network {
         let frames = pose.frames();
         if reads_positions {
             // Video: the lifted pose's joints as noisy positions, every joint seen.
-            return complete_positions(
-                Observed::positions(
-                    pose.global_positions(),
-                    vec![true; frames * JOINTS],
-                    fps,
-                    true,
-                ),
-                false,
-            );
+            return complete_positions(Observed::positions(
+                pose.global_positions(),
+                vec![true; frames * JOINTS],
+                fps,
+                true,
+            ));
         }
         // A network that reads no positions: stage 1's pose as noisy rotations.
         let mut observed = Observed::noisy(pose);

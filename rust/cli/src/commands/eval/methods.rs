@@ -212,23 +212,13 @@ fn network(name: &str, tuning: FitTuning<'_>) -> Result<Network> {
     c.refine_iterations = tuning.completion_refine;
     c.refine_noisy_weight = tuning.completion_refine_noisy;
     c.refine_rate = tuning.completion_refine_rate;
-    c.plant =
-        (tuning.completion_plant_speed > 0.0).then(|| phasemp_completion::contact::PlantConfig {
-            speed: tuning.completion_plant_speed,
-            ..Default::default()
-        });
-    c.plant_fills = (tuning.completion_plant_fills_speed > 0.0).then(|| {
-        phasemp_completion::contact::PlantConfig {
-            speed: tuning.completion_plant_fills_speed,
-            ..Default::default()
-        }
-    });
-    c.plant_denoised = (tuning.completion_plant_denoised_speed > 0.0).then(|| {
-        phasemp_completion::contact::PlantConfig {
-            speed: tuning.completion_plant_denoised_speed,
-            ..Default::default()
-        }
-    });
+    // A speed of 0 turns planting off.
+    let plant = |speed: f32| {
+        (speed > 0.0).then(|| phasemp_completion::contact::PlantConfig::at_speed(speed))
+    };
+    c.plant = plant(tuning.completion_plant_speed);
+    c.plant_fills = plant(tuning.completion_plant_fills_speed);
+    c.plant_denoised = plant(tuning.completion_plant_denoised_speed);
     c.anchor_weight = tuning.quality_anchor;
     c.quality_keep = tuning.quality_keep.clamp(0.0, 1.0);
     c.quality_keep_fills = tuning.quality_keep_fills.clamp(0.0, 1.0);

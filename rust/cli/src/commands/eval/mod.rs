@@ -127,10 +127,10 @@ pub struct Args {
     #[arg(long, value_name = "M_PER_FRAME", default_value_t = phasemp_completion::contact::PlantConfig::default().speed)]
     pub completion_plant_speed: f32,
     /// …and their denoised answers where it is slower than this (0: never).
-    #[arg(long, value_name = "M_PER_FRAME", default_value_t = phasemp_fit::learned::network::PLANT_DENOISED_SPEED)]
+    #[arg(long, value_name = "M_PER_FRAME", default_value_t = phasemp_fit::learned::network::UNKEYED_PLANT_SPEED)]
     pub completion_plant_denoised_speed: f32,
     /// …and their fills of 3D positions where no foot is observed (0: never).
-    #[arg(long, value_name = "M_PER_FRAME", default_value_t = phasemp_fit::learned::network::PLANT_DENOISED_SPEED)]
+    #[arg(long, value_name = "M_PER_FRAME", default_value_t = phasemp_fit::learned::network::UNKEYED_PLANT_SPEED)]
     pub completion_plant_fills_speed: f32,
     /// `quality`: the weight with which stage 3 also observes the network's
     /// answer, relative to an observation's 1 (0: not at all).
