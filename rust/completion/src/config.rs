@@ -41,6 +41,36 @@ pub struct CompletionConfig {
     /// video. Off in networks made before it existed.
     #[config(default = false)]
     pub observed_positions: bool,
+    /// Spans of a window-wide block in the middle of the network (0: none):
+    /// the window's features averaged over this many equal spans of frames,
+    /// mixed by one MLP across all spans, and added back to every frame
+    /// ([`crate::model::WindowBlock`]). The temporal blocks see ±63 frames
+    /// through a narrow per-frame stream; this block sees the whole window
+    /// at once, as a flat MLP over the window does. Missing from the JSON of
+    /// networks made before it (read as 0, [`with_added_fields`]).
+    #[config(default = 0)]
+    pub window_spans: usize,
+    /// Per-span width of the window-wide block's input.
+    #[config(default = 32)]
+    pub window_span_width: usize,
+    /// Hidden width of the window-wide block's MLP.
+    #[config(default = 512)]
+    pub window_hidden: usize,
+}
+
+/// `model`, a [`CompletionConfig`] as JSON, with the fields added since
+/// networks were first saved filled in with their defaults where missing.
+pub fn with_added_fields(model: &mut serde_json::Value) {
+    let defaults = CompletionConfig::new();
+    if let Some(fields) = model.as_object_mut() {
+        for (name, value) in [
+            ("window_spans", defaults.window_spans),
+            ("window_span_width", defaults.window_span_width),
+            ("window_hidden", defaults.window_hidden),
+        ] {
+            fields.entry(name).or_insert(value.into());
+        }
+    }
 }
 
 impl CompletionConfig {
@@ -75,6 +105,11 @@ impl CompletionConfig {
         if self.dilations.is_empty() || self.dilations.contains(&0) {
             return bad("dilations must be a non-empty list of positive frame counts".into());
         }
+        if self.window_spans > 0 && (self.window_span_width == 0 || self.window_hidden == 0) {
+            return bad(
+                "the window-wide block's span width and hidden width must be positive".into(),
+            );
+        }
         if !(self.fps > 0.0) {
             return bad(format!("fps {} must be positive", self.fps));
         }
@@ -99,6 +134,15 @@ impl CompletionConfig {
         if self.observed_positions {
             // Appended only when set, so that older networks keep their signature.
             v.push(POSITION_INPUT as f32);
+        }
+        if self.window_spans > 0 {
+            // Likewise appended only when there is a window-wide block.
+            v.extend([
+                -1.0,
+                self.window_spans as f32,
+                self.window_span_width as f32,
+                self.window_hidden as f32,
+            ]);
         }
         v
     }

@@ -131,10 +131,22 @@ pub fn run(
     };
     let wants_positions = config.model.observed_positions;
     let wants_hidden = config.model.hidden;
+    let wants_window = (
+        config.model.window_spans,
+        config.model.window_span_width,
+        config.model.window_hidden,
+    );
     if let Some(c) = &init {
         config.model = c.meta().config.clone();
         config.model.observed_positions |= wants_positions;
         config.model.hidden = config.model.hidden.max(wants_hidden);
+        if config.model.window_spans == 0 && wants_window.0 > 0 {
+            (
+                config.model.window_spans,
+                config.model.window_span_width,
+                config.model.window_hidden,
+            ) = wants_window;
+        }
     }
     config.validate()?;
     let opts = LoadOptions::default();
@@ -219,11 +231,16 @@ pub fn run(
                 stats
             };
             log(&format!(
-                "widened the starting network from {} inputs and hidden {} to {} inputs and hidden {}",
+                "widened the starting network from {} inputs and hidden {} to {} inputs and hidden {}{}",
                 from.input(),
                 from.hidden,
                 config.model.input(),
-                config.model.hidden
+                config.model.hidden,
+                if from.window_spans == 0 && config.model.window_spans > 0 {
+                    format!(", with a window-wide block of {} spans", config.model.window_spans)
+                } else {
+                    String::new()
+                }
             ));
             (Some(c.into_net().widened(&from, &config.model)?), stats)
         }

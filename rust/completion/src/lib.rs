@@ -33,6 +33,7 @@ pub mod curves;
 pub mod data;
 pub mod driver;
 pub mod embedded;
+pub mod ensemble;
 pub mod error;
 pub mod features;
 pub mod fill;

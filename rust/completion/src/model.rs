@@ -3,6 +3,8 @@
 //! ```text
 //! input [B, F, INPUT + P] ─ Linear ─> h [B, F, width]
 //! block (×dilations):  h += W₂ · GELU(W₁ · [LN(h)_{f−d}, LN(h)_f, LN(h)_{f+d}])   (zeros past the ends)
+//! window block (optional, after the first half of the blocks):
+//!     h += Widen · Spread · MLP(flatten(Pool · Narrow · LN(h)))   (Pool [S, F], Spread [F, S])
 //! LN ─ Linear (zero-initialised) ─> residual [B, F, OUTPUT]
 //! ```
 
@@ -55,10 +57,89 @@ impl TemporalBlock {
     }
 }
 
+/// The window-wide block: every frame's features (layer-normed, narrowed to
+/// a span width) averaged over `spans` equal spans of the window, one MLP
+/// over all spans at once, its output widened back, spread to the frames by
+/// linear interpolation between the spans' centres and added to them. Its
+/// last layer starts at zero, so a network grown by it computes what it did.
+#[derive(Module, Debug)]
+pub struct WindowBlock {
+    pub norm: LayerNorm,
+    pub narrow: Linear,
+    pub mix: Linear,
+    pub project: Linear,
+    pub widen: Linear,
+    spans: usize,
+}
+
+/// `[spans, frames]` averaging each span's frames and `[frames, spans]`
+/// interpolating between the spans' centres (rows sum to 1). Span `s` covers
+/// frames `⌊s·F/S⌋ .. max(⌊(s+1)·F/S⌋, ⌊s·F/S⌋ + 1)`.
+pub fn span_matrices(frames: usize, spans: usize) -> (Vec<f32>, Vec<f32>) {
+    let mut pool = vec![0.0f32; spans * frames];
+    let mut centres = Vec::with_capacity(spans);
+    for s in 0..spans {
+        let start = (s * frames / spans).min(frames - 1);
+        let end = ((s + 1) * frames / spans).max(start + 1).min(frames);
+        for f in start..end {
+            pool[s * frames + f] = 1.0 / (end - start) as f32;
+        }
+        centres.push(0.5 * (start + end - 1) as f32);
+    }
+    let mut spread = vec![0.0f32; frames * spans];
+    for f in 0..frames {
+        let x = f as f32;
+        let row = &mut spread[f * spans..(f + 1) * spans];
+        match centres.iter().position(|&c| c > x) {
+            Some(0) => row[0] = 1.0,
+            None => row[spans - 1] = 1.0,
+            Some(hi) => {
+                let lo = hi - 1;
+                let gap = centres[hi] - centres[lo];
+                let t = if gap > 0.0 {
+                    (x - centres[lo]) / gap
+                } else {
+                    1.0
+                };
+                row[lo] += 1.0 - t;
+                row[hi] += t;
+            }
+        }
+    }
+    (pool, spread)
+}
+
+impl WindowBlock {
+    /// # Shapes
+    /// `h`: `[B, F, width]` → `[B, F, width]`.
+    pub fn forward(&self, h: Tensor<3>) -> Tensor<3> {
+        let [batch, frames, _] = h.dims();
+        let device = h.device();
+        let spans = self.spans;
+        let (pool, spread) = span_matrices(frames, spans);
+        let pool = Tensor::<2>::from_data(TensorData::new(pool, [spans, frames]), &device)
+            .unsqueeze::<3>()
+            .expand([batch, spans, frames]);
+        let spread = Tensor::<2>::from_data(TensorData::new(spread, [frames, spans]), &device)
+            .unsqueeze::<3>()
+            .expand([batch, frames, spans]);
+        let x = self
+            .narrow
+            .forward(layer_norm(&self.norm, h.clone(), LAYER_NORM_EPSILON));
+        let span_width = x.dims()[2];
+        let flat = pool.matmul(x).reshape([batch, 1, spans * span_width]);
+        let mixed = self.project.forward(gelu(self.mix.forward(flat)));
+        let per_span = mixed.reshape([batch, spans, span_width]);
+        h + self.widen.forward(spread.matmul(per_span))
+    }
+}
+
 #[derive(Module, Debug)]
 pub struct CompletionNet {
     pub embed: Linear,
     pub blocks: Vec<TemporalBlock>,
+    /// After the first half of `blocks` ([`CompletionConfig::window_spans`]).
+    pub window: Option<WindowBlock>,
     pub norm: LayerNorm,
     pub output: Linear,
     /// [`CompletionConfig::signature`], stored with the weights and never trained.
@@ -101,6 +182,21 @@ impl CompletionConfig {
                 dilation,
             })
             .collect();
+        let window = (self.window_spans > 0).then(|| {
+            let (spans, sw) = (self.window_spans, self.window_span_width);
+            let mut widen = linear(sw, w, 0.0);
+            widen.weight = Param::from_data(TensorData::new(vec![0.0f32; sw * w], [sw, w]), device);
+            WindowBlock {
+                norm: LayerNormConfig::new(w)
+                    .with_epsilon(LAYER_NORM_EPSILON)
+                    .init(device),
+                narrow: linear(w, sw, 3f32.sqrt()),
+                mix: linear(spans * sw, self.window_hidden, 6f32.sqrt()),
+                project: linear(self.window_hidden, spans * sw, 0.5),
+                widen,
+                spans,
+            }
+        });
         let mut output = linear(w, self.output(), 0.0);
         output.weight = Param::from_data(
             TensorData::new(vec![0.0f32; w * self.output()], [w, self.output()]),
@@ -109,6 +205,7 @@ impl CompletionConfig {
         CompletionNet {
             embed,
             blocks,
+            window,
             norm: LayerNormConfig::new(w)
                 .with_epsilon(LAYER_NORM_EPSILON)
                 .init(device),
@@ -127,7 +224,13 @@ impl CompletionNet {
     /// `input`: `[B, F, INPUT + P]` (normalised) → residual `[B, F, OUTPUT]`.
     pub fn forward(&self, input: Tensor<3>) -> Tensor<3> {
         let mut h = self.embed.forward(input);
-        for block in &self.blocks {
+        let half = self.blocks.len() / 2;
+        for (i, block) in self.blocks.iter().enumerate() {
+            if i == half {
+                if let Some(window) = &self.window {
+                    h = window.forward(h);
+                }
+            }
             h = block.forward(h);
         }
         self.output
@@ -149,10 +252,16 @@ impl CompletionNet {
         let mut same = config.clone();
         same.observed_positions = from.observed_positions;
         same.hidden = from.hidden;
+        let adds_window = from.window_spans == 0 && config.window_spans > 0;
+        if adds_window {
+            same.window_spans = 0;
+            same.window_span_width = from.window_span_width;
+            same.window_hidden = from.window_hidden;
+        }
         if &same != from || config.input() < from.input() || config.hidden < from.hidden {
             return Err(CompletionError::ConfigMismatch(
-                "a network can only be widened to read observed positions besides what it reads \
-                 or to a wider hidden layer, its other settings kept"
+                "a network can only be widened to read observed positions besides what it reads, \
+                 to a wider hidden layer or by a window-wide block, its other settings kept"
                     .into(),
             ));
         }
@@ -200,6 +309,9 @@ impl CompletionNet {
                 }
             })
             .collect();
+        if !adds_window {
+            out.window = self.window;
+        }
         out.norm = self.norm;
         out.output = self.output;
         Ok(out)

@@ -44,8 +44,13 @@ impl ModelMeta {
     }
 
     pub fn from_json(text: &str, origin: &Path) -> Result<ModelMeta> {
-        let meta: ModelMeta =
+        let mut value: serde_json::Value =
             serde_json::from_str(text).map_err(|e| CompletionError::json(origin, e))?;
+        if let Some(model) = value.get_mut("config") {
+            crate::config::with_added_fields(model);
+        }
+        let meta: ModelMeta =
+            serde_json::from_value(value).map_err(|e| CompletionError::json(origin, e))?;
         if meta.format != META_FORMAT {
             return Err(CompletionError::ConfigMismatch(format!(
                 "{}: metadata format {} (this build reads {META_FORMAT})",

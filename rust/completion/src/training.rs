@@ -253,8 +253,13 @@ pub fn train(
     let (mut net, mut optim, mut state) = if resumed {
         let text = std::fs::read_to_string(&paths.state)
             .map_err(|e| CompletionError::io(&paths.state, e))?;
-        let state: CheckpointState =
+        let mut value: serde_json::Value =
             serde_json::from_str(&text).map_err(|e| CompletionError::json(&paths.state, e))?;
+        if let Some(model) = value.pointer_mut("/config/model") {
+            crate::config::with_added_fields(model);
+        }
+        let state: CheckpointState =
+            serde_json::from_value(value).map_err(|e| CompletionError::json(&paths.state, e))?;
         let mut stored = state.config.clone();
         stored.epochs = config.epochs;
         if &stored != config {

@@ -222,6 +222,9 @@ impl Denoised {
 #[derive(Clone)]
 pub struct Network {
     pub completer: Arc<Completer>,
+    /// Networks trained apart from `completer` whose answers are averaged
+    /// with its answer ([`phasemp_completion::ensemble`]); none by default.
+    pub members: Vec<Arc<Completer>>,
     pub config: NetworkConfig,
 }
 
@@ -229,6 +232,7 @@ impl Network {
     pub fn new(completer: Arc<Completer>) -> Network {
         Network {
             completer,
+            members: Vec::new(),
             config: NetworkConfig::default(),
         }
     }
@@ -257,11 +261,32 @@ impl Network {
     /// The network's completion of observed rotations (mirror-averaged where
     /// [`NetworkConfig::mirror_average`] is set).
     fn complete(&self, observed: &Observed) -> Result<Motion> {
-        Ok(if self.config.mirror_average {
-            self.completer.complete_mirror_averaged(observed)?
-        } else {
-            self.completer.complete(observed)?
+        let mirror = self.config.mirror_average;
+        self.complete_by_all(observed, |c, o| {
+            if mirror {
+                c.complete_mirror_averaged(o)
+            } else {
+                c.complete(o)
+            }
         })
+    }
+
+    /// `observed` completed once by each network (`complete`), the answers
+    /// averaged where there are [`Network::members`].
+    fn complete_by_all(
+        &self,
+        observed: &Observed,
+        complete: impl Fn(&Completer, &Observed) -> phasemp_completion::Result<Motion>,
+    ) -> Result<Motion> {
+        if self.members.is_empty() {
+            return Ok(complete(&self.completer, observed)?);
+        }
+        let all: Vec<&Completer> = std::iter::once(&*self.completer)
+            .chain(self.members.iter().map(|m| &**m))
+            .collect();
+        Ok(phasemp_completion::ensemble::complete_averaged(
+            &all, observed, complete,
+        )?)
     }
 
     fn check_fps(&self, fps: f32) -> Result<()> {
@@ -376,7 +401,7 @@ impl Network {
         let reads_positions = self.completer.meta().config.observed_positions;
         let complete_positions = |observed: Observed| -> Result<Motion> {
             let noisy = observed.noisy.iter().any(|&n| n);
-            let out = self.completer.complete(&observed)?;
+            let out = self.complete_by_all(&observed, |c, o| c.complete(o))?;
             self.refined(out, obs, noisy)
         };
         if reads_positions && obs.keypoints.is_none() {

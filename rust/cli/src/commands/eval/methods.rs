@@ -3,7 +3,7 @@
 //! (`match`) and the learned fits (`stage1`, `phasemp`, `quality`, `nophase`),
 //! each set up from the command line's tuning.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
@@ -51,6 +51,8 @@ pub(super) struct FitTuning<'a> {
     pub(super) nophase_prior: Option<&'a Path>,
     /// Completion network folders for `completion` / `completion-nophase`.
     pub(super) completion: Option<&'a Path>,
+    /// Networks averaged with the `completion` method's (`--completion-ensemble`).
+    pub(super) completion_ensemble: &'a [PathBuf],
     pub(super) completion_nophase: Option<&'a Path>,
     /// The completion methods' denoising fall-back (metres) and smoothing (Hz); 0: off.
     pub(super) completion_fallback: f32,
@@ -202,6 +204,15 @@ fn network(name: &str, tuning: FitTuning<'_>) -> Result<Network> {
         );
     }
     let mut network = Network::new(Arc::new(completer));
+    if want_phase {
+        for dir in tuning.completion_ensemble {
+            network
+                .members
+                .push(Arc::new(Completer::load(dir).with_context(|| {
+                    format!("loading the completion network from {}", dir.display())
+                })?));
+        }
+    }
     let c = &mut network.config;
     c.fallback_displacement =
         (tuning.completion_fallback > 0.0).then_some(tuning.completion_fallback);

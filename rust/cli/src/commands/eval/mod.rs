@@ -92,6 +92,11 @@ pub struct Args {
     /// `completion` method (default: the embedded one).
     #[arg(long, value_name = "DIR")]
     pub completion_model: Option<PathBuf>,
+    /// Further completion network folders trained apart from the
+    /// `completion` method's, whose answers are averaged with its answer
+    /// (repeatable).
+    #[arg(long = "completion-ensemble", value_name = "DIR")]
+    pub completion_ensemble: Vec<PathBuf>,
     /// A no-phase completion network folder for `completion-nophase`.
     #[arg(long, value_name = "DIR")]
     pub completion_nophase_model: Option<PathBuf>,
@@ -291,6 +296,7 @@ pub fn run(a: Args) -> Result<()> {
             prior: a.prior.as_deref(),
             nophase_prior: a.nophase_prior.as_deref(),
             completion: a.completion_model.as_deref(),
+            completion_ensemble: &a.completion_ensemble,
             completion_nophase: a.completion_nophase_model.as_deref(),
             completion_fallback: a.completion_fallback,
             completion_fallback_ratio: a.completion_fallback_ratio,

@@ -59,6 +59,12 @@ pub struct Args {
     /// starting network's widens its blocks, computing what it did until trained).
     #[arg(long, default_value_t = defaults().model.hidden)]
     pub hidden: usize,
+    /// Spans of a window-wide block (0: none): an MLP over the whole window's
+    /// features averaged over this many spans of frames, added back to every
+    /// frame (with --init: added to a network without one, computing what it
+    /// did until trained).
+    #[arg(long, default_value_t = defaults().model.window_spans)]
+    pub window_spans: usize,
     /// Loss weight of the feet's velocity error where the capture's foot is planted.
     #[arg(long, default_value_t = defaults().contact_weight)]
     pub contact_weight: f32,
@@ -109,6 +115,7 @@ impl Args {
         }
         c.model.width = self.width;
         c.model.hidden = self.hidden;
+        c.model.window_spans = self.window_spans;
         if self.no_phase {
             c.model.phase_features = 0;
         }
