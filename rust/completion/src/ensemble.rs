@@ -8,7 +8,7 @@ use phasemp_motion::Motion;
 
 use crate::error::{CompletionError, Result};
 use crate::infer::Completer;
-use crate::observed::{Observed, JOINTS};
+use crate::observed::Observed;
 
 /// The running mean of `answers` (one skeleton and length): each joint's
 /// global rotation SLERPed, the root LERPed, by [`blend_global`] — the `k`-th
@@ -39,12 +39,6 @@ pub fn complete_averaged(
         .map(|m| complete(m, obs))
         .collect::<Result<Vec<_>>>()?;
     let mut out = mean(&answers)?;
-    let n = JOINTS;
-    for f in obs.exact_frames() {
-        out.translations[f * n..(f + 1) * n]
-            .copy_from_slice(&obs.motion.translations[f * n..(f + 1) * n]);
-        out.rotations[f * n..(f + 1) * n]
-            .copy_from_slice(&obs.motion.rotations[f * n..(f + 1) * n]);
-    }
+    obs.restore_exact(&mut out);
     Ok(out)
 }

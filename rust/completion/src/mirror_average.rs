@@ -73,13 +73,7 @@ impl Completer {
             (self.complete(obs)?, self.complete(&mirror)?)
         };
         let mut out = average(&direct, &mirrored(&other)?)?;
-        let n = JOINTS;
-        for f in obs.exact_frames() {
-            out.translations[f * n..(f + 1) * n]
-                .copy_from_slice(&obs.motion.translations[f * n..(f + 1) * n]);
-            out.rotations[f * n..(f + 1) * n]
-                .copy_from_slice(&obs.motion.rotations[f * n..(f + 1) * n]);
-        }
+        obs.restore_exact(&mut out);
         Ok(out)
     }
 }

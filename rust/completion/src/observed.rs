@@ -102,6 +102,19 @@ impl Observed {
             .collect()
     }
 
+    /// Puts this observation's whole exact poses ([`Self::exact_frames`]) back
+    /// into `out` (one skeleton and length) bit for bit, e.g. after averaging
+    /// answers whose means are not exact.
+    pub fn restore_exact(&self, out: &mut Motion) {
+        let n = JOINTS;
+        for f in self.exact_frames() {
+            out.translations[f * n..(f + 1) * n]
+                .copy_from_slice(&self.motion.translations[f * n..(f + 1) * n]);
+            out.rotations[f * n..(f + 1) * n]
+                .copy_from_slice(&self.motion.rotations[f * n..(f + 1) * n]);
+        }
+    }
+
     /// Checks shapes, the skeleton, finiteness of what is observed, and that
     /// something is observed; `max_frames` is the longest window accepted.
     pub fn validate(&self, max_frames: usize) -> Result<()> {

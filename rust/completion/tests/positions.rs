@@ -5,12 +5,11 @@
 
 mod common;
 
-use burn::prelude::*;
 use glam::Vec3;
 use phasemp_completion::features::window_arrays;
 use phasemp_completion::{CompletionConfig, CompletionError, Observed, JOINTS};
 
-use common::walk;
+use common::{assert_same_output, keys_input, live_net, raw_output, walk};
 
 #[test]
 fn the_fill_of_seen_positions_puts_the_joints_where_they_were_seen() {
@@ -56,11 +55,7 @@ fn a_widened_network_reads_positions_and_computes_what_it_did() {
     let device = phasemp_pae::default_device();
     let narrow = CompletionConfig::no_phase().with_width(16).with_hidden(16);
     let wide = narrow.clone().with_observed_positions(true);
-    let mut net = narrow.init_seeded(&device, 3);
-    // A non-zero output layer, so that the comparison means something.
-    let [i, o] = net.output.weight.dims();
-    let w: Vec<f32> = (0..i * o).map(|k| ((k % 7) as f32 - 3.0) * 0.01).collect();
-    net.output.weight = burn::module::Param::from_data(TensorData::new(w, [i, o]), &device);
+    let net = live_net(&narrow, 3);
     let m = walk(65);
     let known: Vec<bool> = (0..65).map(|f| f % 16 == 0).collect();
     let obs = Observed::keys(m, &known);
@@ -68,17 +63,7 @@ fn a_widened_network_reads_positions_and_computes_what_it_did() {
     let b = window_arrays(&obs, None, true).unwrap();
     assert_eq!(a.input.len() / 65, narrow.input());
     assert_eq!(b.input.len() / 65, wide.input());
-    let run =
-        |net: &phasemp_completion::CompletionNet, input: Vec<f32>, width: usize| -> Vec<f32> {
-            net.forward(Tensor::<3>::from_data(
-                TensorData::new(input, [1, 65, width]),
-                &device,
-            ))
-            .into_data()
-            .try_into_vec::<f32>()
-            .unwrap()
-        };
-    let before = run(&net, a.input.clone(), narrow.input());
+    let before = raw_output(&net, &a.input, 65, narrow.input());
     let widened = net.widened(&narrow, &wide).unwrap();
     widened.check_signature(&wide).unwrap();
     let mut input = b.input.clone();
@@ -88,7 +73,7 @@ fn a_widened_network_reads_positions_and_computes_what_it_did() {
             *x = 0.7;
         }
     }
-    let after = run(&widened, input, wide.input());
+    let after = raw_output(&widened, &input, 65, wide.input());
     assert_same_output(&before, &after);
     // Widening to another shape is refused.
     let other = narrow.clone().with_width(32).with_observed_positions(true);
@@ -106,30 +91,14 @@ fn a_wider_hidden_layer_computes_what_the_network_did() {
         .with_hidden(16)
         .with_observed_positions(true);
     let wide = narrow.clone().with_hidden(40);
-    let mut net = narrow.init_seeded(&device, 5);
-    let [i, o] = net.output.weight.dims();
-    let w: Vec<f32> = (0..i * o).map(|k| ((k % 5) as f32 - 2.0) * 0.02).collect();
-    net.output.weight = burn::module::Param::from_data(TensorData::new(w, [i, o]), &device);
-    let m = walk(65);
-    let known: Vec<bool> = (0..65).map(|f| f % 16 == 0).collect();
-    let input = window_arrays(&Observed::keys(m, &known), None, true)
-        .unwrap()
-        .input;
-    let run = |net: &phasemp_completion::CompletionNet| -> Vec<f32> {
-        net.forward(Tensor::<3>::from_data(
-            TensorData::new(input.clone(), [1, 65, narrow.input()]),
-            &device,
-        ))
-        .into_data()
-        .try_into_vec::<f32>()
-        .unwrap()
-    };
-    let before = run(&net);
+    let net = live_net(&narrow, 5);
+    let input = keys_input(65);
+    let before = raw_output(&net, &input, 65, narrow.input());
     let widened = net.widened(&narrow, &wide).unwrap();
     widened.check_signature(&wide).unwrap();
     assert_eq!(widened.blocks[0].mix.weight.dims()[1], 40);
     assert_eq!(widened.blocks[0].project.weight.dims()[0], 40);
-    let after = run(&widened);
+    let after = raw_output(&widened, &input, 65, narrow.input());
     assert_same_output(&before, &after);
     // The new units are live: their incoming weights are seeded, not zero
     // (only their outgoing weights start at zero).
@@ -147,17 +116,6 @@ fn a_wider_hidden_layer_computes_what_the_network_did() {
         wide.init(&device).widened(&wide, &narrow),
         Err(CompletionError::ConfigMismatch(_))
     ));
-}
-
-/// The two outputs are equal (≤ 1e-5) and not trivially zero.
-fn assert_same_output(before: &[f32], after: &[f32]) {
-    let diff = before
-        .iter()
-        .zip(after)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0f32, f32::max);
-    assert!(before.iter().any(|&x| x.abs() > 1e-4));
-    assert!(diff < 1e-5, "{diff}");
 }
 
 #[test]

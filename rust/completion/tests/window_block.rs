@@ -6,11 +6,10 @@ mod common;
 
 use burn::prelude::*;
 use phasemp_completion::config::with_added_fields;
-use phasemp_completion::features::window_arrays;
 use phasemp_completion::model::span_matrices;
-use phasemp_completion::{CompletionConfig, CompletionNet, Observed};
+use phasemp_completion::{CompletionConfig, CompletionNet};
 
-use common::walk;
+use common::{assert_same_output, keys_input, live_net, max_abs_diff, raw_output};
 
 #[test]
 fn the_span_matrices_average_each_span_and_spread_between_centres() {
@@ -57,46 +56,20 @@ fn a_network_grown_by_a_window_block_computes_what_it_did() {
         .with_window_spans(8)
         .with_window_span_width(4)
         .with_window_hidden(24);
-    let mut net = plain.init_seeded(&device, 5);
-    let [i, o] = net.output.weight.dims();
-    let w: Vec<f32> = (0..i * o).map(|k| ((k % 5) as f32 - 2.0) * 0.02).collect();
-    net.output.weight = burn::module::Param::from_data(TensorData::new(w, [i, o]), &device);
-    let m = walk(65);
-    let known: Vec<bool> = (0..65).map(|f| f % 16 == 0).collect();
-    let input = window_arrays(&Observed::keys(m, &known), None, true)
-        .unwrap()
-        .input;
-    let run = |net: &CompletionNet| -> Vec<f32> {
-        net.forward(Tensor::<3>::from_data(
-            TensorData::new(input.clone(), [1, 65, plain.input()]),
-            &device,
-        ))
-        .into_data()
-        .try_into_vec::<f32>()
-        .unwrap()
-    };
+    let net = live_net(&plain, 5);
+    let input = keys_input(65);
+    let run = |net: &CompletionNet| raw_output(net, &input, 65, plain.input());
     let before = run(&net);
     let mut widened = net.widened(&plain, &grown).unwrap();
     widened.check_signature(&grown).unwrap();
-    let after = run(&widened);
-    let diff = before
-        .iter()
-        .zip(&after)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0f32, f32::max);
-    assert!(before.iter().any(|&x| x.abs() > 1e-4));
-    assert!(diff < 1e-5, "{diff}");
+    assert_same_output(&before, &run(&widened));
     // Live once its last layer is: the output changes.
     let window = widened.window.as_mut().expect("a window block");
     let [a, b] = window.widen.weight.dims();
     let w: Vec<f32> = (0..a * b).map(|k| ((k % 3) as f32 - 1.0) * 0.1).collect();
     window.widen.weight = burn::module::Param::from_data(TensorData::new(w, [a, b]), &device);
     let live = run(&widened);
-    let moved = before
-        .iter()
-        .zip(&live)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0f32, f32::max);
+    let moved = max_abs_diff(&before, &live);
     assert!(moved > 1e-4, "{moved}");
     // The plain network's signature does not fit the grown config.
     assert!(plain.init(&device).check_signature(&grown).is_err());

@@ -54,3 +54,71 @@ pub fn mpjpe(a: &Motion, b: &Motion, frames: &[usize]) -> f64 {
     }
     1000.0 * sum / (frames.len() * JOINTS) as f64
 }
+
+/// A small network of `config`, seeded, with a non-zero output layer (a
+/// fresh one outputs zero), so that comparing its outputs means something.
+#[allow(dead_code)]
+pub fn live_net(
+    config: &phasemp_completion::CompletionConfig,
+    seed: u64,
+) -> phasemp_completion::CompletionNet {
+    use burn::prelude::*;
+    let device = phasemp_pae::default_device();
+    let mut net = config.init_seeded(&device, seed);
+    let [i, o] = net.output.weight.dims();
+    let w: Vec<f32> = (0..i * o).map(|k| ((k % 5) as f32 - 2.0) * 0.02).collect();
+    net.output.weight = burn::module::Param::from_data(TensorData::new(w, [i, o]), &device);
+    net
+}
+
+/// The network input of a keys window: [`walk`] of `frames` frames keyed
+/// every 16, with observed-position features.
+#[allow(dead_code)]
+pub fn keys_input(frames: usize) -> Vec<f32> {
+    let m = walk(frames);
+    let known: Vec<bool> = (0..frames).map(|f| f % 16 == 0).collect();
+    phasemp_completion::features::window_arrays(
+        &phasemp_completion::Observed::keys(m, &known),
+        None,
+        true,
+    )
+    .unwrap()
+    .input
+}
+
+/// The network's raw output for one window of `input` (`[frames, width]`,
+/// row-major), flattened.
+#[allow(dead_code)]
+pub fn raw_output(
+    net: &phasemp_completion::CompletionNet,
+    input: &[f32],
+    frames: usize,
+    width: usize,
+) -> Vec<f32> {
+    use burn::prelude::*;
+    let device = phasemp_pae::default_device();
+    net.forward(Tensor::<3>::from_data(
+        TensorData::new(input.to_vec(), [1, frames, width]),
+        &device,
+    ))
+    .into_data()
+    .try_into_vec::<f32>()
+    .unwrap()
+}
+
+/// The largest elementwise difference of two outputs.
+#[allow(dead_code)]
+pub fn max_abs_diff(a: &[f32], b: &[f32]) -> f32 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0f32, f32::max)
+}
+
+/// The two outputs are equal (≤ 1e-5) and not trivially zero.
+#[allow(dead_code)]
+pub fn assert_same_output(before: &[f32], after: &[f32]) {
+    assert!(before.iter().any(|&x| x.abs() > 1e-4));
+    let diff = max_abs_diff(before, after);
+    assert!(diff < 1e-5, "{diff}");
+}
