@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use burn::optim::{AdamWConfig, GradientsParams};
+use phasemp_completion::augment::Augmentation;
 use phasemp_completion::config::{CompletionConfig, TrainingConfig};
 use phasemp_completion::data::{host_batch, random_samples, ClipSet};
 use phasemp_completion::fk::Kinematics;
@@ -31,8 +32,17 @@ fn main() {
     let pae = phasemp_pae::embedded::default_model().unwrap();
     for phase in [false, true] {
         let t = Instant::now();
-        let s =
-            random_samples(&set, batch, 121, 1.25, 0.0, phase.then_some(&pae), false, 1).unwrap();
+        let s = random_samples(
+            &set,
+            batch,
+            121,
+            1.25,
+            &Augmentation::NONE,
+            phase.then_some(&pae),
+            false,
+            1,
+        )
+        .unwrap();
         println!(
             "phase {phase}: {batch} samples of 121 frames in {:.3}s",
             t.elapsed().as_secs_f64()
@@ -48,7 +58,8 @@ fn main() {
     let mut net = model.init_seeded(&device, 0);
     let mut optim = AdamWConfig::new().init();
     let fk = Kinematics::canonical();
-    let samples = random_samples(&set, batch, 121, 1.25, 0.0, None, false, 2).unwrap();
+    let samples =
+        random_samples(&set, batch, 121, 1.25, &Augmentation::NONE, None, false, 2).unwrap();
     let stats = InputStats::from_rows(
         samples
             .iter()

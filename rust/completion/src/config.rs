@@ -3,6 +3,7 @@
 use burn::config::Config;
 use serde::{Deserialize, Serialize};
 
+use crate::augment::Augmentation;
 use crate::error::{CompletionError, Result};
 use crate::features::{INPUT, OUTPUT, POSITION_INPUT};
 
@@ -182,6 +183,11 @@ pub struct TrainingConfig {
     /// window (a new way of carrying the body: styles the data lacks). 0: none.
     #[serde(default)]
     pub posture_sigma: f32,
+    /// Swing augmentation: half the windows get, per joint of the spine, neck,
+    /// head and arms, its motion about its mean over the window scaled by a
+    /// factor in `[1/a, a]` (a stiffer or looser carriage). 1: none.
+    #[serde(default = "no_swing")]
+    pub swing_factor: f32,
     /// Share of each batch's windows drawn from the replay data
     /// ([`crate::driver::TrainRequest::replay_data`]; 0: none).
     #[serde(default)]
@@ -189,6 +195,11 @@ pub struct TrainingConfig {
     /// Val windows per part (dataset-1, dataset-2) and task family.
     pub val_windows: usize,
     pub seed: u64,
+}
+
+/// Serde's default of [`TrainingConfig::swing_factor`] (configs saved before it).
+fn no_swing() -> f32 {
+    1.0
 }
 
 impl TrainingConfig {
@@ -210,6 +221,7 @@ impl TrainingConfig {
             rotation_weight: 10.0,
             contact_weight: 0.0,
             posture_sigma: 0.0,
+            swing_factor: 1.0,
             replay_share: 0.0,
             val_windows: 24,
             seed: 0,
@@ -236,6 +248,9 @@ impl TrainingConfig {
         if !(self.posture_sigma >= 0.0 && self.posture_sigma < 1.0) {
             return bad("the posture augmentation's σ must lie in [0, 1) radians".into());
         }
+        if !(self.swing_factor >= 1.0 && self.swing_factor <= 3.0) {
+            return bad("the swing augmentation's factor must lie in [1, 3]".into());
+        }
         if !(0.0..1.0).contains(&self.replay_share) {
             return bad("the replay share must lie in [0, 1)".into());
         }
@@ -243,6 +258,14 @@ impl TrainingConfig {
             return bad("the speed factor must be at least 1".into());
         }
         Ok(())
+    }
+
+    /// What is done to every clean training window.
+    pub fn augmentation(&self) -> Augmentation {
+        Augmentation {
+            posture_sigma: self.posture_sigma,
+            swing_factor: self.swing_factor,
+        }
     }
 
     /// Warm-up then cosine decay to 5 % of the peak.
@@ -254,5 +277,25 @@ impl TrainingConfig {
             / (total.saturating_sub(self.warmup_steps)).max(1) as f64;
         let c = 0.5 * (1.0 + (std::f64::consts::PI * t.min(1.0)).cos());
         self.learning_rate * (0.05 + 0.95 * c)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_training_config_saved_before_the_swing_augmentation_reads_as_none() {
+        let config = TrainingConfig::new(CompletionConfig::new());
+        let mut json = serde_json::to_value(&config).unwrap();
+        json.as_object_mut().unwrap().remove("swing_factor");
+        let read: TrainingConfig = serde_json::from_value(json).unwrap();
+        assert_eq!(read.swing_factor, 1.0);
+        assert_eq!(read.augmentation(), Augmentation::NONE);
+        let mut wild = config.clone();
+        wild.swing_factor = 0.5;
+        assert!(wild.validate().is_err());
+        wild.swing_factor = 1.4;
+        assert!(wild.validate().is_ok());
     }
 }

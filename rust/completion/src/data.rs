@@ -12,9 +12,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+use crate::augment::Augmentation;
 use crate::error::{CompletionError, Result};
 use crate::features::{window_arrays, WindowArrays, OUTPUT};
-use crate::masks::{observe, random_turn, Family};
+use crate::masks::{observe, Family};
 use crate::observed::{Observed, JOINTS};
 
 /// Clips shorter than this are left out, frames (a window is drawn only from
@@ -255,36 +256,16 @@ pub fn host_batch(samples: &[Sample], normalise: &dyn Fn(&mut [f32])) -> HostBat
     b
 }
 
-/// Joints whose posture the augmentation turns: spine, chest, neck, head,
-/// shoulders and arms (the legs keep the feet on the ground).
-const POSTURE_JOINTS: std::ops::Range<usize> = 1..13;
-
-/// Half the time, every joint of [`POSTURE_JOINTS`] turned by one random
-/// rotation of N(0, `sigma`) radians held over the whole window.
-pub fn turn_posture(motion: &mut Motion, sigma: f32, rng: &mut impl Rng) {
-    if sigma <= 0.0 || rng.random_bool(0.5) {
-        return;
-    }
-    let n = motion.joints();
-    for j in POSTURE_JOINTS {
-        let turn = random_turn(rng, sigma);
-        for f in 0..motion.frames() {
-            let q = &mut motion.rotations[f * n + j];
-            *q = (*q * turn).normalize();
-        }
-    }
-}
-
 /// `count` training samples of `frames` frames, drawn in parallel from
-/// `seed` (the same seed gives the same samples); `posture`: σ of
-/// [`turn_posture`] (0: none).
+/// `seed` (the same seed gives the same samples), each clean window changed
+/// by `augmentation` first.
 #[allow(clippy::too_many_arguments)]
 pub fn random_samples(
     set: &ClipSet,
     count: usize,
     frames: usize,
     max_speed: f32,
-    posture: f32,
+    augmentation: &Augmentation,
     pae: Option<&PhaseModel>,
     positions: bool,
     seed: u64,
@@ -300,7 +281,7 @@ pub fn random_samples(
             let mut rng =
                 ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x9E37_79B9).wrapping_add(i as u64));
             let mut clean = set.random_window(frames, max_speed, &mut rng);
-            turn_posture(&mut clean, posture, &mut rng);
+            augmentation.apply(&mut clean, &mut rng);
             let family = Family::draw(&mut rng, positions);
             let obs = observe(&clean, family, &mut rng);
             Sample::new(&clean, obs, pae, positions)
@@ -312,31 +293,6 @@ pub fn random_samples(
 mod tests {
     use super::*;
     use phasemp_motion::retarget::canonical;
-
-    #[test]
-    fn posture_turns_hold_over_the_window_and_leave_hips_and_legs() {
-        let m = Motion::rest(canonical::skeleton(), 30.0, 5);
-        let mut turned_any = false;
-        for seed in 0..8 {
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let mut w = m.clone();
-            turn_posture(&mut w, 0.15, &mut rng);
-            for f in 0..5 {
-                for j in 0..JOINTS {
-                    let (a, b) = (w.rotation(f, j), w.rotation(0, j));
-                    assert!(a.abs_diff_eq(b, 1e-6), "one turn per window");
-                    if !POSTURE_JOINTS.contains(&j) {
-                        assert_eq!(a, m.rotation(f, j), "joint {j} must not turn");
-                    }
-                }
-            }
-            turned_any |= w.rotations != m.rotations;
-        }
-        assert!(turned_any);
-        let mut w = m.clone();
-        turn_posture(&mut w, 0.0, &mut ChaCha8Rng::seed_from_u64(0));
-        assert_eq!(w.rotations, m.rotations);
-    }
 
     #[test]
     fn a_replay_gives_its_share_of_the_windows() {

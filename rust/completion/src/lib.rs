@@ -13,6 +13,7 @@
 //! * [`masks`] — observations drawn from every task family, noise.
 //! * [`contact`] — planted feet held still (two-bone IK), keys untouched.
 //! * [`matching`] — database matching: the nearest library window, warped to the keys.
+//! * [`augment`] — new ways of carrying the body and swinging it, for styles the data lacks.
 //! * [`data`] — clips, random windows (time warp, mirroring), batches.
 //! * [`stats`] — input normalisation.
 //! * [`validation`] — the val figures per part (dataset-1, dataset-2) and task.
@@ -26,6 +27,7 @@
 //!
 //! The backend is a build feature, as in `phasemp-pae`: `flex` (default), `wgpu`, `cuda`.
 
+pub mod augment;
 pub mod confidence;
 pub mod config;
 pub mod contact;

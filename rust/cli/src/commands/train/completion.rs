@@ -72,6 +72,10 @@ pub struct Args {
     /// at each joint of the spine, neck, head and arms (0: none).
     #[arg(long, default_value_t = defaults().posture_sigma)]
     pub posture: f32,
+    /// Swing augmentation: half the windows get each spine, neck, head and arm
+    /// joint's motion about its mean scaled by a factor in [1/A, A] (1: none).
+    #[arg(long, default_value_t = defaults().swing_factor, value_name = "A")]
+    pub swing: f32,
     /// Keep a share of every batch from another prepared data folder (its
     /// train.txt), e.g. the shipped network's training data while fine-tuning
     /// on a library, so that the network does not forget what it knew.
@@ -109,6 +113,7 @@ impl Args {
         c.seed = self.seed;
         c.contact_weight = self.contact_weight;
         c.posture_sigma = self.posture;
+        c.swing_factor = self.swing;
         c.val_windows = self.val_windows;
         if self.replay_data.is_some() {
             c.replay_share = self.replay_share;
