@@ -8,11 +8,7 @@ use glam::Quat;
 use phasemp_motion::Motion;
 use rand::Rng;
 
-use crate::masks::random_turn;
-
-/// Joints the augmentations change: spine, chest, neck, head, shoulders and
-/// arms of the canonical skeleton.
-pub const UPPER_BODY: std::ops::Range<usize> = 1..13;
+use crate::masks::{random_turn, UPPER};
 
 /// What is done to every clean training window.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,14 +32,14 @@ impl Augmentation {
     }
 }
 
-/// Half the time, every joint of [`UPPER_BODY`] turned by one random
+/// Half the time, every joint of [`UPPER`] turned by one random
 /// rotation of N(0, `sigma`) radians held over the whole window.
 pub fn turn_posture(motion: &mut Motion, sigma: f32, rng: &mut impl Rng) {
     if sigma <= 0.0 || rng.random_bool(0.5) {
         return;
     }
     let n = motion.joints();
-    for j in UPPER_BODY {
+    for j in UPPER {
         let turn = random_turn(rng, sigma);
         for f in 0..motion.frames() {
             let q = &mut motion.rotations[f * n + j];
@@ -52,7 +48,7 @@ pub fn turn_posture(motion: &mut Motion, sigma: f32, rng: &mut impl Rng) {
     }
 }
 
-/// Half the time, each joint of [`UPPER_BODY`] swings by a factor drawn
+/// Half the time, each joint of [`UPPER`] swings by a factor drawn
 /// log-uniformly from `[1/max_factor, max_factor]` more about its mean
 /// rotation over the window: every frame's turn away from the mean keeps its
 /// axis and has its angle scaled (a stiffer or a looser arm swing, a stronger
@@ -64,7 +60,7 @@ pub fn scale_swing(motion: &mut Motion, max_factor: f32, rng: &mut impl Rng) {
     let n = motion.joints();
     let frames = motion.frames();
     let spread = max_factor.ln();
-    for j in UPPER_BODY {
+    for j in UPPER {
         let factor = (rng.random_range(-1.0..=1.0f32) * spread).exp();
         let mean = mean_rotation((0..frames).map(|f| motion.rotations[f * n + j]));
         for f in 0..frames {
@@ -119,7 +115,7 @@ mod tests {
                 for j in 0..JOINTS {
                     let (a, b) = (w.rotation(f, j), w.rotation(0, j));
                     assert!(a.abs_diff_eq(b, 1e-6), "one turn per window");
-                    if !UPPER_BODY.contains(&j) {
+                    if !UPPER.contains(&j) {
                         assert_eq!(a, m.rotation(f, j), "joint {j} must not turn");
                     }
                 }
@@ -178,7 +174,7 @@ mod tests {
                         "joint {j} frame {f}"
                     );
                 }
-                if !UPPER_BODY.contains(&j) {
+                if !UPPER.contains(&j) {
                     for f in 0..40 {
                         assert_eq!(
                             w.rotation(f, j),
