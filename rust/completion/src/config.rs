@@ -188,6 +188,10 @@ pub struct TrainingConfig {
     /// factor in `[1/a, a]` (a stiffer or looser carriage). 1: none.
     #[serde(default = "no_swing")]
     pub swing_factor: f32,
+    /// Share of each temporal block's hidden units dropped at every training
+    /// step (0: none). Not stored with the weights: inference never drops.
+    #[serde(default)]
+    pub dropout: f32,
     /// Share of each batch's windows drawn from the replay data
     /// ([`crate::driver::TrainRequest::replay_data`]; 0: none).
     #[serde(default)]
@@ -222,6 +226,7 @@ impl TrainingConfig {
             contact_weight: 0.0,
             posture_sigma: 0.0,
             swing_factor: 1.0,
+            dropout: 0.0,
             replay_share: 0.0,
             val_windows: 24,
             seed: 0,
@@ -250,6 +255,9 @@ impl TrainingConfig {
         }
         if !(self.swing_factor >= 1.0 && self.swing_factor <= 3.0) {
             return bad("the swing augmentation's factor must lie in [1, 3]".into());
+        }
+        if !(0.0..0.5).contains(&self.dropout) {
+            return bad("the dropout rate must lie in [0, 0.5)".into());
         }
         if !(0.0..1.0).contains(&self.replay_share) {
             return bad("the replay share must lie in [0, 1)".into());
@@ -289,13 +297,19 @@ mod tests {
         let config = TrainingConfig::new(CompletionConfig::new());
         let mut json = serde_json::to_value(&config).unwrap();
         json.as_object_mut().unwrap().remove("swing_factor");
+        json.as_object_mut().unwrap().remove("dropout");
         let read: TrainingConfig = serde_json::from_value(json).unwrap();
         assert_eq!(read.swing_factor, 1.0);
+        assert_eq!(read.dropout, 0.0);
         assert_eq!(read.augmentation(), Augmentation::NONE);
         let mut wild = config.clone();
         wild.swing_factor = 0.5;
         assert!(wild.validate().is_err());
         wild.swing_factor = 1.4;
+        assert!(wild.validate().is_ok());
+        wild.dropout = 0.5;
+        assert!(wild.validate().is_err());
+        wild.dropout = 0.1;
         assert!(wild.validate().is_ok());
     }
 }

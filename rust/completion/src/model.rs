@@ -7,6 +7,9 @@
 //!     h += Widen · Spread · MLP(flatten(Pool · Narrow · LN(h)))   (Pool [S, F], Spread [F, S])
 //! LN ─ Linear (zero-initialised) ─> residual [B, F, OUTPUT]
 //! ```
+//!
+//! Training may drop each block's hidden units ([`CompletionNet::with_dropout`]);
+//! the rate is a training setting, not stored with the weights.
 
 use burn::module::Param;
 use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
@@ -38,6 +41,9 @@ pub struct TemporalBlock {
     pub mix: Linear,
     pub project: Linear,
     dilation: usize,
+    /// Share of the hidden units dropped in a forward pass on an autodiff
+    /// device (training); 0 elsewhere or when not set.
+    dropout: f64,
 }
 
 impl TemporalBlock {
@@ -53,8 +59,20 @@ impl TemporalBlock {
         let before = padded.clone().narrow(1, 0, frames); // x[f − d]
         let after = padded.narrow(1, 2 * d, frames); // x[f + d]
         let u = Tensor::cat(vec![before, x, after], 2);
-        h + self.project.forward(gelu(self.mix.forward(u)))
+        let hidden = gelu(self.mix.forward(u));
+        h + self.project.forward(drop_units(hidden, self.dropout))
     }
+}
+
+/// Inverted dropout: each entry zeroed with probability `rate`, the rest
+/// scaled by `1 / (1 − rate)`; `x` itself off an autodiff device or at rate 0.
+fn drop_units<const D: usize>(x: Tensor<D>, rate: f64) -> Tensor<D> {
+    if rate <= 0.0 || !x.device().is_autodiff() {
+        return x;
+    }
+    let keep = 1.0 - rate;
+    let mask = x.random_like(burn::tensor::Distribution::Bernoulli(keep));
+    (x * mask).mul_scalar(1.0 / keep)
 }
 
 /// The window-wide block: every frame's features (layer-normed, narrowed to
@@ -180,6 +198,7 @@ impl CompletionConfig {
                 // Small so that the residual stream starts near the embedding.
                 project: linear(self.hidden, w, 0.5),
                 dilation,
+                dropout: 0.0,
             })
             .collect();
         let window = (self.window_spans > 0).then(|| {
@@ -317,6 +336,15 @@ impl CompletionNet {
         Ok(out)
     }
 
+    /// This network with `rate` of every temporal block's hidden units dropped
+    /// while it trains (on an autodiff device; inference is untouched).
+    pub fn with_dropout(mut self, rate: f64) -> CompletionNet {
+        for block in &mut self.blocks {
+            block.dropout = rate;
+        }
+        self
+    }
+
     /// Checks the signature stored in the weights against `config`.
     pub fn check_signature(&self, config: &CompletionConfig) -> Result<()> {
         let stored: Vec<f32> = self
@@ -334,5 +362,34 @@ impl CompletionNet {
             )));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dropout_zeroes_units_and_keeps_the_mean_only_where_a_backward_can_follow() {
+        let device = phasemp_pae::default_device();
+        let ones = || Tensor::<2>::ones([64, 64], &device);
+        let same: Vec<f32> = drop_units(ones(), 0.25).into_data().to_vec().unwrap();
+        assert!(same.iter().all(|&v| v == 1.0), "inference drops nothing");
+        let training = device.clone().autodiff();
+        training.seed(7);
+        let x = Tensor::<2>::ones([64, 64], &training);
+        let dropped: Vec<f32> = drop_units(x, 0.25).into_data().to_vec().unwrap();
+        let zeros = dropped.iter().filter(|&&v| v == 0.0).count();
+        let kept = dropped
+            .iter()
+            .filter(|&&v| (v - 4.0 / 3.0).abs() < 1e-5)
+            .count();
+        assert_eq!(
+            zeros + kept,
+            dropped.len(),
+            "each unit is dropped or scaled by 1/(1 − p)"
+        );
+        let share = zeros as f64 / dropped.len() as f64;
+        assert!((share - 0.25).abs() < 0.03, "dropped share {share}");
     }
 }

@@ -250,7 +250,7 @@ pub fn train(
         .with_weight_decay(config.weight_decay)
         .with_grad_clipping(Some(GradientClippingConfig::Norm(config.grad_clip)));
     let resumed = resume && paths.state.exists();
-    let (mut net, mut optim, mut state) = if resumed {
+    let (net, mut optim, mut state) = if resumed {
         let text = std::fs::read_to_string(&paths.state)
             .map_err(|e| CompletionError::io(&paths.state, e))?;
         let mut value: serde_json::Value =
@@ -295,6 +295,7 @@ pub fn train(
         };
         (net, optim_config.init(), state)
     };
+    let mut net = net.with_dropout(config.dropout.into());
     let stats = state.stats.clone();
     let fk = Kinematics::canonical();
     let steps = config.steps_per_epoch;
@@ -331,6 +332,10 @@ pub fn train(
                 seed,
             )?;
             let b = host_batch(&samples, &normalise);
+            if config.dropout > 0.0 {
+                // The dropped units follow the step, so a resumed run draws what it would have.
+                device.seed(seed);
+            }
             let l = batch_loss(&net, &b, config, &fk, &device);
             let value = scalar(l.total.clone());
             if !value.is_finite() {

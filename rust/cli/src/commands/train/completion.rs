@@ -76,6 +76,9 @@ pub struct Args {
     /// joint's motion about its mean scaled by a factor in [1/A, A] (1: none).
     #[arg(long, default_value_t = defaults().swing_factor, value_name = "A")]
     pub swing: f32,
+    /// Share of each block's hidden units dropped at every training step (0: none).
+    #[arg(long, default_value_t = defaults().dropout, value_name = "P")]
+    pub dropout: f32,
     /// Keep a share of every batch from another prepared data folder (its
     /// train.txt), e.g. the shipped network's training data while fine-tuning
     /// on a library, so that the network does not forget what it knew.
@@ -114,6 +117,7 @@ impl Args {
         c.contact_weight = self.contact_weight;
         c.posture_sigma = self.posture;
         c.swing_factor = self.swing;
+        c.dropout = self.dropout;
         c.val_windows = self.val_windows;
         if self.replay_data.is_some() {
             c.replay_share = self.replay_share;
