@@ -66,6 +66,8 @@ impl TemporalBlock {
 
 /// Inverted dropout: each entry zeroed with probability `rate`, the rest
 /// scaled by `1 / (1 − rate)`; `x` itself off an autodiff device or at rate 0.
+/// Not `burn::nn::Dropout`: that module carries a `training` parameter, which
+/// would join the stored record and set the shipped weights' files apart.
 fn drop_units<const D: usize>(x: Tensor<D>, rate: f64) -> Tensor<D> {
     if rate <= 0.0 || !x.device().is_autodiff() {
         return x;
